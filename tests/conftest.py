@@ -1,0 +1,28 @@
+"""Test-wide set-up: non-interactive plotting and seeded random number generators."""
+
+from __future__ import annotations
+
+import os
+import random
+
+import numpy as np
+import pytest
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+@pytest.fixture(autouse=True)
+def _seed_rngs() -> None:
+    """Seed Python's, NumPy's legacy and torch's global RNGs before every test."""
+    random.seed(0)
+    np.random.seed(0)  # noqa: NPY002 - legacy global RNG, for code that still uses it
+    try:
+        import torch
+    except ImportError:
+        return
+    torch.manual_seed(0)
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(0)
