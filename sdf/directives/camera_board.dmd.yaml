@@ -1,6 +1,7 @@
-# RealSense D435 looking at the table from the side at 45 degrees, and the ChArUco board lying
-# flat on the table, printed face up (board +z into the table), beside the object area around
-# (0.55, 0, 0). Poses are defaults; scenarios may override them.
+# RealSense D435 looking at the table from the side at 45 degrees towards (0.55, 0, 0), and the
+# ChArUco board lying flat on the table, printed face up (board +z into the table), covering
+# x 0.20..0.48 m, y -0.20..0.00 m, in the camera's view. Poses are defaults; scenarios may
+# override them.
 directives:
 - add_model:
     name: d435
@@ -18,5 +19,5 @@ directives:
     parent: world
     child: charuco_board::charuco_board
     X_PC:
-      translation: [0.25, -0.15, 0.005]
+      translation: [0.2, 0.0, 0.005]
       rotation: !Rpy { deg: [180.0, 0.0, 0.0] }

@@ -50,3 +50,39 @@ def test_board_model_encloses_the_pattern():
 def test_bad_specs_are_rejected_with_a_reason(kwargs, message):
     with pytest.raises(BoardSpecError, match=message):
         CharucoBoardSpec(**kwargs)
+
+
+def test_board_renders_and_is_detected_from_the_default_camera():
+    """The textured board model, seen by a 640x480 camera at the D435's colour frame."""
+    from pydrake.geometry import (
+        ClippingRange,
+        ColorRenderCamera,
+        MakeRenderEngineVtk,
+        RenderCameraCore,
+        RenderEngineVtkParams,
+    )
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.sensors import CameraInfo
+
+    from station.paths import load_directives
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
+    load_directives(Parser(plant), ("panda_bh282_table.dmd.yaml", "camera_board.dmd.yaml"))
+    plant.Finalize()
+    scene_graph.AddRenderer("vtk", MakeRenderEngineVtk(RenderEngineVtkParams()))
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant_context = plant.GetMyContextFromRoot(context)
+    X_WC = plant.GetFrameByName("d435_color_optical_frame").CalcPoseInWorld(plant_context)
+    core = RenderCameraCore("vtk", CameraInfo(640, 480, 615.0, 615.0, 319.5, 239.5),
+                            ClippingRange(0.05, 5.0), RigidTransform())
+    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))
+    image = query.RenderColorImage(ColorRenderCamera(core, False), scene_graph.world_frame_id(),
+                                   X_WC).data
+    gray = cv2.cvtColor(np.ascontiguousarray(image[:, :, :3]), cv2.COLOR_RGB2GRAY)
+    _, ids, _, _ = cv2.aruco.CharucoDetector(make_board(DEFAULT_BOARD)).detectBoard(gray)
+    assert ids is not None and len(ids) >= 12
