@@ -1,0 +1,11 @@
+"""Exception hierarchy of the planner package."""
+
+from __future__ import annotations
+
+
+class PlannerError(Exception):
+    """Base class of every error raised by :mod:`planner`."""
+
+
+class GraspInputError(PlannerError, ValueError):
+    """A grasp, contact set or pose given to the planner is malformed (shape, NaN, range)."""

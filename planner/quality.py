@@ -1,0 +1,140 @@
+"""Ferrari-Canny epsilon quality in the L1 grasp wrench space.
+
+Point contacts with Coulomb friction, each friction cone linearised by ``n_edges`` edges
+``f = n + mu * (cos(a) t1 + sin(a) t2)`` (unit normal force, as GraspIt! does). The wrench of an
+edge is ``(f, (r x f) / max_radius)`` with ``r`` from the object's centre of mass to the contact
+and ``max_radius`` the object's largest centre-to-vertex distance, so torques are comparable
+with forces and the metric is scale-free. The grasp wrench space is the convex hull of all edge
+wrenches (exact, 6-D, scipy/qhull); epsilon is the distance from the origin to the nearest hull
+facet when the origin lies strictly inside (force closure), else 0.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from planner.errors import GraspInputError
+
+_log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class QualityConfig:
+    """mu: Coulomb friction coefficient [-] (0.4: GraspIt!'s Barrett on wood/plastic).
+    n_edges: edges of each linearised friction cone. rank_tol: singular-value threshold [-]
+    (relative to the largest) below which the wrench set does not span 6-D.
+    interior_tol: the origin must be this far [-] inside every facet to count as force closure.
+    """
+
+    mu: float = 0.4
+    n_edges: int = 8
+    rank_tol: float = 1e-9
+    interior_tol: float = 1e-12
+
+    def __post_init__(self) -> None:
+        if not np.isfinite(self.mu) or self.mu < 0:
+            raise GraspInputError(f"mu must be a finite value >= 0, got {self.mu}.")
+        if self.n_edges < 3:
+            raise GraspInputError(f"n_edges must be >= 3 for a friction pyramid, got "
+                                  f"{self.n_edges}.")
+
+
+@dataclass(frozen=True)
+class QualityResult:
+    """epsilon [-], hull volume [-] of the L1 grasp wrench space, force-closure flag, status:
+    ``ok`` (force closure), ``not_force_closure``, ``too_few_contacts`` or ``rank_deficient``
+    (the wrenches do not span 6-D, e.g. coplanar frictionless contacts)."""
+
+    epsilon: float
+    volume: float
+    force_closure: bool
+    status: str
+    n_contacts: int
+
+
+def tangent_basis(normals: np.ndarray, reference: np.ndarray | None = None
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit tangents (N x 3 each) orthogonal to each unit normal and to each other.
+
+    The first tangent is ``reference`` (N x 3) projected onto the tangent plane; pass directions
+    fixed to the hand (e.g. each contact link's x axis) so the friction pyramids turn with the
+    grasp and epsilon is invariant under a rigid motion of object and grasp together. Without a
+    reference (or where it is parallel to the normal) the world axis least aligned with the
+    normal is used, which is deterministic but tied to the frame of expression.
+    """
+    fallback = np.zeros_like(normals)
+    fallback[np.arange(len(normals)), np.argmin(np.abs(normals), axis=1)] = 1.0
+    ref = fallback if reference is None else np.asarray(reference, dtype=float).reshape(-1, 3)
+    t1 = ref - np.sum(ref * normals, axis=1, keepdims=True) * normals
+    length = np.linalg.norm(t1, axis=1, keepdims=True)
+    weak = length[:, 0] < 1e-6
+    if np.any(weak):
+        t1[weak] = np.cross(normals[weak], fallback[weak])
+        length[weak] = np.linalg.norm(t1[weak], axis=1, keepdims=True)
+    t1 = t1 / length
+    return t1, np.cross(normals, t1)
+
+
+def contact_wrenches(points: np.ndarray, normals: np.ndarray, center: np.ndarray,
+                     max_radius: float, config: QualityConfig = QualityConfig(),
+                     tangents: np.ndarray | None = None) -> np.ndarray:
+    """Edge wrenches (N * n_edges x 6) of point contacts.
+
+    points: N x 3 contact points [m]; normals: N x 3 unit normals pointing INTO the object (the
+    direction the hand pushes); center: the object's centre of mass [m]; max_radius [m];
+    tangents: optional N x 3 reference directions orienting the pyramids (see tangent_basis).
+    """
+    points, normals = _check_contacts(points, normals)
+    if not np.isfinite(max_radius) or max_radius <= 0:
+        raise GraspInputError(f"max_radius must be a positive length, got {max_radius}.")
+    t1, t2 = tangent_basis(normals, tangents)
+    angles = 2 * np.pi * np.arange(config.n_edges) / config.n_edges
+    forces = (normals[:, None, :] + config.mu * (np.cos(angles)[None, :, None] * t1[:, None, :]
+                                                 + np.sin(angles)[None, :, None] * t2[:, None, :]))
+    r = (points - np.asarray(center, dtype=float))[:, None, :]
+    torques = np.cross(np.broadcast_to(r, forces.shape), forces) / max_radius
+    return np.concatenate([forces, torques], axis=2).reshape(-1, 6)
+
+
+def epsilon_quality(points: np.ndarray, normals: np.ndarray, center: np.ndarray,
+                    max_radius: float, config: QualityConfig = QualityConfig(),
+                    tangents: np.ndarray | None = None) -> QualityResult:
+    """Ferrari-Canny epsilon and hull volume of a contact set; never raises on degenerate sets."""
+    points, normals = _check_contacts(points, normals)
+    n = len(points)
+    if n < 2:
+        return QualityResult(0.0, 0.0, False, "too_few_contacts", n)
+    wrenches = contact_wrenches(points, normals, center, max_radius, config, tangents)
+    singular = np.linalg.svd(wrenches, compute_uv=False)
+    if singular[-1] <= config.rank_tol * singular[0] or len(singular) < 6:
+        return QualityResult(0.0, 0.0, False, "rank_deficient", n)
+    try:
+        hull = ConvexHull(wrenches)
+    except QhullError as err:  # numerically flat sets that passed the rank test
+        _log.debug("qhull failed on %d contacts: %s", n, err)
+        return QualityResult(0.0, 0.0, False, "rank_deficient", n)
+    offsets = hull.equations[:, -1]  # facet: normal . x + offset <= 0 inside, |normal| = 1
+    distance = float(np.min(-offsets))
+    if distance <= config.interior_tol:
+        return QualityResult(0.0, float(hull.volume), False, "not_force_closure", n)
+    return QualityResult(distance, float(hull.volume), True, "ok", n)
+
+
+def _check_contacts(points: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    points = np.asarray(points, dtype=float).reshape(-1, 3) if np.size(points) else np.zeros(
+        (0, 3))
+    normals = np.asarray(normals, dtype=float).reshape(-1, 3) if np.size(normals) else np.zeros(
+        (0, 3))
+    if points.shape != normals.shape:
+        raise GraspInputError(f"points {points.shape} and normals {normals.shape} must both be "
+                              "N x 3.")
+    if not (np.all(np.isfinite(points)) and np.all(np.isfinite(normals))):
+        raise GraspInputError("contact points or normals contain NaN or infinity.")
+    lengths = np.linalg.norm(normals, axis=1)
+    if np.any(np.abs(lengths - 1.0) > 1e-6):
+        raise GraspInputError("contact normals must be unit vectors; normalise them first.")
+    return points, normals

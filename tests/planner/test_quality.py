@@ -1,0 +1,118 @@
+"""Ferrari-Canny epsilon: analytic cases, an independent computation, invariances."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial import HalfspaceIntersection
+from scipy.spatial.transform import Rotation
+
+from planner.errors import GraspInputError
+from planner.quality import QualityConfig, contact_wrenches, epsilon_quality
+
+TETRA = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]]) / np.sqrt(3)
+
+
+def sphere_contacts(directions: np.ndarray, radius: float = 1.0):
+    """Contacts on a sphere at the origin; normals point into the sphere."""
+    d = directions / np.linalg.norm(directions, axis=1, keepdims=True)
+    return radius * d, -d
+
+
+def epsilon_by_polar_dual(wrenches: np.ndarray) -> float:
+    """Independent epsilon, for an origin strictly inside conv(W).
+
+    The polar set P = {u : W u <= 1} is a polytope whose vertices v_k are the facets of conv(W)
+    scaled to normal/offset, facet distance 1/|v_k|. So epsilon = 1 / max_k |v_k|. The vertices
+    come from a halfspace intersection, not from the hull of W.
+    """
+    halfspaces = np.hstack([wrenches, -np.ones((len(wrenches), 1))])
+    vertices = HalfspaceIntersection(halfspaces, np.zeros(6)).intersections
+    return 1.0 / np.max(np.linalg.norm(vertices, axis=1))
+
+
+def test_frictionless_antipodal_pair_has_zero_epsilon():
+    """Two opposed frictionless forces span one force direction and no torque: rank 1 << 6."""
+    p, n = sphere_contacts(np.array([[1.0, 0, 0], [-1.0, 0, 0]]))
+    result = epsilon_quality(p, n, np.zeros(3), 1.0, QualityConfig(mu=0.0))
+    assert result.epsilon == 0.0 and not result.force_closure
+    assert result.status == "rank_deficient"
+
+
+def test_frictional_antipodal_pair_cannot_resist_torsion():
+    """With friction the pair spans all forces, but every force passes through the contact line
+    (the x axis), so no torque about x exists: the wrench set has rank 5 and epsilon is 0."""
+    p, n = sphere_contacts(np.array([[1.0, 0, 0], [-1.0, 0, 0]]))
+    w = contact_wrenches(p, n, np.zeros(3), 1.0)
+    assert np.allclose(w[:, 3], 0.0)
+    result = epsilon_quality(p, n, np.zeros(3), 1.0)
+    assert result.epsilon == 0.0 and result.status == "rank_deficient"
+
+
+def test_tetrahedral_grasp_matches_independent_value():
+    """Four contacts at the vertices of a regular tetrahedron with mu = 0.5 are force closure;
+    epsilon equals the polar-dual computation, and is the same for any rotation of the set."""
+    config = QualityConfig(mu=0.5)
+    p, n = sphere_contacts(TETRA)
+    result = epsilon_quality(p, n, np.zeros(3), 1.0, config)
+    expected = epsilon_by_polar_dual(contact_wrenches(p, n, np.zeros(3), 1.0, config))
+    assert result.force_closure and result.status == "ok"
+    assert result.epsilon == pytest.approx(expected, rel=1e-9)
+    assert 0.0 < result.epsilon < 1.0 and result.volume > 0
+
+
+def test_symmetric_three_finger_grasp_matches_independent_value():
+    """Three contacts 120 degrees apart on the equator plus one at the pole, mu = 0.4."""
+    a = 2 * np.pi * np.arange(3) / 3
+    dirs = np.vstack([np.c_[np.cos(a), np.sin(a), np.zeros(3)], [[0, 0, 1]]])
+    p, n = sphere_contacts(dirs, radius=0.04)
+    result = epsilon_quality(p, n, np.zeros(3), 0.04)
+    wrenches = contact_wrenches(p, n, np.zeros(3), 0.04)
+    assert result.force_closure
+    assert result.epsilon == pytest.approx(epsilon_by_polar_dual(wrenches), rel=1e-9)
+
+
+def test_invariant_under_rigid_motion_and_scale(rng):
+    """Pyramids oriented by directions that move with the grasp (as the hand links' axes do)."""
+    p, n = sphere_contacts(TETRA + 0.1 * rng.standard_normal(TETRA.shape))
+    ref = rng.standard_normal(p.shape)
+    base = epsilon_quality(p, n, np.zeros(3), 1.0, tangents=ref)
+    R = Rotation.random(random_state=3).as_matrix()
+    t = np.array([0.3, -1.0, 2.0])
+    moved = epsilon_quality(p @ R.T + t, n @ R.T, t, 1.0, tangents=ref @ R.T)
+    scaled = epsilon_quality(2.5 * p, n, np.zeros(3), 2.5, tangents=ref)
+    assert moved.epsilon == pytest.approx(base.epsilon, rel=1e-9)
+    assert moved.volume == pytest.approx(base.volume, rel=1e-9)
+    assert scaled.epsilon == pytest.approx(base.epsilon, rel=1e-9)
+
+
+def test_epsilon_non_decreasing_in_mu():
+    p, n = sphere_contacts(TETRA)
+    values = [epsilon_quality(p, n, np.zeros(3), 1.0, QualityConfig(mu=mu)).epsilon
+              for mu in (0.0, 0.1, 0.2, 0.4, 0.6, 0.8, 1.0)]
+    assert all(b >= a - 1e-12 for a, b in zip(values, values[1:], strict=False))
+    assert values[-1] > values[1] > 0.0
+
+
+def test_contacts_all_on_one_side_are_not_force_closure():
+    """Contacts on one hemisphere, all pushing the same way: the origin is outside the hull."""
+    p, n = sphere_contacts(np.array([[0.2, 0.1, 1], [-0.2, 0.1, 1], [0.0, -0.2, 1],
+                                     [0.1, 0.0, 1]]))
+    result = epsilon_quality(p, n, np.zeros(3), 1.0)
+    assert result.epsilon == 0.0 and result.status == "not_force_closure"
+    assert result.volume > 0
+
+
+def test_degenerate_and_bad_input():
+    assert epsilon_quality(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(3), 1.0).status == (
+        "too_few_contacts")
+    assert epsilon_quality([[1, 0, 0]], [[-1, 0, 0]], np.zeros(3), 1.0).status == (
+        "too_few_contacts")
+    with pytest.raises(GraspInputError, match="N x 3"):
+        epsilon_quality(np.zeros((2, 3)), np.zeros((3, 3)), np.zeros(3), 1.0)
+    with pytest.raises(GraspInputError, match="NaN"):
+        epsilon_quality([[np.nan, 0, 0], [1, 0, 0]], [[1, 0, 0], [-1, 0, 0]], np.zeros(3), 1.0)
+    with pytest.raises(GraspInputError, match="unit"):
+        epsilon_quality([[1, 0, 0], [-1, 0, 0]], [[2, 0, 0], [1, 0, 0]], np.zeros(3), 1.0)
+    with pytest.raises(GraspInputError, match="mu"):
+        QualityConfig(mu=-0.1)
