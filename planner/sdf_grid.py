@@ -1,0 +1,215 @@
+"""Signed distance of an object, exact near the surface and on a grid for batched queries.
+
+``ObjectSdf.from_mesh`` builds, once per object, a regular grid of signed distances
+(negative inside) over the mesh's bounds plus a margin. Candidate nearest triangles come from a
+KD-tree of surface samples laid on every triangle at a fixed spacing s (so each point of each
+triangle has a sample of the same triangle within s); the distance to each candidate is exact
+(:mod:`planner.triangles`). Near the surface (nearest sample closer than ``band``) enough
+candidates are taken to cover the ball of radius r_nearest + s, which contains a sample of the
+true nearest triangle, so the answer is exact there; farther away fewer candidates are used
+(errors far below the distance itself). The sign comes from ray-based containment (trimesh with
+embree), so the mesh must be watertight. ``distance`` and ``gradient``
+interpolate the grid trilinearly (fast, vectorised, for close-hand sweeps and volumes);
+``exact`` answers a query exactly (for reported contacts).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+from scipy import ndimage
+from scipy.spatial import cKDTree
+
+from planner.errors import PlannerError
+from planner.triangles import closest_points_on_triangles
+
+_log = logging.getLogger(__name__)
+
+
+class MeshError(PlannerError):
+    """An object mesh cannot be used (not watertight, empty, degenerate)."""
+
+
+@dataclass(frozen=True)
+class SdfGridConfig:
+    """cells: grid cells along the largest padded extent [-]; padding: margin around the mesh
+    bounds [m]; sample_spacing: surface sample spacing s on each triangle [m]; band: distance
+    [m] within which queries are exact; near_candidates / far_candidates: nearest samples whose
+    triangles are tested, inside / outside the band [-]."""
+
+    cells: int = 64
+    padding: float = 0.04
+    sample_spacing: float = 0.0015
+    band: float = 0.006
+    near_candidates: int = 16
+    far_candidates: int = 4
+
+
+@dataclass(frozen=True)
+class ExactQuery:
+    """Signed distance [m] (negative inside), closest surface point [m], outward unit normal
+    there, and the index of the closest triangle, per query point."""
+
+    distance: np.ndarray
+    closest: np.ndarray
+    normal: np.ndarray
+    face: np.ndarray
+
+
+class ObjectSdf:
+    """Signed distance field of one watertight object mesh (object frame, metres)."""
+
+    def __init__(self, mesh: trimesh.Trimesh, values: np.ndarray, origin: np.ndarray,
+                 spacing: float, samples: np.ndarray, sample_faces: np.ndarray,
+                 config: SdfGridConfig) -> None:
+        self.mesh = mesh
+        self.values = values
+        self.origin = origin
+        self.spacing = spacing
+        self.shape = np.array(values.shape)
+        self.config = config
+        self._tree = cKDTree(samples)
+        self._sample_faces = sample_faces
+        self._triangles = np.asarray(mesh.triangles)
+
+    @classmethod
+    def from_mesh(cls, mesh: trimesh.Trimesh, config: SdfGridConfig = SdfGridConfig()
+                  ) -> ObjectSdf:
+        if len(mesh.faces) == 0:
+            raise MeshError("The object mesh has no faces.")
+        if not mesh.is_watertight:
+            raise MeshError("The object mesh is not watertight, so inside/outside is undefined; "
+                            "repair it first (e.g. trimesh.repair.fill_holes, or a voxel "
+                            "remesh) or use the object set's repaired mesh.")
+        lo, hi = mesh.bounds[0] - config.padding, mesh.bounds[1] + config.padding
+        spacing = float(np.max(hi - lo)) / config.cells
+        shape = np.ceil((hi - lo) / spacing).astype(int) + 1
+        samples, faces = _surface_samples(mesh, config.sample_spacing)
+        sdf = cls(mesh, np.zeros(shape), lo, spacing, samples, faces, config)
+        axes = [lo[i] + spacing * np.arange(shape[i]) for i in range(3)]
+        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+        sdf.values = sdf._grid_values(grid, samples).reshape(shape)
+        _log.info("SDF grid %s, cell %.2f mm, %d surface samples", tuple(shape), spacing * 1e3,
+                  len(samples))
+        return sdf
+
+    def exact(self, points: np.ndarray) -> ExactQuery:
+        """Exact signed distance, closest point and normal (see the module docstring)."""
+        points = np.asarray(points, dtype=float).reshape(-1, 3)
+        cfg = self.config
+        r_nearest, _ = self._tree.query(points, k=1, workers=-1)
+        near = r_nearest < cfg.band
+        closest = np.empty_like(points)
+        dist = np.empty(len(points))
+        face = np.empty(len(points), dtype=np.int64)
+        for mask, k in ((near, cfg.near_candidates), (~near, cfg.far_candidates)):
+            if np.any(mask):
+                closest[mask], dist[mask], face[mask] = self._nearest_on(points[mask], k)
+        inside = self.mesh.contains(points) if len(points) else np.zeros(0, bool)
+        sign = np.where(inside, -1.0, 1.0)
+        direction = (points - closest) * sign[:, None]
+        length = np.linalg.norm(direction, axis=1, keepdims=True)
+        face_normal = self.mesh.face_normals[face]
+        normal = np.where(length > 1e-9, direction / np.maximum(length, 1e-300), face_normal)
+        return ExactQuery(sign * dist, closest, normal, face)
+
+    def _grid_values(self, grid: np.ndarray, samples: np.ndarray) -> np.ndarray:
+        """Exact at grid points within ``band`` of a surface sample. Farther away, |value| of the
+        nearest exact grid point plus the distance to it (Euclidean distance transform): an
+        upper bound within about one band width of the truth, which is all interpolation far
+        from the surface needs (and far cheaper than nearest-triangle queries there)."""
+        shape = tuple(self.shape)
+        cells = np.floor((samples - self.origin) / self.spacing).astype(int)
+        occupied = np.zeros(shape, dtype=bool)
+        for corner in np.ndindex(2, 2, 2):  # the 8 grid points around each sample's cell
+            idx = np.clip(cells + np.array(corner), 0, np.array(shape) - 1)
+            occupied[idx[:, 0], idx[:, 1], idx[:, 2]] = True
+        reach = int(np.ceil(self.config.band / self.spacing))
+        near = ndimage.binary_dilation(occupied, iterations=max(reach - 1, 0)) if reach > 1 \
+            else occupied
+        values = np.zeros(shape)
+        values[near] = self._nearest_on(grid.reshape(*shape, 3)[near],
+                                        self.config.near_candidates)[1]
+        gap, nearest = ndimage.distance_transform_edt(~near, sampling=self.spacing,
+                                                      return_indices=True)
+        far = ~near
+        values[far] = gap[far] + values[tuple(n[far] for n in nearest)]
+        inside = self.mesh.contains(grid).reshape(shape)
+        return np.where(inside, -values, values)
+
+    def _nearest_on(self, points: np.ndarray, k: int):
+        k = min(k, self._tree.n)
+        _, idx = self._tree.query(points, k=k, workers=-1)
+        cand = self._sample_faces[np.asarray(idx).reshape(len(points), k)]
+        tri = self._triangles[cand.ravel()]
+        rep = np.repeat(points, k, axis=0)
+        q = closest_points_on_triangles(rep, tri[:, 0], tri[:, 1], tri[:, 2]).reshape(-1, k, 3)
+        d = np.linalg.norm(q - points[:, None, :], axis=2)
+        best = np.argmin(d, axis=1)
+        rows = np.arange(len(points))
+        return q[rows, best], d[rows, best], cand[rows, best]
+
+    def distance(self, points: np.ndarray) -> np.ndarray:
+        """Trilinear signed distance [m]; outside the grid, the clamped value plus the distance
+        to the grid box (an over-estimate of nothing that matters: far means far)."""
+        values, _ = self._trilinear(points, with_gradient=False)
+        return values
+
+    def gradient(self, points: np.ndarray) -> np.ndarray:
+        """Trilinear gradient of the signed distance (approximately the outward normal)."""
+        _, grad = self._trilinear(points, with_gradient=True)
+        return grad
+
+    def _trilinear(self, points: np.ndarray, with_gradient: bool):
+        p = np.asarray(points, dtype=float).reshape(-1, 3)
+        u = (p - self.origin) / self.spacing
+        upper = self.shape - 1
+        clamped = np.clip(u, 0.0, upper)
+        outside = np.linalg.norm((u - clamped) * self.spacing, axis=1)
+        i0 = np.minimum(np.floor(clamped).astype(int), upper - 1)
+        f = clamped - i0
+        v = self.values
+        corner = [[[v[i0[:, 0] + a, i0[:, 1] + b, i0[:, 2] + c] for c in (0, 1)]
+                   for b in (0, 1)] for a in (0, 1)]
+        fx, fy, fz = f[:, 0], f[:, 1], f[:, 2]
+
+        def lerp(x0, x1, t):
+            return x0 + (x1 - x0) * t
+
+        c00, c01 = lerp(corner[0][0][0], corner[1][0][0], fx), lerp(corner[0][0][1],
+                                                                   corner[1][0][1], fx)
+        c10, c11 = lerp(corner[0][1][0], corner[1][1][0], fx), lerp(corner[0][1][1],
+                                                                   corner[1][1][1], fx)
+        c0, c1 = lerp(c00, c10, fy), lerp(c01, c11, fy)
+        value = lerp(c0, c1, fz) + outside
+        if not with_gradient:
+            return value, None
+        gx = lerp(lerp(corner[1][0][0] - corner[0][0][0], corner[1][1][0] - corner[0][1][0], fy),
+                  lerp(corner[1][0][1] - corner[0][0][1], corner[1][1][1] - corner[0][1][1], fy),
+                  fz)
+        gy = lerp(c10 - c00, c11 - c01, fz)
+        gz = c1 - c0
+        return value, np.stack([gx, gy, gz], axis=1) / self.spacing
+
+
+def _surface_samples(mesh: trimesh.Trimesh, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """Samples on a barycentric lattice of every triangle, no two neighbours farther apart than
+    ``spacing`` [m], with their face ids."""
+    tri = np.asarray(mesh.triangles)
+    edges = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1)
+    divisions = np.maximum(1, np.ceil(edges / spacing).astype(int))
+    points, faces = [], []
+    for n in np.unique(divisions):
+        ids = np.flatnonzero(divisions == n)
+        i, j = np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="ij")
+        keep = i + j <= n
+        u, v = i[keep] / n, j[keep] / n
+        t = tri[ids]
+        lattice = (t[:, None, 0] + (t[:, None, 1] - t[:, None, 0]) * u[None, :, None]
+                   + (t[:, None, 2] - t[:, None, 0]) * v[None, :, None])
+        points.append(lattice.reshape(-1, 3))
+        faces.append(np.repeat(ids, len(u)))
+    return np.vstack(points), np.concatenate(faces).astype(np.int64)
