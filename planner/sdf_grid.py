@@ -10,7 +10,8 @@ true nearest triangle, so the answer is exact there; farther away fewer candidat
 (errors far below the distance itself). The sign comes from ray-based containment (trimesh with
 embree), so the mesh must be watertight. ``distance`` and ``gradient``
 interpolate the grid trilinearly (fast, vectorised, for close-hand sweeps and volumes);
-``exact`` answers a query exactly (for reported contacts).
+``exact`` answers a query exactly (for reported contacts). Interpolation runs through torch's
+``grid_sample`` (about ten times faster than numpy here) and accepts numpy or torch points.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import logging
 from dataclasses import dataclass
 
 import numpy as np
+import torch
 import trimesh
 from scipy import ndimage
 from scipy.spatial import cKDTree
@@ -66,7 +68,7 @@ class ObjectSdf:
                  spacing: float, samples: np.ndarray, sample_faces: np.ndarray,
                  config: SdfGridConfig) -> None:
         self.mesh = mesh
-        self.values = values
+        self._set_values(values)
         self.origin = origin
         self.spacing = spacing
         self.shape = np.array(values.shape)
@@ -91,7 +93,7 @@ class ObjectSdf:
         sdf = cls(mesh, np.zeros(shape), lo, spacing, samples, faces, config)
         axes = [lo[i] + spacing * np.arange(shape[i]) for i in range(3)]
         grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-        sdf.values = sdf._grid_values(grid, samples).reshape(shape)
+        sdf._set_values(sdf._grid_values(grid, samples).reshape(shape))
         _log.info("SDF grid %s, cell %.2f mm, %d surface samples", tuple(shape), spacing * 1e3,
                   len(samples))
         return sdf
@@ -152,47 +154,52 @@ class ObjectSdf:
         rows = np.arange(len(points))
         return q[rows, best], d[rows, best], cand[rows, best]
 
-    def distance(self, points: np.ndarray) -> np.ndarray:
-        """Trilinear signed distance [m]; outside the grid, the clamped value plus the distance
-        to the grid box (an over-estimate of nothing that matters: far means far)."""
-        values, _ = self._trilinear(points, with_gradient=False)
-        return values
+    def distance(self, points):
+        """Trilinear signed distance [m] of N x 3 points (numpy or torch; same type out).
 
-    def gradient(self, points: np.ndarray) -> np.ndarray:
-        """Trilinear gradient of the signed distance (approximately the outward normal)."""
-        _, grad = self._trilinear(points, with_gradient=True)
-        return grad
+        Outside the grid: the value at the nearest grid point plus the distance to the grid box
+        (far means far)."""
+        return self._sample(points, self._torch_volume(), 1)[..., 0]
 
-    def _trilinear(self, points: np.ndarray, with_gradient: bool):
-        p = np.asarray(points, dtype=float).reshape(-1, 3)
-        u = (p - self.origin) / self.spacing
-        upper = self.shape - 1
-        clamped = np.clip(u, 0.0, upper)
-        outside = np.linalg.norm((u - clamped) * self.spacing, axis=1)
-        i0 = np.minimum(np.floor(clamped).astype(int), upper - 1)
-        f = clamped - i0
-        v = self.values
-        corner = [[[v[i0[:, 0] + a, i0[:, 1] + b, i0[:, 2] + c] for c in (0, 1)]
-                   for b in (0, 1)] for a in (0, 1)]
-        fx, fy, fz = f[:, 0], f[:, 1], f[:, 2]
+    def gradient(self, points):
+        """Trilinear interpolation of the grid's central-difference gradient (about the outward
+        normal near the surface); N x 3, numpy or torch like the input."""
+        return self._sample(points, self._torch_gradient(), 3)
 
-        def lerp(x0, x1, t):
-            return x0 + (x1 - x0) * t
+    def _set_values(self, values: np.ndarray) -> None:
+        self.values = values
+        self._volume: torch.Tensor | None = None
+        self._gradient: torch.Tensor | None = None
 
-        c00, c01 = lerp(corner[0][0][0], corner[1][0][0], fx), lerp(corner[0][0][1],
-                                                                   corner[1][0][1], fx)
-        c10, c11 = lerp(corner[0][1][0], corner[1][1][0], fx), lerp(corner[0][1][1],
-                                                                   corner[1][1][1], fx)
-        c0, c1 = lerp(c00, c10, fy), lerp(c01, c11, fy)
-        value = lerp(c0, c1, fz) + outside
-        if not with_gradient:
-            return value, None
-        gx = lerp(lerp(corner[1][0][0] - corner[0][0][0], corner[1][1][0] - corner[0][1][0], fy),
-                  lerp(corner[1][0][1] - corner[0][0][1], corner[1][1][1] - corner[0][1][1], fy),
-                  fz)
-        gy = lerp(c10 - c00, c11 - c01, fz)
-        gz = c1 - c0
-        return value, np.stack([gx, gy, gz], axis=1) / self.spacing
+    def _torch_volume(self) -> torch.Tensor:
+        if self._volume is None:  # grid_sample wants (1, C, z, y, x)
+            self._volume = torch.from_numpy(np.ascontiguousarray(
+                self.values.transpose(2, 1, 0)))[None, None]
+        return self._volume
+
+    def _torch_gradient(self) -> torch.Tensor:
+        if self._gradient is None:
+            grads = np.gradient(self.values, self.spacing)
+            self._gradient = torch.from_numpy(np.ascontiguousarray(
+                np.stack([g.transpose(2, 1, 0) for g in grads])))[None]
+        return self._gradient
+
+    def _sample(self, points, volume: torch.Tensor, channels: int):
+        as_numpy = not isinstance(points, torch.Tensor)
+        p = torch.as_tensor(np.asarray(points, dtype=float) if as_numpy else points)
+        dtype = p.dtype
+        p = p.reshape(-1, 3).to(torch.float64)
+        origin = torch.as_tensor(self.origin, dtype=torch.float64)
+        extent = torch.as_tensor((self.shape - 1) * self.spacing, dtype=torch.float64)
+        clamped = torch.minimum(torch.maximum(p, origin), origin + extent)
+        grid = ((clamped - origin) / extent * 2 - 1).view(1, -1, 1, 1, 3)
+        out = torch.nn.functional.grid_sample(volume, grid, mode="bilinear",
+                                              padding_mode="border", align_corners=True)
+        out = out.view(channels, -1).T
+        if channels == 1:
+            out = out + torch.linalg.norm(p - clamped, dim=1, keepdim=True)
+        out = out.to(dtype)
+        return out.numpy() if as_numpy else out
 
 
 def _surface_samples(mesh: trimesh.Trimesh, spacing: float) -> tuple[np.ndarray, np.ndarray]:
