@@ -1,0 +1,21 @@
+"""Torch models of the Multi-FinGAN stack: differentiable Barrett kinematics (more to come)."""
+
+from models.errors import HandModelError, KinematicsInputError, ModelsError
+from models.kinematics import (
+    BarrettKinematics,
+    HandKinematicsConfig,
+    HandKinematicsResult,
+    axis_angle_to_matrix,
+    matrix_to_axis_angle,
+)
+
+__all__ = [
+    "BarrettKinematics",
+    "HandKinematicsConfig",
+    "HandKinematicsResult",
+    "HandModelError",
+    "KinematicsInputError",
+    "ModelsError",
+    "axis_angle_to_matrix",
+    "matrix_to_axis_angle",
+]
