@@ -53,11 +53,19 @@ def primitive_signed_distance(kind: np.ndarray, size: np.ndarray, p_local: np.nd
 
 
 def interpenetration_volumes(sdf: ObjectSdf, prims: Primitives, n_owners: int,
-                             config: InterpenetrationConfig = InterpenetrationConfig()
-                             ) -> np.ndarray:
-    """Intersection volume [m^3] per owner (length ``n_owners``)."""
+                             config: InterpenetrationConfig = InterpenetrationConfig(),
+                             surface_clear: np.ndarray | None = None) -> np.ndarray:
+    """Intersection volume [m^3] per owner (length ``n_owners``).
+
+    surface_clear: optional N flags for primitives none of whose surface samples is inside the
+    object; with their centre outside too, they are skipped as non-intersecting (this misses
+    only object features thinner than the sample spacing that poke between samples).
+    """
     volumes = np.zeros(n_owners)
     candidates = _possibly_touching(sdf, prims)
+    if surface_clear is not None:
+        centre_out = sdf.distance(prims.X[:, :3, 3]) > 0
+        candidates &= ~(np.asarray(surface_clear, dtype=bool) & centre_out)
     if not np.any(candidates):
         return volumes
     prim_idx, centres, edge = _initial_cells(prims, candidates, config.coarse_cell)

@@ -174,32 +174,35 @@ class ObjectSdf:
     def _torch_volume(self) -> torch.Tensor:
         if self._volume is None:  # grid_sample wants (1, C, z, y, x)
             self._volume = torch.from_numpy(np.ascontiguousarray(
-                self.values.transpose(2, 1, 0)))[None, None]
+                self.values.transpose(2, 1, 0), dtype=np.float32))[None, None]
         return self._volume
 
     def _torch_gradient(self) -> torch.Tensor:
         if self._gradient is None:
             grads = np.gradient(self.values, self.spacing)
             self._gradient = torch.from_numpy(np.ascontiguousarray(
-                np.stack([g.transpose(2, 1, 0) for g in grads])))[None]
+                np.stack([g.transpose(2, 1, 0) for g in grads]), dtype=np.float32))[None]
         return self._gradient
 
     def _sample(self, points, volume: torch.Tensor, channels: int):
-        as_numpy = not isinstance(points, torch.Tensor)
-        p = torch.as_tensor(np.asarray(points, dtype=float) if as_numpy else points)
-        dtype = p.dtype
-        p = p.reshape(-1, 3).to(torch.float64)
-        origin = torch.as_tensor(self.origin, dtype=torch.float64)
-        extent = torch.as_tensor((self.shape - 1) * self.spacing, dtype=torch.float64)
-        clamped = torch.minimum(torch.maximum(p, origin), origin + extent)
-        grid = ((clamped - origin) / extent * 2 - 1).view(1, -1, 1, 1, 3)
+        as_torch = isinstance(points, torch.Tensor)
+        p = points.detach().cpu().numpy() if as_torch else np.asarray(points)
+        p = p.reshape(-1, 3).astype(np.float32)
+        extent = ((self.shape - 1) * self.spacing).astype(np.float32)
+        lo = self.origin.astype(np.float32)
+        u = (p - lo) * (2.0 / extent) - 1.0  # grid_sample coordinates; border-clamped there
+        grid = torch.from_numpy(u).view(1, -1, 1, 1, 3)
         out = torch.nn.functional.grid_sample(volume, grid, mode="bilinear",
                                               padding_mode="border", align_corners=True)
-        out = out.view(channels, -1).T
-        if channels == 1:
-            out = out + torch.linalg.norm(p - clamped, dim=1, keepdim=True)
-        out = out.to(dtype)
-        return out.numpy() if as_numpy else out
+        out = out.view(channels, -1).T.numpy().astype(np.float64)
+        outside = np.flatnonzero(np.any(np.abs(u) > 1.0, axis=1))
+        if channels == 1 and len(outside):
+            q = p[outside].astype(np.float64)
+            out[outside, 0] += np.linalg.norm(q - np.clip(q, self.origin, self.origin + extent),
+                                              axis=1)
+        if as_torch:
+            return torch.from_numpy(out).to(dtype=points.dtype, device=points.device)
+        return out
 
 
 def _surface_samples(mesh: trimesh.Trimesh, spacing: float) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,151 @@
+"""The hand as grasp analysis sees it: kinematics, collision primitives and surface points.
+
+Everything comes from the hand's SDF through :mod:`models.kinematics` (one source of truth):
+link poses from ``BarrettKinematics``, collision primitives and their surface samples from the
+parsed model. Poses are numpy float64 in the object frame O.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from models.kinematics import (
+    BarrettKinematics,
+    HandKinematicsConfig,
+    HandKinematicsResult,
+    sample_collision,
+)
+from planner.errors import GraspInputError
+from planner.interpenetration import Primitives
+
+_KIND = {"box": 0, "cylinder": 1}
+
+
+@dataclass(frozen=True)
+class HandQueryConfig:
+    """point_spacing: surface sample spacing [m] for contact and close-hand queries."""
+
+    point_spacing: float = 0.003
+
+
+@dataclass(frozen=True)
+class FingerChain:
+    """One finger's closing joints, read from the SDF: X_PJ, unit axis (in J) and X_JC of the
+    proximal (knuckle -> proximal) and distal (proximal -> distal) joints, link indices."""
+
+    knuckle: int
+    proximal: int
+    distal: int
+    X_PJ: tuple[np.ndarray, np.ndarray]
+    axis: tuple[np.ndarray, np.ndarray]
+    X_JC: tuple[np.ndarray, np.ndarray]
+
+
+class PlannerHand:
+    """Batched hand geometry for B grasps (X_OH: B x 4 x 4, q: B x 7 in DESIGN.md order)."""
+
+    def __init__(self, sdf_path: str | Path | None = None,
+                 config: HandQueryConfig = HandQueryConfig()) -> None:
+        self.config = config
+        self.kinematics = BarrettKinematics.from_sdf(
+            sdf_path, HandKinematicsConfig(point_spacing=config.point_spacing))
+        self.spec = self.kinematics.spec
+        self.link_names = self.kinematics.link_names
+        self.q_lower = self.kinematics.q_lower.numpy().copy()
+        self.q_upper = self.kinematics.q_upper.numpy().copy()
+        self.distal_coupling = np.array(self.kinematics.distal_multiplier)
+        self._primitive_table()
+        self._surface_table()
+        self.fingers = tuple(self._chain(k) for k in (1, 2, 3))
+
+    def forward(self, X_OH: np.ndarray, q: np.ndarray) -> HandKinematicsResult:
+        X_OH, q = check_grasps(X_OH, q)
+        with torch.no_grad():
+            return self.kinematics(torch.from_numpy(q), torch.from_numpy(X_OH[:, :3, 3].copy()),
+                                   torch.from_numpy(X_OH[:, :3, :3].copy()))
+
+    def link_poses(self, X_OH: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """B x L x 4 x 4 link poses in O, order ``link_names``."""
+        return self.forward(X_OH, q).link_poses.numpy()
+
+    def primitives(self, link_poses: np.ndarray) -> Primitives:
+        """The collision primitives of B posed hands, ``owner`` = grasp index."""
+        B = len(link_poses)
+        X = link_poses[:, self.prim_link] @ self.prim_X_LG[None]
+        return Primitives(np.tile(self.prim_kind, B), np.tile(self.prim_size, (B, 1)),
+                          X.reshape(-1, 4, 4), np.repeat(np.arange(B), len(self.prim_kind)))
+
+    def surface_points(self, link_poses: np.ndarray) -> np.ndarray:
+        """B x P x 3 surface samples in O (link of each: ``point_link``)."""
+        out = np.empty((len(link_poses), len(self.point_local), 3))
+        for li, cols in enumerate(self._link_columns):
+            X = link_poses[:, li]
+            out[:, cols] = self.point_local[cols] @ X[:, :3, :3].transpose(0, 2, 1) + X[:, None,
+                                                                                      :3, 3]
+        return out
+
+    def link_samples(self, link: int, spacing: float) -> np.ndarray:
+        """Surface samples (N x 3, link frame) of one link's collision geometry at ``spacing``."""
+        return np.vstack([sample_collision(c, spacing).points
+                          for c in self.spec.collisions.get(self.link_names[link], ())])
+
+    def _primitive_table(self) -> None:
+        kinds, sizes, links, poses = [], [], [], []
+        for li, link in enumerate(self.link_names):
+            for c in self.spec.collisions.get(link, ()):
+                if c.shape not in _KIND:
+                    raise GraspInputError(f"Collision shape {c.shape!r} of {link} is not "
+                                          f"supported by grasp analysis; use {sorted(_KIND)}.")
+                half = (np.array(c.params) / 2 if c.shape == "box"
+                        else np.array([c.params[0], c.params[0], c.params[1] / 2]))
+                kinds.append(_KIND[c.shape])
+                sizes.append(half)
+                links.append(li)
+                poses.append(c.X_LG)
+        self.prim_kind, self.prim_size = np.array(kinds), np.array(sizes)
+        self.prim_link, self.prim_X_LG = np.array(links), np.array(poses)
+
+    def _surface_table(self) -> None:
+        points, normals, link_index = [], [], []
+        for li, link in enumerate(self.link_names):
+            for c in self.spec.collisions.get(link, ()):
+                s = sample_collision(c, self.config.point_spacing)
+                points.append(s.points)
+                normals.append(s.normals)
+                link_index.append(np.full(len(s.points), li))
+        self.point_local = np.vstack(points)
+        self.point_normal_local = np.vstack(normals)
+        self.point_link = np.concatenate(link_index)
+        self._link_columns = [np.flatnonzero(self.point_link == li)
+                              for li in range(len(self.link_names))]
+
+    def _chain(self, k: int) -> FingerChain:
+        prox, dist = self.spec.joint(f"bh_j{k}2_joint"), self.spec.joint(f"bh_j{k}3_joint")
+        index = self.link_names.index
+        return FingerChain(index(prox.parent), index(prox.child), index(dist.child),
+                           (prox.X_PJ, dist.X_PJ), (prox.axis, dist.axis), (prox.X_JC, dist.X_JC))
+
+
+def check_grasps(X_OH: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """B x 4 x 4 poses and B x 7 joints as float64; typed errors on bad shapes or NaN."""
+    X_OH = np.asarray(X_OH, dtype=float)
+    q = np.asarray(q, dtype=float)
+    if X_OH.ndim == 2:
+        X_OH, q = X_OH[None], q.reshape(1, -1)
+    if X_OH.ndim != 3 or X_OH.shape[1:] != (4, 4) or q.shape != (len(X_OH), 7):
+        raise GraspInputError(f"Expected X_OH B x 4 x 4 and q B x 7, got {X_OH.shape} and "
+                              f"{q.shape}.")
+    bad = ~(np.isfinite(X_OH).all(axis=(1, 2)) & np.isfinite(q).all(axis=1))
+    if np.any(bad):
+        raise GraspInputError(f"Grasp(s) {np.flatnonzero(bad)[:10].tolist()} contain NaN or "
+                              "infinity in the pose or joints.")
+    R = X_OH[:, :3, :3]
+    err = np.abs(R @ R.transpose(0, 2, 1) - np.eye(3)).max(axis=(1, 2))
+    if np.any(err > 1e-6):
+        raise GraspInputError(f"Grasp(s) {np.flatnonzero(err > 1e-6)[:10].tolist()} have a "
+                              "rotation that is not orthonormal.")
+    return X_OH, q

@@ -1,0 +1,118 @@
+"""Close-hand stops each finger at contact (with breakaway), never penetrating beyond tolerance."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from planner.close_hand import STOP_REASONS, CloseHandConfig, close_hand
+from planner.contacts import link_proximity
+from planner.errors import GraspInputError
+from planner.evaluate import EvaluationConfig, ObjectInfo, evaluate_grasps
+from planner.hand import PlannerHand
+from planner.sdf_grid import ObjectSdf
+
+# Hand frame H: +z approach, fingers 1, 2 along -y and finger 3 along +y at spread 0.
+SIDE_GRASP = np.column_stack([[0, 0, 1], [0, 1, 0], [-1, 0, 0]])  # approach along world -x
+
+
+@pytest.fixture(scope="module")
+def hand():
+    return PlannerHand()
+
+
+@pytest.fixture(scope="module")
+def cylinder():
+    return ObjectSdf.from_mesh(trimesh.creation.cylinder(0.035, 0.15, sections=96))
+
+
+def _pose(R, p):
+    X = np.eye(4)
+    X[:3, :3], X[:3, 3] = R, p
+    return X
+
+
+def _finger_distances(hand, sdf, X, q):
+    prox = link_proximity(hand, sdf, hand.link_poses(X[None], q[None]))
+    names = hand.link_names
+    return {n: prox.distance[0, names.index(n)] for n in names}
+
+
+def test_fingers_wrap_a_cylinder_and_stop_at_contact(hand, cylinder):
+    """Palm 5 mm from a 35 mm cylinder, fingers across its axis: all three close to contact."""
+    X = _pose(SIDE_GRASP, [0.04, 0, 0])
+    result = close_hand(hand, cylinder, X[None], np.zeros((1, 7)))
+    assert result.success[0]
+    assert all("contact" in r for r in result.reasons(0))
+    assert np.all(result.q[0, 1:4] > 0.8)  # fingers really closed
+    d = _finger_distances(hand, cylinder, X, result.q[0])
+    for k in (1, 2, 3):
+        touching = min(d[f"bh_finger_{k}2_link"], d[f"bh_finger_{k}3_link"])
+        assert -CloseHandConfig().penetration_tolerance <= touching <= 0.0015
+    assert result.penetration[0] <= CloseHandConfig().penetration_tolerance
+
+
+def test_fingers_close_to_their_limits_when_nothing_is_in_reach(hand, cylinder):
+    X = _pose(SIDE_GRASP, [0.5, 0, 0])
+    result = close_hand(hand, cylinder, X[None], np.zeros((1, 7)))
+    np.testing.assert_allclose(result.q[0, 1:], hand.q_upper[1:], atol=1e-12)
+    assert result.reasons(0) == ("joint_limit",) * 3 and result.success[0]
+
+
+def test_breakaway_distal_keeps_closing_after_proximal_contact(hand):
+    """A thin rod 40 mm out along finger 3's proximal link, 45 degrees into its sweep: only the
+    proximal link can reach it, so it stops there and the distal link curls on alone."""
+    rod = trimesh.creation.cylinder(0.005, 0.3, sections=48)
+    # Hand frame at x = 0.075: finger 3's proximal joint is at (0.075, 0.05, 0) and its link
+    # sweeps from +y towards -x; the rod sits at radius 0.04, angle 45 degrees from that joint.
+    rod.apply_translation([0.075 - 0.04 * np.sin(np.pi / 4), 0.05 + 0.04 * np.cos(np.pi / 4), 0])
+    sdf = ObjectSdf.from_mesh(rod)
+    X = _pose(SIDE_GRASP, [0.075, 0, 0])
+    result = close_hand(hand, sdf, X[None], np.zeros((1, 7)))
+    reasons = result.reasons(0)
+    assert reasons[2].startswith("breakaway"), reasons
+    assert reasons[:2] == ("joint_limit", "joint_limit")  # fingers 1, 2 meet nothing
+    assert result.q[0, 6] > hand.distal_coupling[2] * result.q[0, 3] + 0.05
+    assert 0.2 < result.q[0, 3] < np.pi / 4
+    assert result.success[0]
+
+
+def test_start_in_collision_is_flagged(hand, cylinder):
+    X = _pose(SIDE_GRASP, [0.075, 0, 0])
+    block = trimesh.creation.box((0.03, 0.03, 0.03))
+    block.apply_translation([0.075, 0.085, 0])  # around finger 3's proximal link
+    result = close_hand(hand, ObjectSdf.from_mesh(block), X[None], np.zeros((1, 7)))
+    assert result.reasons(0)[2] == "start_in_collision"
+    assert result.q[0, 3] == 0.0 and not result.success[0]
+    palm_inside = close_hand(hand, cylinder, _pose(SIDE_GRASP, [0.0, 0, 0])[None],
+                             np.zeros((1, 7)))
+    assert not palm_inside.success[0] and palm_inside.penetration[0] > 0.01
+
+
+def test_batch_equals_single_and_rejects_nan(hand, cylinder):
+    X = np.stack([_pose(SIDE_GRASP, [0.04, 0, z]) for z in (-0.03, 0.0, 0.03)])
+    batch = close_hand(hand, cylinder, X, np.zeros((3, 7)))
+    single = close_hand(hand, cylinder, X[1:2], np.zeros((1, 7)))
+    np.testing.assert_allclose(batch.q[1], single.q[0], atol=1e-12)
+    bad = X.copy()
+    bad[0, 0, 3] = np.nan
+    with pytest.raises(GraspInputError, match="NaN"):
+        close_hand(hand, cylinder, bad, np.zeros((3, 7)))
+
+
+def test_evaluation_of_the_wrap_grasp_is_force_closure(hand, cylinder):
+    obj = ObjectInfo.from_sdf(cylinder)
+    X = _pose(SIDE_GRASP, [0.04, 0, 0])
+    ev = evaluate_grasps(hand, obj, X[None], np.zeros((1, 7)), EvaluationConfig(close_hand=True))
+    contacts = ev.contacts[0]
+    assert len(contacts.link) >= 3 and ev.force_closure[0] and ev.epsilon[0] > 0.05
+    # Contact points lie on the cylinder's side with radial outward normals.
+    radial = contacts.points[:, :2] / np.linalg.norm(contacts.points[:, :2], axis=1,
+                                                     keepdims=True)
+    side = np.abs(contacts.points[:, 2]) < 0.07
+    np.testing.assert_allclose(np.linalg.norm(contacts.points[side, :2], axis=1), 0.035,
+                               atol=2e-4)
+    np.testing.assert_allclose(contacts.normals[side, :2], radial[side], atol=0.05)
+    assert ev.interpenetration_cm3[0] < 0.05
+    assert STOP_REASONS  # names exist for reporting
