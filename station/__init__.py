@@ -4,6 +4,7 @@ twin, the hardware interface and perception (see DESIGN.md).
 Importing this package does not import pydrake; submodules that need it import it themselves.
 """
 
+from station.errors import StationError
 from station.paths import (
     DIRECTIVES_DIR,
     REPO_ROOT,
@@ -19,6 +20,7 @@ __all__ = [
     "REPO_ROOT",
     "SDF_DIR",
     "SDF_PACKAGE",
+    "StationError",
     "add_project_packages",
     "load_directives",
     "package_uri",
