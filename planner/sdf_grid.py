@@ -37,12 +37,14 @@ class MeshError(PlannerError):
 
 @dataclass(frozen=True)
 class SdfGridConfig:
-    """cells: grid cells along the largest padded extent [-]; padding: margin around the mesh
-    bounds [m]; sample_spacing: surface sample spacing s on each triangle [m]; band: distance
-    [m] within which queries are exact; near_candidates / far_candidates: nearest samples whose
-    triangles are tested, inside / outside the band [-]."""
+    """cell: grid cell edge [m], grown if an axis would need more than max_cells_per_axis;
+    padding: margin around the mesh bounds [m]; sample_spacing: surface sample spacing s on
+    each triangle [m]; band: distance [m] within which queries are exact; near_candidates /
+    far_candidates: nearest samples whose triangles are tested, inside / outside the band [-].
+    """
 
-    cells: int = 64
+    cell: float = 0.0025
+    max_cells_per_axis: int = 160
     padding: float = 0.04
     sample_spacing: float = 0.0015
     band: float = 0.006
@@ -87,7 +89,7 @@ class ObjectSdf:
                             "repair it first (e.g. trimesh.repair.fill_holes, or a voxel "
                             "remesh) or use the object set's repaired mesh.")
         lo, hi = mesh.bounds[0] - config.padding, mesh.bounds[1] + config.padding
-        spacing = float(np.max(hi - lo)) / config.cells
+        spacing = max(config.cell, float(np.max(hi - lo)) / config.max_cells_per_axis)
         shape = np.ceil((hi - lo) / spacing).astype(int) + 1
         samples, faces = _surface_samples(mesh, config.sample_spacing)
         sdf = cls(mesh, np.zeros(shape), lo, spacing, samples, faces, config)

@@ -24,14 +24,14 @@ def test_closest_point_on_triangle_beats_dense_sampling(rng):
 
 @pytest.fixture(scope="module")
 def box_sdf():
-    return ObjectSdf.from_mesh(trimesh.creation.box((0.06, 0.08, 0.12)), SdfGridConfig(cells=48))
+    return ObjectSdf.from_mesh(trimesh.creation.box((0.06, 0.08, 0.12)), SdfGridConfig(cell=0.004))
 
 
 @pytest.mark.parametrize("mesh", [trimesh.creation.box((0.06, 0.08, 0.12)),
                                   trimesh.creation.cylinder(0.03, 0.1, sections=48)],
                          ids=["box", "cylinder"])
 def test_exact_and_grid_agree_with_trimesh(mesh, rng):
-    sdf = ObjectSdf.from_mesh(mesh, SdfGridConfig(cells=48))
+    sdf = ObjectSdf.from_mesh(mesh, SdfGridConfig(cell=0.004))
     points = rng.uniform(mesh.bounds[0] - 0.02, mesh.bounds[1] + 0.02, (1500, 3))
     # Brute force over every triangle checks the candidate search (the per-triangle routine is
     # checked above); trimesh's own answer is an independent check at its precision.

@@ -1,0 +1,65 @@
+"""Evaluate grasps on an object: contacts, epsilon, hull volume, interpenetration, force closure.
+
+    .venv/bin/python apps/evaluate_grasps.py --object 003_cracker_box --grasps in.json \
+        --out out.json [--close-hand] [--mu 0.4]
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from planner.errors import PlannerError
+from planner.evaluate import EvaluationConfig, evaluate_grasps
+from planner.evaluate_io import annotated_grasps
+from planner.grasp_io import load_grasps, save_grasps
+from planner.hand import PlannerHand
+from planner.objects import load_object
+from planner.quality import QualityConfig
+from station.errors import StationError
+from station.objects import DEFAULT_OUTPUT_ROOT
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--object", required=True, help="object-set name or mesh file")
+    p.add_argument("--grasps", required=True, type=Path, help="input grasp JSON")
+    p.add_argument("--out", required=True, type=Path, help="output grasp JSON with scores")
+    p.add_argument("--close-hand", action="store_true", help="close the fingers first")
+    p.add_argument("--mu", type=float, default=0.4, help="friction coefficient (default 0.4)")
+    p.add_argument("--objects-root", type=Path, default=DEFAULT_OUTPUT_ROOT)
+    p.add_argument("--repair", action="store_true", help="repair a non-watertight mesh")
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    try:
+        grasps = load_grasps(args.grasps)
+        obj = load_object(args.object, args.objects_root, repair=args.repair)
+        config = EvaluationConfig(close_hand=args.close_hand,
+                                  quality=replace(QualityConfig(), mu=args.mu))
+        hand = PlannerHand()
+        X, q = grasps.arrays()
+        ev = evaluate_grasps(hand, obj.info, X, q, config)
+    except (PlannerError, StationError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    out = annotated_grasps(grasps, ev, hand.link_names, config)
+    out.object.setdefault("name", obj.name)
+    out.object.setdefault("mesh", str(obj.mesh_path))
+    save_grasps(args.out, out)
+    eps = ev.epsilon
+    print(f"{len(q)} grasps on {obj.name}: {int(ev.force_closure.sum())} force closure, "
+          f"epsilon max {eps.max(initial=0):.3f}, median "
+          f"{np.median(eps) if len(eps) else 0:.3f}; interpenetration median "
+          f"{np.median(ev.interpenetration_cm3) if len(eps) else 0:.3f} cm^3")
+    print("time [s]: " + ", ".join(f"{k} {v:.3f}" for k, v in ev.timings.items()))
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

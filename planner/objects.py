@@ -1,0 +1,66 @@
+"""Objects for grasp analysis: by object-set name (``station.objects`` manifest) or mesh path."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import trimesh
+
+from planner.evaluate import ObjectInfo
+from planner.sdf_grid import MeshError, ObjectSdf, SdfGridConfig
+from station.objects import DEFAULT_OUTPUT_ROOT, find_object, repair_mesh
+
+_log = logging.getLogger(__name__)
+MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb")
+
+
+@dataclass(frozen=True)
+class LoadedObject:
+    """name, mesh file, the mesh (object frame: as in the file), and the analysis data."""
+
+    name: str
+    mesh_path: Path
+    mesh: trimesh.Trimesh
+    info: ObjectInfo
+
+
+def load_object(spec: str, root: str | Path = DEFAULT_OUTPUT_ROOT, repair: bool = False,
+                grid: SdfGridConfig = SdfGridConfig()) -> LoadedObject:
+    """Load ``spec``: a mesh file path, else an object-set name looked up under ``root``.
+
+    Raises ``station.objects.UnknownObjectError`` (listing valid names) for unknown names,
+    ``ManifestError`` when no object sets were made, ``MeshError`` for unreadable or
+    non-watertight meshes (with ``repair=True`` the set's repair is tried first).
+    """
+    path = Path(spec)
+    if path.suffix.lower() in MESH_SUFFIXES or path.exists():
+        name = path.stem
+    else:
+        record = find_object(spec, root)
+        name, path = record.name, record.obj_path
+    mesh = _read_mesh(path)
+    if not mesh.is_watertight:
+        if not repair:
+            raise MeshError(f"Mesh {path} is not watertight, so its inside is undefined. Rerun "
+                            "with --repair to fill holes and remove stray faces (or a voxel "
+                            "remesh), or fix the file.")
+        mesh, step = repair_mesh(mesh)
+        _log.info("repaired %s: %s", path, step)
+        if not mesh.is_watertight:
+            raise MeshError(f"Mesh {path} could not be made watertight (repair step: {step}).")
+    return LoadedObject(name, path, mesh, ObjectInfo.from_sdf(ObjectSdf.from_mesh(mesh, grid)))
+
+
+def _read_mesh(path: Path) -> trimesh.Trimesh:
+    if not path.is_file():
+        raise MeshError(f"Mesh file {path} does not exist.")
+    try:
+        mesh = trimesh.load(path, force="mesh", process=True)
+    except Exception as err:  # trimesh raises many types for bad files
+        raise MeshError(f"Mesh file {path} is not readable ({err}); use OBJ, STL, PLY or OFF."
+                        ) from err
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise MeshError(f"Mesh file {path} holds no triangles.")
+    return mesh
