@@ -98,7 +98,7 @@ def _axis_distance(points: np.ndarray, X_JC: np.ndarray, axis: np.ndarray) -> np
 
 
 def _transform(T: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    return np.einsum("nij,pj->npi", T[:, :3, :3], pts) + T[:, None, :3, 3]
+    return np.matmul(pts, T[:, :3, :3].transpose(0, 2, 1)) + T[:, None, :3, 3]
 
 
 def close_hand(hand: PlannerHand, sdf: ObjectSdf, X_OH: np.ndarray, q: np.ndarray,

@@ -23,7 +23,7 @@ class InterpenetrationConfig:
     """coarse_cell, fine_cell: first and last cell edge [m] of the adaptive integration."""
 
     coarse_cell: float = 0.008
-    fine_cell: float = 0.0005
+    fine_cell: float = 0.001
 
 
 @dataclass(frozen=True)
