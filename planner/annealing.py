@@ -137,27 +137,36 @@ class _Scorer:
 
     def __init__(self, hand: PlannerHand, obj: ObjectInfo, config: AnnealingConfig) -> None:
         self.hand, self.obj, self.config = hand, obj, config
+        # Link poses only: a sample spacing far above the link sizes keeps the kinematics'
+        # surface GEMM negligible; the legality samples are posed here, per link.
         self.kinematics = BarrettKinematics(
-            hand.spec, HandKinematicsConfig(point_spacing=config.collision_spacing))
+            hand.spec, HandKinematicsConfig(point_spacing=1.0, check_inputs=False))
+        self.samples = [hand.link_samples(li, config.collision_spacing)
+                        for li in range(len(hand.link_names))]
         self.contacts = barrett_virtual_contacts(hand, config.contacts)
         self.energy = GuidedPotentialEnergy(obj.sdf, config.energy)
         self.qhull_calls = 0
 
-    def __call__(self, states: np.ndarray) -> tuple[np.ndarray, EnergyBatch | None]:
-        """(N legal flags, energies of the legal states in order, or None if none is legal)."""
+    def link_poses(self, states: np.ndarray) -> np.ndarray:
         X, q = state_to_grasp(states, self.obj.center_of_mass, self.hand, self.config.space)
         with torch.no_grad():
             out = self.kinematics(torch.from_numpy(q), torch.from_numpy(X[:, :3, 3].copy()),
                                   torch.from_numpy(X[:, :3, :3].copy()))
-        points = out.points.contiguous().numpy()
-        d = self.obj.sdf.distance(points.reshape(-1, 3)).reshape(len(states), -1)
-        legal = d.min(axis=1) >= -self.config.collision_margin
-        if not np.any(legal):
-            return legal, None
-        link_poses = out.link_poses.numpy()[legal]
+        return out.link_poses.numpy()
+
+    def legal(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(N flags: no legality sample deeper than the margin in the object, link poses)."""
+        link_poses = self.link_poses(states)
+        R, t = link_poses[:, :, :3, :3], link_poses[:, :, :3, 3]
+        points = [pts @ R[:, li].transpose(0, 2, 1) + t[:, li, None]
+                  for li, pts in enumerate(self.samples)]
+        d = self.obj.sdf.distance(np.concatenate(points, axis=1).reshape(-1, 3))
+        return d.reshape(len(states), -1).min(axis=1) >= -self.config.collision_margin, link_poses
+
+    def energies(self, link_poses: np.ndarray) -> EnergyBatch:
         batch = self.energy(*self.contacts.pose(link_poses))
         self.qhull_calls += batch.qhull_calls
-        return legal, batch
+        return batch
 
 
 def plan_grasps_sa(hand: PlannerHand, obj: ObjectInfo,
@@ -196,21 +205,30 @@ def plan_grasps_sa(hand: PlannerHand, obj: ObjectInfo,
 def _propose(scorer: _Scorer, states: np.ndarray, T: float, config: AnnealingConfig,
              rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One legal neighbour per chain where found in 1 + max_attempts draws: (candidates,
-    their energies (+inf where illegal), legal flags)."""
+    their energies (+inf where illegal), legal flags). SimAnn draws the attempts one after the
+    other; here the chains still without a legal neighbour get their next draws in batches of
+    1, 1, 2, 4, ... per chain and take the first legal one in draw order (the same distribution
+    in a few vectorised rounds)."""
     n = len(states)
     cand = np.empty_like(states)
-    e_new = np.full(n, np.inf)
+    poses = np.empty((n, len(scorer.hand.link_names), 4, 4))
     legal = np.zeros(n, dtype=bool)
-    todo = np.arange(n)
-    for _ in range(1 + config.max_attempts):
-        cand[todo] = neighbours(states[todo], T, config.space, rng, config.nbr_adj)
-        ok, batch = scorer(cand[todo])
-        if batch is not None:
-            e_new[todo[ok]] = batch.energy
-            legal[todo[ok]] = True
-        todo = todo[~ok]
-        if len(todo) == 0:
-            break
+    todo, left, batch = np.arange(n), 1 + config.max_attempts, 1
+    while len(todo) and left > 0:
+        m = min(batch, left)
+        tries = neighbours(np.repeat(states[todo], m, axis=0), T, config.space, rng,
+                           config.nbr_adj)
+        ok, tried_poses = scorer.legal(tries)
+        ok = ok.reshape(len(todo), m)
+        found = ok.any(axis=1)
+        pick = (np.arange(len(todo)) * m + np.argmax(ok, axis=1))[found]
+        cand[todo[found]], poses[todo[found]] = tries[pick], tried_poses[pick]
+        legal[todo[found]] = True
+        todo, left, batch = todo[~found], left - m, batch if batch == 1 and left == 1 + \
+            config.max_attempts else 2 * batch
+    e_new = np.full(n, np.inf)
+    if np.any(legal):
+        e_new[legal] = scorer.energies(poses[legal]).energy
     return cand, e_new, legal
 
 
@@ -221,9 +239,9 @@ def _start_states(scorer: _Scorer, config: AnnealingConfig, rng: np.random.Gener
     energies = np.full(config.chains, np.inf)
     todo = np.arange(config.chains)
     for _ in range(config.start_attempts):
-        ok, batch = scorer(states[todo])
-        if batch is not None:
-            energies[todo[ok]] = batch.energy
+        ok, poses = scorer.legal(states[todo])
+        if np.any(ok):
+            energies[todo[ok]] = scorer.energies(poses[ok]).energy
         todo = todo[~ok]
         if len(todo) == 0:
             return states, energies

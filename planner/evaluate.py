@@ -13,7 +13,8 @@ from planner.close_hand import CloseHandConfig, CloseHandResult, close_hand
 from planner.contacts import ContactConfig, GraspContacts, grasp_contacts, link_proximity
 from planner.hand import PlannerHand, check_grasps
 from planner.interpenetration import InterpenetrationConfig, interpenetration_volumes
-from planner.quality import QualityConfig, QualityResult, epsilon_quality
+from planner.parallel import epsilon_many
+from planner.quality import QualityConfig, QualityResult
 from planner.sdf_grid import ObjectSdf
 
 _log = logging.getLogger(__name__)
@@ -21,7 +22,10 @@ _log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class EvaluationConfig:
+    """close_hand: close the fingers before evaluating; workers: processes for epsilon."""
+
     close_hand: bool = False
+    workers: int = 2
     close: CloseHandConfig = CloseHandConfig()
     contact: ContactConfig = ContactConfig()
     quality: QualityConfig = QualityConfig()
@@ -86,8 +90,8 @@ def evaluate_grasps(hand: PlannerHand, obj: ObjectInfo, X_OH: np.ndarray, q: np.
     contacts = [grasp_contacts(prox, i) for i in range(len(q))]
     timings["contacts"] = time.perf_counter() - t
     t = time.perf_counter()
-    quality = [epsilon_quality(c.points, -c.normals, obj.center_of_mass, obj.max_radius,
-                               config.quality, c.tangent_ref) for c in contacts]
+    quality = epsilon_many([(c.points, -c.normals, c.tangent_ref) for c in contacts],
+                           obj.center_of_mass, obj.max_radius, config.quality, config.workers)
     timings["epsilon"] = time.perf_counter() - t
     t = time.perf_counter()
     clear = (prox.distance > 0)[:, hand.prim_link].ravel()

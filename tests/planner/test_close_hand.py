@@ -116,3 +116,27 @@ def test_evaluation_of_the_wrap_grasp_is_force_closure(hand, cylinder):
     np.testing.assert_allclose(contacts.normals[side, :2], radial[side], atol=0.05)
     assert ev.interpenetration_cm3[0] < 0.05
     assert STOP_REASONS  # names exist for reporting
+
+
+def test_evaluation_is_invariant_under_a_rigid_motion_of_object_and_grasp(hand):
+    """Move the object mesh and the grasp by the same rigid motion: same epsilon, volume and
+    interpenetration (up to the resampled signed-distance grid). A smooth object: at sharp
+    edges the contact normal is ill-defined and epsilon may jump between the two faces."""
+    from scipy.spatial.transform import Rotation
+
+    mesh = trimesh.creation.cylinder(0.035, 0.15, sections=96)
+    # Palm 4 mm from the surface: fingertips and knuckles (~1 mm away) are the contacts.
+    X = np.stack([_pose(SIDE_GRASP, [0.039, 0, z]) for z in (-0.02, 0.0, 0.02)])
+    q = np.zeros((3, 7))
+    q[:, 0] = [0.0, 0.3, 0.6]
+    motion = _pose(Rotation.from_rotvec([0.4, -0.9, 0.3]).as_matrix(), [0.2, -0.1, 0.05])
+    moved = mesh.copy()
+    moved.apply_transform(motion)
+    config = EvaluationConfig(close_hand=True, workers=1)
+    base = evaluate_grasps(hand, ObjectInfo.from_sdf(ObjectSdf.from_mesh(mesh)), X, q, config)
+    other = evaluate_grasps(hand, ObjectInfo.from_sdf(ObjectSdf.from_mesh(moved)), motion @ X, q,
+                            config)
+    assert base.force_closure.all() and other.force_closure.all()
+    np.testing.assert_allclose(other.epsilon, base.epsilon, rtol=0.05)
+    np.testing.assert_allclose(other.q, base.q, atol=0.02)
+    np.testing.assert_allclose(other.interpenetration_cm3, base.interpenetration_cm3, atol=0.02)
