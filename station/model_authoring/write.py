@@ -31,6 +31,7 @@ def _text_files() -> dict[str, Callable[[], str]]:
     return {
         "panda/panda_arm.sdf": panda_sdf,
         "barrett/bh282.sdf": bh282_sdf,
+        "barrett/bh282_torqueswitch.sdf": lambda: bh282_sdf(distal_coupled=False),
         "adapter/panda_bh_adapter.sdf": adapter_sdf,
         "table/table.sdf": table_sdf,
         "d435/d435.sdf": d435_sdf,

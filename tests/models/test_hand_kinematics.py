@@ -4,6 +4,7 @@ surface samples and couplings (the comparison with Drake is in test_hand_kinemat
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -16,6 +17,7 @@ from models.kinematics import (
     HandKinematicsConfig,
     analytic_area,
     axis_angle_to_matrix,
+    default_sdf_path,
     matrix_to_axis_angle,
 )
 
@@ -189,11 +191,11 @@ def test_model_errors(tmp_path, modified_sdf):
             q_joints=("bh_j99_joint", *HandKinematicsConfig().q_joints[1:])))
     with pytest.raises(HandModelError, match="unknown frame 'no_palm'"):
         BarrettKinematics.from_sdf(config=HandKinematicsConfig(hand_frame="no_palm"))
+    knuckle_geometry = re.search(
+        r'<collision name="bh_finger_11_link_collision">.*?<geometry>(.*?)</geometry>',
+        default_sdf_path().read_text(), re.S).group(1)
     cases = [
-        (("<box>\n            <size>0.03 0.02 0.02</size>\n          </box>\n        </geometry>\n"
-          "      </collision>\n      <visual name=\"bh_finger_11_link_visual\">",
-          "<mesh><uri>x.obj</uri></mesh>\n        </geometry>\n      </collision>\n"
-          "      <visual name=\"bh_finger_11_link_visual\">"), "bh_finger_11_link_collision"),
+        ((knuckle_geometry, "<mesh><uri>x.obj</uri></mesh>"), "bh_finger_11_link_collision"),
         (('<joint name="bh_j31_joint" type="fixed">', '<joint name="bh_j31_joint" type="ball">'),
          "bh_j31_joint"),
         (('<pose relative_to="bh_finger_12_link">0.07', '<pose relative_to="nowhere">0.07'),

@@ -103,7 +103,7 @@ def test_batch_equals_single_and_rejects_nan(hand, cylinder):
 
 def test_evaluation_of_the_wrap_grasp_is_force_closure(hand, cylinder):
     obj = ObjectInfo.from_sdf(cylinder)
-    X = _pose(SIDE_GRASP, [0.04, 0, 0])
+    X = _pose(SIDE_GRASP, [0.0358, 0, 0])  # palm 0.8 mm from the surface: a palm contact too
     ev = evaluate_grasps(hand, obj, X[None], np.zeros((1, 7)), EvaluationConfig(close_hand=True))
     contacts = ev.contacts[0]
     assert len(contacts.link) >= 3 and ev.force_closure[0] and ev.epsilon[0] > 0.05
@@ -125,8 +125,8 @@ def test_evaluation_is_invariant_under_a_rigid_motion_of_object_and_grasp(hand):
     from scipy.spatial.transform import Rotation
 
     mesh = trimesh.creation.cylinder(0.035, 0.15, sections=96)
-    # Palm 4 mm from the surface: fingertips and knuckles (~1 mm away) are the contacts.
-    X = np.stack([_pose(SIDE_GRASP, [0.039, 0, z]) for z in (-0.02, 0.0, 0.02)])
+    # Palm 0.8 mm from the surface: fingertips and palm are the contacts.
+    X = np.stack([_pose(SIDE_GRASP, [0.0358, 0, z]) for z in (-0.02, 0.0, 0.02)])
     q = np.zeros((3, 7))
     q[:, 0] = [0.0, 0.3, 0.6]
     motion = _pose(Rotation.from_rotvec([0.4, -0.9, 0.3]).as_matrix(), [0.2, -0.1, 0.05])

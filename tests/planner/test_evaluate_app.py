@@ -33,7 +33,7 @@ def _wrap_grasps(radius: float) -> GraspSet:
     grasps = []
     for z in (-0.02, 0.0, 0.02):
         X = np.eye(4)
-        X[:3, :3], X[:3, 3] = SIDE, [radius + 0.005, 0, z]
+        X[:3, :3], X[:3, 3] = SIDE, [radius + 0.0008, 0, z]  # palm 0.8 mm away
         grasps.append(Grasp(X, np.zeros(7)))
     far = np.eye(4)
     far[:3, 3] = [0.5, 0, 0]

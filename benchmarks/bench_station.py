@@ -1,0 +1,57 @@
+"""Benchmark (not a test): the simulated station.
+
+Usage (from the repository root):
+    .venv/bin/python benchmarks/bench_station.py [--object cylinder_r3_h15] [--scenario default]
+
+Prints the wall time to build the station (median of 3) and the real-time factor (simulated /
+wall time) of the close-lift-rotate sequence with the camera rendering at its configured rate
+(10 Hz) and without cameras.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import statistics
+import time
+
+from station.builder import MakeStation
+from station.runner import StationSimulation
+from station.scenario import load_scenario
+from station.sequences import close_lift_rotate, pose_hand_over_object
+
+
+def _sequence_rtf(scenario) -> tuple[float, float, str]:
+    sim = StationSimulation(scenario)
+    if not pose_hand_over_object(sim, scenario):
+        raise SystemExit("IK failed for the pre-grasp pose")
+    sim.advance(0.05)
+    result = close_lift_rotate(sim)
+    return result.sim_time / result.wall_time, result.sim_time, result.status
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", default="default")
+    parser.add_argument("--object", default="cylinder_r3_h15")
+    args = parser.parse_args()
+    scenario = load_scenario(args.scenario)
+    scenario.object.name = args.object
+    builds = []
+    for _ in range(3):
+        start = time.perf_counter()
+        MakeStation(scenario)
+        builds.append(time.perf_counter() - start)
+    print(f"build station ({args.scenario}): {statistics.median(builds):.3f} s (median of 3)")
+    with_camera = _sequence_rtf(scenario)
+    no_camera = copy.deepcopy(scenario)
+    no_camera.cameras = {}
+    without = _sequence_rtf(no_camera)
+    for label, (rtf, sim_time, status) in (("camera at 10 Hz", with_camera),
+                                           ("no camera", without)):
+        print(f"close-lift-rotate, {label}: real-time factor {rtf:.2f} "
+              f"({sim_time:.1f} s simulated, {status})")
+
+
+if __name__ == "__main__":
+    main()

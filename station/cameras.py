@@ -1,0 +1,55 @@
+"""Simulated cameras from ``CameraConfig``: an ``RgbdSensor`` attached to the config's base frame,
+sampled at ``fps`` (``RgbdSensorDiscrete``), rendered by VTK (headless EGL works)."""
+
+from __future__ import annotations
+
+from pydrake.geometry import MakeRenderEngineVtk, RenderEngineVtkParams
+from pydrake.multibody.tree import ScopedName
+from pydrake.systems.sensors import RgbdSensor, RgbdSensorDiscrete
+
+from station.errors import StationError
+
+__all__ = ["CameraConfigError", "add_camera"]
+
+
+class CameraConfigError(StationError):
+    """A camera's config cannot be realised (unknown frame, unsupported renderer)."""
+
+
+def _parent_frame(plant, name: str | None):
+    if not name or name == "world":
+        return plant.world_frame()
+    scoped = ScopedName.Parse(name)
+    if not scoped.get_namespace() or not plant.HasModelInstanceNamed(scoped.get_namespace()):
+        raise CameraConfigError(f"camera base_frame {name!r}: expected '<model>::<frame>' with "
+                                "a model of the scenario")
+    instance = plant.GetModelInstanceByName(scoped.get_namespace())
+    if not plant.HasFrameNamed(scoped.get_element(), instance):
+        raise CameraConfigError(f"camera base_frame {name!r}: no such frame")
+    return plant.GetFrameByName(scoped.get_element(), instance)
+
+
+def add_camera(builder, plant, scene_graph, config) -> dict:
+    """Add one camera; returns its ports ``{port name: OutputPort}`` (see station.ports)."""
+    if config.renderer_class not in ("", "RenderEngineVtk"):
+        raise CameraConfigError(f"camera {config.name!r}: renderer_class "
+                                f"{config.renderer_class!r} unsupported; valid: RenderEngineVtk")
+    if not scene_graph.HasRenderer(config.renderer_name):
+        scene_graph.AddRenderer(config.renderer_name, MakeRenderEngineVtk(RenderEngineVtkParams()))
+    frame = _parent_frame(plant, config.X_PB.base_frame)
+    X_FB = config.X_PB.GetDeterministicValue()
+    X_PB = frame.GetFixedPoseInBodyFrame() @ X_FB
+    parent = plant.GetBodyFrameIdOrThrow(frame.body().index())
+    color, depth = config.MakeCameras()
+    sensor = RgbdSensor(parent, X_PB, color, depth)
+    discrete = builder.AddNamedSystem(
+        f"{config.name}.sensor",
+        RgbdSensorDiscrete(sensor, period=1.0 / config.fps, render_label_image=config.label))
+    builder.Connect(scene_graph.get_query_output_port(), discrete.query_object_input_port())
+    ports = {f"{config.name}.rgb_image": discrete.color_image_output_port(),
+             f"{config.name}.X_WC": discrete.body_pose_in_world_output_port()}
+    if config.depth:
+        ports[f"{config.name}.depth_image_32f"] = discrete.depth_image_32F_output_port()
+    if config.label:
+        ports[f"sim.{config.name}.label_image"] = discrete.label_image_output_port()
+    return ports

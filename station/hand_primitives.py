@@ -1,0 +1,67 @@
+"""Hand primitives acting only through ``hand.command`` and ``hand.state``: open, close until
+stall, move to. Each returns a :class:`HandResult` (no exceptions for a failed motion)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from station.ports import HandMode, HandState, hand_command
+
+__all__ = ["HandPrimitiveConfig", "HandResult", "hand_close_until_stall", "hand_move_to",
+           "hand_open"]
+
+
+@dataclass(frozen=True)
+class HandPrimitiveConfig:
+    timeout: float = 4.0
+    """[s] simulated time before a motion counts as failed."""
+    check_period: float = 0.01
+    """[s] between reads of ``hand.state``."""
+    settle_time: float = 0.05
+    """[s] simulated after every motor reports done."""
+
+
+@dataclass(frozen=True)
+class HandResult:
+    success: bool
+    status: str
+    """``done``, ``timeout``."""
+    state: HandState
+    duration: float
+    """[s] simulated."""
+    wall_time: float
+    """[s]."""
+
+
+def _run(sim, command, config: HandPrimitiveConfig) -> HandResult:
+    start, wall = sim.time, time.perf_counter()
+    sim.command_hand(command)
+    sim.advance(config.check_period)  # let the driver see the new command
+    finished = sim.advance_until(lambda: all(sim.hand_state().done), config.timeout,
+                                 config.check_period)
+    if finished:
+        sim.advance(config.settle_time)
+    return HandResult(finished, "done" if finished else "timeout", sim.hand_state(),
+                      sim.time - start, time.perf_counter() - wall)
+
+
+def hand_open(sim, config: HandPrimitiveConfig = HandPrimitiveConfig()) -> HandResult:
+    """Open all fingers to 0 rad (spread held)."""
+    return _run(sim, hand_command(HandMode.OPEN), config)
+
+
+def hand_close_until_stall(sim, spread: float | None = None,
+                           config: HandPrimitiveConfig = HandPrimitiveConfig()) -> HandResult:
+    """Close all fingers until each stalls or reaches its limit (spread held, or moved to
+    ``spread`` [rad] at the same time)."""
+    if spread is None:
+        command = hand_command(HandMode.CLOSE)
+    else:
+        command = hand_command([HandMode.MOVE] + [HandMode.CLOSE] * 3, [spread, 0.0, 0.0, 0.0])
+    return _run(sim, command, config)
+
+
+def hand_move_to(sim, targets, config: HandPrimitiveConfig = HandPrimitiveConfig()) -> HandResult:
+    """Move ``[spread, finger1, finger2, finger3]`` [rad] (finger = proximal angle)."""
+    return _run(sim, hand_command(HandMode.MOVE, targets), config)

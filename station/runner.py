@@ -1,0 +1,110 @@
+"""``StationSimulation``: the station diagram driven through its input ports by two command
+sources, with helpers to read its output ports. Hand primitives and arm helpers use only this
+(``panda.position`` / ``hand.command`` in; ``panda.*`` / ``hand.state`` out), so they behave the
+same on the hardware interface; ``sim.*`` readers are for tests and judges only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+
+from station.builder import MakeStation, station_plant
+from station.ports import HAND_COMMAND_SIZE, HandMode, HandState, hand_command, parse_hand_state
+from station.scenario import Scenario
+
+__all__ = ["StationSimulation"]
+
+
+class _VectorCommandSource(LeafSystem):
+    """Outputs ``function(t)``; the function is replaced between simulator advances."""
+
+    def __init__(self, size: int, initial: np.ndarray):
+        super().__init__()
+        self.function: Callable[[float], np.ndarray] = lambda t: initial
+        self.DeclareVectorOutputPort("y", size, self._calc)
+
+    def _calc(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self.function(context.get_time()))
+
+
+class StationSimulation:
+    """Build ``MakeStation(scenario)``, feed its inputs from command sources, simulate."""
+
+    def __init__(self, scenario: Scenario | None = None, meshcat=None):
+        scenario = scenario or Scenario()
+        builder = DiagramBuilder()
+        self.station = builder.AddNamedSystem("station", MakeStation(scenario, meshcat=meshcat))
+        self.plant = station_plant(self.station)
+        panda = self.plant.GetModelInstanceByName("panda")
+        q0 = self.plant.GetDefaultPositions(panda)
+        self._arm = builder.AddNamedSystem("panda_command", _VectorCommandSource(7, q0))
+        stop = np.array(hand_command(HandMode.STOP))
+        self._hand = builder.AddNamedSystem("hand_command",
+                                            _VectorCommandSource(HAND_COMMAND_SIZE, stop))
+        builder.Connect(self._arm.get_output_port(), self.station.GetInputPort("panda.position"))
+        builder.Connect(self._hand.get_output_port(), self.station.GetInputPort("hand.command"))
+        self.diagram = builder.Build()
+        self.simulator = Simulator(self.diagram)
+        ApplySimulatorConfig(scenario.simulator_config, self.simulator)
+        self.context = self.simulator.get_mutable_context()
+        self._station_context = self.station.GetMyContextFromRoot(self.context)
+        self.hand_command = stop
+        self.simulator.Initialize()
+
+    # Time and commands -------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return self.context.get_time()
+
+    def set_arm_positions(self, q) -> None:
+        """Teleport the arm to ``q`` [rad] (simulation set-up only) and command it to hold."""
+        q = np.asarray(q, dtype=float).copy()
+        panda = self.plant.GetModelInstanceByName("panda")
+        plant_context = self.plant.GetMyMutableContextFromRoot(self.context)
+        self.plant.SetPositions(plant_context, panda, q)
+        self.plant.SetVelocities(plant_context, panda, np.zeros(7))
+        self.command_arm(lambda t: q)
+        interpolator = self.station.GetSubsystemByName("panda.command_interpolator")
+        interpolator.set_initial_position(
+            interpolator.GetMyMutableContextFromRoot(self.context), q)
+
+    def command_arm(self, function: Callable[[float], np.ndarray]) -> None:
+        """``panda.position`` = ``function(t)`` (absolute simulation time [s]) from now on."""
+        self._arm.function = function
+
+    def command_hand(self, command) -> None:
+        """``hand.command`` = ``command`` (see ``station.ports.hand_command``) from now on."""
+        value = np.asarray(command, dtype=float).copy()
+        self.hand_command = value
+        self._hand.function = lambda t: value
+
+    def advance(self, duration: float) -> None:
+        self.simulator.AdvanceTo(self.time + duration)
+
+    def advance_until(self, done: Callable[[], bool], timeout: float,
+                      check_period: float = 0.01) -> bool:
+        """Advance in ``check_period`` steps until ``done()`` or ``timeout`` [s]; returns done."""
+        end = self.time + timeout
+        while self.time < end - 1e-9:
+            self.simulator.AdvanceTo(min(self.time + check_period, end))
+            if done():
+                return True
+        return False
+
+    # Reading ports -----------------------------------------------------------------------
+    def read(self, port_name: str):
+        return self.station.GetOutputPort(port_name).Eval(self._station_context)
+
+    def panda_q(self) -> np.ndarray:
+        return np.array(self.read("panda.position_measured"))
+
+    def hand_state(self) -> HandState:
+        return parse_hand_state(self.read("hand.state"))
+
+    def object_pose(self):
+        """``sim.object_pose`` (ground truth; tests and judges only)."""
+        return self.read("sim.object_pose")

@@ -1,0 +1,249 @@
+"""The typed ``Scenario``: everything that defines one station, loaded from YAML.
+
+``load_scenario(name)`` reads ``station/scenarios/*.scenarios.yaml`` (each file maps scenario
+names to overrides of the defaults below); ``load_scenario(data=..., name=...)`` reads inline
+YAML. Loading uses ``pydrake.common.yaml.yaml_load_typed``: an unknown key is an error that names
+it. A map given in YAML (``cameras``, ``model_drivers``, ``lcm_buses``) replaces the default map;
+a nested struct given in YAML overrides only the fields it names.
+
+Units: metres, radians, seconds, newtons; angles in YAML ``!Rpy {deg: [...]}`` are degrees.
+"""
+
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.common.schema import Rotation, Transform
+from pydrake.common.yaml import yaml_load_file, yaml_load_typed
+from pydrake.lcm import DrakeLcmParams
+from pydrake.multibody.parsing import AddDirectives, AddModel, AddWeld, ModelDirective
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import SimulatorConfig
+from pydrake.systems.sensors import CameraConfig
+from pydrake.visualization import VisualizationConfig
+
+from station.drivers_config import BarrettHandDriver, PandaDriver
+from station.errors import StationError
+from station.paths import REPO_ROOT, package_uri
+
+__all__ = [
+    "SCENARIOS_DIR",
+    "BoardConfig",
+    "ContactConfig",
+    "ObjectConfig",
+    "RandomPlacement",
+    "Scenario",
+    "ScenarioError",
+    "d435_camera_config",
+    "load_scenario",
+    "scenario_names",
+]
+
+SCENARIOS_DIR = Path(__file__).resolve().parent / "scenarios"
+
+
+class ScenarioError(StationError):
+    """A scenario could not be loaded or is inconsistent; the message says what and where."""
+
+
+@dataclass
+class RandomPlacement:
+    """Object placed upright at a random position on the table top (seeded)."""
+
+    seed: int = 0
+    x: list[float] = field(default_factory=lambda: [0.45, 0.65])
+    """Range [m] of the object's x in world."""
+    y: list[float] = field(default_factory=lambda: [-0.05, 0.20])
+    """Range [m] of the object's y in world."""
+    random_yaw: bool = True
+    """Draw the yaw uniformly in [-pi, pi) (else 0)."""
+
+
+@dataclass
+class ObjectConfig:
+    """The object on the table. ``primitives`` are built from their analytic spec (no files
+    needed); ``ycb`` and ``egad`` are read from ``root`` (see station/objects/README.md)."""
+
+    set: str = "primitives"
+    name: str = "cylinder_r3_h15"
+    root: str = "data/objects"
+    """Object-set root, relative to the repository root unless absolute (not for primitives)."""
+    X_WO: Transform = field(default_factory=lambda: Transform(translation=[0.55, 0.05, 0.075]))
+    """Pose of the object frame (centre of mass) in world; unused with ``random_on_table``."""
+    random_on_table: RandomPlacement | None = None
+    table_z: float = 0.0
+    """Height [m] of the table top in world (the Panda base stands on it)."""
+    density: float = 800.0
+    """[kg/m^3] of primitives (station.objects.DEFAULT_DENSITY)."""
+
+    def resolved_root(self) -> Path:
+        root = Path(self.root)
+        return root if root.is_absolute() else REPO_ROOT / root
+
+
+@dataclass
+class BoardConfig:
+    """The ChArUco board (``sdf/charuco_board``, spec ``calibration.board.DEFAULT_BOARD``)."""
+
+    add: bool = True
+    X_WB: Transform = field(default_factory=lambda: Transform(
+        translation=[0.2, 0.0, 0.005],
+        rotation=Rotation(value=Rotation.Rpy(deg=[180.0, 0.0, 0.0]))))
+    """Pose of the board frame (pattern corner, +z into the board) in world: lying on the table,
+    printed face up, covering x 0.20..0.48 m, y -0.20..0.00 m."""
+
+
+@dataclass
+class ContactConfig:
+    """Contact parameters applied to the collision geometry after parsing (the model files carry
+    none). Used by ``contact_model`` ``hydroelastic_with_fallback`` (compliant hand links and
+    object) or ``point`` (the hydroelastic values are ignored)."""
+
+    mu_grasp: float = 1.0
+    """Coulomb friction (static = dynamic) of the hand links and the object: rubber-like pads on
+    household objects (0.8-1.2); contact pairs combine mu as 2 mu1 mu2 / (mu1 + mu2)."""
+    mu_environment: float = 0.5
+    """Friction of every other geometry (table, arm, board)."""
+    hydroelastic_modulus_hand: float = 5.0e6
+    """[Pa] compliant finger pads / palm."""
+    hydroelastic_modulus_object: float = 1.0e7
+    """[Pa] compliant object (stiff plastic-like, softened for simulation speed)."""
+    hunt_crossley_dissipation: float = 5.0
+    """[s/m] of the compliant geometries."""
+    resolution_hint: float = 0.01
+    """[m] tessellation of compliant cylinders and spheres."""
+
+
+def d435_camera_config(name: str = "camera0") -> CameraConfig:
+    """RealSense D435 colour stream at 640x480 (fx = fy = 615 px, centred principal point) with
+    depth aligned to it (range 0.1-3 m) and labels, mounted at ``d435::d435_color_optical_frame``,
+    rendered at 10 Hz with VTK."""
+    return CameraConfig(
+        name=name, width=640, height=480, focal=CameraConfig.FocalLength(x=615.0, y=615.0),
+        clipping_near=0.01, clipping_far=10.0, z_near=0.1, z_far=3.0,
+        X_PB=Transform(base_frame="d435::d435_color_optical_frame"),
+        renderer_name="vtk", renderer_class="RenderEngineVtk", fps=10.0,
+        rgb=True, depth=True, label=True, lcm_bus="default")
+
+
+def _default_directives() -> list[ModelDirective]:
+    camera_pose = Transform(translation=[0.55, -0.6, 0.6],
+                            rotation=Rotation(value=Rotation.Rpy(deg=[0.0, 45.0, 90.0])))
+    return [
+        ModelDirective(add_directives=AddDirectives(
+            file=package_uri("directives/panda_bh282_torqueswitch_table.dmd.yaml"))),
+        ModelDirective(add_model=AddModel(name="d435", file=package_uri("d435/d435.sdf"))),
+        ModelDirective(add_weld=AddWeld(parent="world", child="d435::d435_link",
+                                        X_PC=camera_pose)),
+    ]
+
+
+def _default_plant_config() -> MultibodyPlantConfig:
+    return MultibodyPlantConfig(time_step=0.002, discrete_contact_approximation="sap",
+                                contact_model="hydroelastic_with_fallback")
+
+
+@dataclass
+class Scenario:
+    """One station: the robot cell, the simulation settings and the drivers."""
+
+    random_seed: int = 0
+    """Seed of the simulator's random context (random placement has its own seed)."""
+    directives: list[ModelDirective] = field(default_factory=_default_directives)
+    """Model directives: Panda + adapter + BH8-282 (TorqueSwitch variant) on the table, and the
+    D435 body welded at 45 degrees looking at (0.55, 0, 0)."""
+    plant_config: MultibodyPlantConfig = field(default_factory=_default_plant_config)
+    """Time step [s], contact model and discrete solver (SAP needed by the coupler constraints)."""
+    simulator_config: SimulatorConfig = field(default_factory=SimulatorConfig)
+    contact: ContactConfig = field(default_factory=ContactConfig)
+    model_drivers: dict[str, PandaDriver | BarrettHandDriver] = field(
+        default_factory=lambda: {"panda": PandaDriver(), "bh282": BarrettHandDriver()})
+    """Driver per model instance name (YAML tags ``!PandaDriver``, ``!BarrettHandDriver``)."""
+    cameras: dict[str, CameraConfig] = field(
+        default_factory=lambda: {"camera0": d435_camera_config("camera0")})
+    """Cameras by port prefix; each config's ``name`` must equal its key."""
+    board: BoardConfig = field(default_factory=BoardConfig)
+    object: ObjectConfig | None = field(default_factory=ObjectConfig)
+    lcm_buses: dict[str, DrakeLcmParams] = field(
+        default_factory=lambda: {"default": DrakeLcmParams(lcm_url="memq://null")})
+    """LCM buses of the hardware interface (unused by the simulated twin)."""
+    visualization: VisualizationConfig = field(
+        default_factory=lambda: VisualizationConfig(publish_proximity=False,
+                                                    publish_inertia=False))
+    """Meshcat visualization (used only when ``MakeStation`` gets a Meshcat)."""
+
+    def validate(self) -> "Scenario":
+        """Raise :class:`ScenarioError` on inconsistent fields; returns ``self``."""
+        if self.plant_config.time_step <= 0.0:
+            raise ScenarioError("plant_config.time_step must be > 0 s (discrete plant needed)")
+        approx = self.plant_config.discrete_contact_approximation
+        if approx not in ("sap", "similar", "lagged"):
+            raise ScenarioError(f"plant_config.discrete_contact_approximation {approx!r}: the "
+                                "hand's coupler constraints need a SAP-solved approximation; "
+                                "valid: 'sap', 'similar', 'lagged'")
+        for key, camera in self.cameras.items():
+            if camera.name != key:
+                raise ScenarioError(f"cameras[{key!r}].name is {camera.name!r}; it must equal "
+                                    "its key (the port prefix)")
+        kinds = [type(d).__name__ for d in self.model_drivers.values()]
+        for kind in ("PandaDriver", "BarrettHandDriver"):
+            if kinds.count(kind) != 1:
+                raise ScenarioError(f"model_drivers needs exactly one {kind}, got {kinds}")
+        if self.object is not None and self.object.random_on_table is not None:
+            placement = self.object.random_on_table
+            for axis in ("x", "y"):
+                bounds = getattr(placement, axis)
+                if len(bounds) != 2 or not bounds[0] <= bounds[1]:
+                    raise ScenarioError(f"object.random_on_table.{axis} must be [min, max] [m], "
+                                        f"got {bounds}")
+        return self
+
+    def replace(self, **changes) -> "Scenario":
+        return dataclasses.replace(self, **changes)
+
+
+def _scenario_files() -> list[Path]:
+    return sorted(SCENARIOS_DIR.glob("*.scenarios.yaml"))
+
+
+def scenario_names() -> dict[str, Path]:
+    """Every named scenario and the file defining it."""
+    names: dict[str, Path] = {}
+    for path in _scenario_files():
+        for name in yaml_load_file(str(path)) or {}:
+            if name in names:
+                raise ScenarioError(f"scenario {name!r} is defined in {names[name]} and {path}")
+            names[name] = path
+    return names
+
+
+def load_scenario(name: str | None = None, *, data: str | None = None,
+                  filename: str | Path | None = None) -> Scenario:
+    """Load scenario ``name`` from ``data`` (inline YAML), ``filename`` or the named scenario
+    files; with neither ``data`` nor ``filename`` and no ``name``, the defaults (``Scenario()``).
+
+    Raises ScenarioError naming the unknown key, the bad value or the valid scenario names.
+    """
+    if data is None and filename is None:
+        if name is None:
+            return Scenario().validate()
+        known = scenario_names()
+        if name not in known:
+            raise ScenarioError(f"unknown scenario {name!r}; valid: {', '.join(sorted(known))}")
+        filename = known[name]
+    source = "inline YAML" if data is not None else str(filename)
+    try:
+        scenario = yaml_load_typed(
+            schema=Scenario, data=data, filename=None if filename is None else str(filename),
+            child_name=name, defaults=Scenario(), retain_map_defaults=False)
+    except (RuntimeError, ValueError, TypeError, KeyError) as error:
+        where = f"scenario {name!r} in {source}" if name else source
+        raise ScenarioError(f"{where}: {error}") from error
+    return scenario.validate()
+
+
+def transform_matrix(transform: Transform) -> np.ndarray:
+    """4x4 homogeneous matrix of a deterministic schema ``Transform``."""
+    return transform.GetDeterministicValue().GetAsMatrix4()
