@@ -2,7 +2,7 @@
 PY := .venv/bin/python
 STAMP := .venv/.setup-done
 
-.PHONY: setup test lint objects models check-models clean-venv
+.PHONY: setup test demo lint objects models check-models clean-venv
 
 setup: $(STAMP)
 
@@ -14,6 +14,10 @@ $(STAMP): pyproject.toml scripts/setup.sh
 test: setup
 	@$(PY) -m pytest; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "error: pytest collected no tests" >&2; fi; exit $$rc
+
+## The simulated station's close-lift-rotate sequence; writes a Meshcat HTML recording.
+demo: setup
+	$(PY) apps/station_demo.py --record results/station_demo.html
 
 lint: setup
 	$(PY) -m ruff check .
