@@ -69,7 +69,7 @@ class AnnealingConfig:
 
     steps: int = 70_000
     k0: int = 30_000
-    chains: int = 16
+    chains: int = 8
     keep: int = 20
     min_distance: float = 0.2
     t0: float = 1.0e6
@@ -213,9 +213,10 @@ def _propose(scorer: _Scorer, states: np.ndarray, T: float, config: AnnealingCon
     cand = np.empty_like(states)
     poses = np.empty((n, len(scorer.hand.link_names), 4, 4))
     legal = np.zeros(n, dtype=bool)
-    todo, left, batch = np.arange(n), 1 + config.max_attempts, 1
-    while len(todo) and left > 0:
-        m = min(batch, left)
+    todo = np.arange(n)
+    for m in _attempt_batches(1 + config.max_attempts):
+        if len(todo) == 0:
+            break
         tries = neighbours(np.repeat(states[todo], m, axis=0), T, config.space, rng,
                            config.nbr_adj)
         ok, tried_poses = scorer.legal(tries)
@@ -224,12 +225,20 @@ def _propose(scorer: _Scorer, states: np.ndarray, T: float, config: AnnealingCon
         pick = (np.arange(len(todo)) * m + np.argmax(ok, axis=1))[found]
         cand[todo[found]], poses[todo[found]] = tries[pick], tried_poses[pick]
         legal[todo[found]] = True
-        todo, left, batch = todo[~found], left - m, batch if batch == 1 and left == 1 + \
-            config.max_attempts else 2 * batch
+        todo = todo[~found]
     e_new = np.full(n, np.inf)
     if np.any(legal):
         e_new[legal] = scorer.energies(poses[legal]).energy
     return cand, e_new, legal
+
+
+def _attempt_batches(total: int) -> list[int]:
+    """Draws per chain in each round: 1, 1, 2, 4, ... summing to ``total``."""
+    sizes, size = [], 1
+    while sum(sizes) < total:
+        sizes.append(min(size, total - sum(sizes)))
+        size = size if len(sizes) == 1 else 2 * size
+    return sizes
 
 
 def _start_states(scorer: _Scorer, config: AnnealingConfig, rng: np.random.Generator

@@ -6,8 +6,8 @@ contacts are placed on the hand's collision geometry read from its SDF (one sour
 
 - palm (``bh_base_link``): 4 points on the top face of the base cylinder (the palm plane, z = 0
   of the hand frame H), at (+-0.45 r, +-0.27 r) in the face plane with r the cylinder radius
-  (+-20 mm, +-12 mm for the BH8-282): off the knuckles, which cover |y| >= 20 mm at spread 0 and
-  sweep circles of radius >= 20 mm about (+-25 mm, 0); outward normal +z (approach direction);
+  (+-20 mm, +-12 mm for the BH8-282): clear of the knuckle links at every spread (their boxes
+  start 35 mm from the knuckle axes in the current SDF); outward normal +z (approach direction);
 - each finger's proximal and distal link (``bh_finger_{k}2_link``, ``bh_finger_{k}3_link``):
   2 points on the pad face (+y side of the link's collision box, the side facing the palm when
   the finger closes) at 30 % and 80 % of the box length along the link's +x axis, centred
