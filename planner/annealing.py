@@ -33,9 +33,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-import torch
 
-from models.kinematics import BarrettKinematics, HandKinematicsConfig
 from planner.annealing_archive import BestList
 from planner.annealing_energy import EnergyBatch, EnergyConfig, GuidedPotentialEnergy
 from planner.annealing_space import (
@@ -137,10 +135,6 @@ class _Scorer:
 
     def __init__(self, hand: PlannerHand, obj: ObjectInfo, config: AnnealingConfig) -> None:
         self.hand, self.obj, self.config = hand, obj, config
-        # Link poses only: a sample spacing far above the link sizes keeps the kinematics'
-        # surface GEMM negligible; the legality samples are posed here, per link.
-        self.kinematics = BarrettKinematics(
-            hand.spec, HandKinematicsConfig(point_spacing=1.0, check_inputs=False))
         self.samples = [hand.link_samples(li, config.collision_spacing)
                         for li in range(len(hand.link_names))]
         self.contacts = barrett_virtual_contacts(hand, config.contacts)
@@ -149,10 +143,7 @@ class _Scorer:
 
     def link_poses(self, states: np.ndarray) -> np.ndarray:
         X, q = state_to_grasp(states, self.obj.center_of_mass, self.hand, self.config.space)
-        with torch.no_grad():
-            out = self.kinematics(torch.from_numpy(q), torch.from_numpy(X[:, :3, 3].copy()),
-                                  torch.from_numpy(X[:, :3, :3].copy()))
-        return out.link_poses.numpy()
+        return self.hand.link_poses(X, q)
 
     def legal(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(N flags: no legality sample deeper than the margin in the object, link poses)."""

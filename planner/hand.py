@@ -69,8 +69,12 @@ class PlannerHand:
                                    torch.from_numpy(X_OH[:, :3, :3].copy()))
 
     def link_poses(self, X_OH: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """B x L x 4 x 4 link poses in O, order ``link_names``."""
-        return self.forward(X_OH, q).link_poses.numpy()
+        """B x L x 4 x 4 link poses in O, order ``link_names`` (no surface samples)."""
+        X_OH, q = check_grasps(X_OH, q)
+        with torch.no_grad():
+            return self.kinematics.link_poses(
+                torch.from_numpy(q), torch.from_numpy(X_OH[:, :3, 3].copy()),
+                torch.from_numpy(X_OH[:, :3, :3].copy())).numpy()
 
     def primitives(self, link_poses: np.ndarray) -> Primitives:
         """The collision primitives of B posed hands, ``owner`` = grasp index."""

@@ -187,6 +187,17 @@ class BarrettKinematics(nn.Module):
         shape = (batch, 3, points.shape[-1])
         return points.view(shape).transpose(1, 2), normals.view(shape).transpose(1, 2)
 
+    def link_poses(self, q: torch.Tensor, translation: torch.Tensor,
+                   rotation: torch.Tensor) -> torch.Tensor:
+        """Only the link poses X_OL (B×L×4×4, order ``link_names``) of ``forward``, without the
+        surface samples (much cheaper when only poses are needed)."""
+        check_inputs(q, translation, rotation, self.config.check_inputs)
+        if self.config.clamp_joints:
+            q = self.clamp_to_limits(q)
+        R_OH = axis_angle_to_matrix(rotation) if rotation.dim() == 2 else rotation
+        R_OL, p_OL, _ = self._link_poses(q, R_OH, translation)
+        return _homogeneous(R_OL, p_OL)
+
     def forward(self, q: torch.Tensor, translation: torch.Tensor,
                 rotation: torch.Tensor) -> HandKinematicsResult:
         """Kinematics of B grasps: q B×7 [rad], translation B×3 [m] (p_OH), rotation B×3

@@ -191,11 +191,12 @@ def test_model_errors(tmp_path, modified_sdf):
             q_joints=("bh_j99_joint", *HandKinematicsConfig().q_joints[1:])))
     with pytest.raises(HandModelError, match="unknown frame 'no_palm'"):
         BarrettKinematics.from_sdf(config=HandKinematicsConfig(hand_frame="no_palm"))
-    knuckle_geometry = re.search(
-        r'<collision name="bh_finger_11_link_collision">.*?<geometry>(.*?)</geometry>',
-        default_sdf_path().read_text(), re.S).group(1)
+    knuckle = re.search(r'<collision name="bh_finger_11_link_collision">.*?</collision>',
+                        default_sdf_path().read_text(), re.S).group(0)
+    as_mesh = re.sub(r"<geometry>.*?</geometry>",
+                     "<geometry><mesh><uri>x.obj</uri></mesh></geometry>", knuckle, flags=re.S)
     cases = [
-        ((knuckle_geometry, "<mesh><uri>x.obj</uri></mesh>"), "bh_finger_11_link_collision"),
+        ((knuckle, as_mesh), "bh_finger_11_link_collision"),
         (('<joint name="bh_j31_joint" type="fixed">', '<joint name="bh_j31_joint" type="ball">'),
          "bh_j31_joint"),
         (('<pose relative_to="bh_finger_12_link">0.07', '<pose relative_to="nowhere">0.07'),
@@ -226,3 +227,11 @@ def test_spread_limits_intersect_mimicking_joint(modified_sdf):
     path = modified_sdf([(old, old.replace("3.141592653589793", "1.5", 1))])
     hand = BarrettKinematics.from_sdf(path)
     assert hand.q_upper[0].item() == 1.5 and hand.q_lower[0].item() == 0.0
+
+
+def test_link_poses_only_equals_forward(hand):
+    gen = torch.Generator().manual_seed(5)
+    q = torch.rand(6, 7, generator=gen, dtype=F64)
+    t = torch.rand(6, 3, generator=gen, dtype=F64)
+    r = torch.rand(6, 3, generator=gen, dtype=F64)
+    assert torch.equal(hand.link_poses(q, t, r), hand(q, t, r).link_poses)
