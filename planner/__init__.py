@@ -1,7 +1,62 @@
-"""Grasp analysis, the simulated-annealing baseline, ranking, IK and trajectory planning.
+"""Grasp analysis and the simulated-annealing baseline (motion planning comes with issue 6).
 
-Nothing is built here yet: grasp analysis and the baseline arrive with issue 3, motion planning
-with issue 6. The package exists so that the project installs as DESIGN.md lays it out.
+Signed-distance grids of objects, the hand's geometry from its SDF, close-hand, contacts,
+Ferrari-Canny epsilon, interpenetration volume, batch evaluation, the GraspIt!-style annealer
+and the grasp file format.
 """
 
-__all__: list[str] = []
+from planner.annealing import AnnealingConfig, AnnealingResult, plan_grasps_sa
+from planner.close_hand import STOP_REASONS, CloseHandConfig, CloseHandResult, close_hand
+from planner.contacts import ContactConfig, GraspContacts, LinkProximity, link_proximity
+from planner.errors import GraspInputError, PlannerError
+from planner.evaluate import (
+    EvaluationConfig,
+    GraspEvaluation,
+    ObjectInfo,
+    evaluate_grasps,
+)
+from planner.grasp_io import Grasp, GraspFileError, GraspSet, load_grasps, save_grasps
+from planner.hand import HandQueryConfig, PlannerHand
+from planner.interpenetration import InterpenetrationConfig, Primitives, interpenetration_volumes
+from planner.objects import LoadedObject, load_object
+from planner.quality import QualityConfig, QualityResult, contact_wrenches, epsilon_quality
+from planner.sdf_grid import MeshError, ObjectSdf, SdfGridConfig
+
+__all__ = [
+    "STOP_REASONS",
+    "AnnealingConfig",
+    "AnnealingResult",
+    "CloseHandConfig",
+    "CloseHandResult",
+    "ContactConfig",
+    "EvaluationConfig",
+    "Grasp",
+    "GraspContacts",
+    "GraspEvaluation",
+    "GraspFileError",
+    "GraspInputError",
+    "GraspSet",
+    "HandQueryConfig",
+    "InterpenetrationConfig",
+    "LinkProximity",
+    "LoadedObject",
+    "MeshError",
+    "ObjectInfo",
+    "ObjectSdf",
+    "PlannerError",
+    "PlannerHand",
+    "Primitives",
+    "QualityConfig",
+    "QualityResult",
+    "SdfGridConfig",
+    "close_hand",
+    "contact_wrenches",
+    "epsilon_quality",
+    "evaluate_grasps",
+    "interpenetration_volumes",
+    "link_proximity",
+    "load_grasps",
+    "load_object",
+    "plan_grasps_sa",
+    "save_grasps",
+]
