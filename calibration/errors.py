@@ -9,3 +9,15 @@ class CalibrationError(Exception):
 
 class BoardSpecError(CalibrationError):
     """A ChArUco board specification is inconsistent (sizes, counts or dictionary)."""
+
+
+class BoardNotVisibleError(CalibrationError):
+    """The ChArUco board is not (or not enough of it is) visible in the image."""
+
+
+class CameraIntrinsicsError(CalibrationError):
+    """Camera intrinsics are missing or inconsistent with the image."""
+
+
+class HandEyeError(CalibrationError):
+    """Hand-eye calibration inputs are unusable (too few poses, no rotation diversity)."""

@@ -197,9 +197,10 @@ def convex_pieces(
 
 
 def export_obj(mesh: trimesh.Trimesh, path: Path) -> Path:
-    """Write ``mesh`` as a Wavefront OBJ (positions and faces only, 9 significant digits)."""
+    """Write ``mesh`` as a Wavefront OBJ (positions, vertex normals, faces; 9 significant
+    digits). Drake's renderer refuses OBJ files without normals."""
     text = trimesh.exchange.obj.export_obj(
-        mesh, include_normals=False, include_color=False, include_texture=False, digits=9
+        mesh, include_normals=True, include_color=False, include_texture=False, digits=9
     )
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text)

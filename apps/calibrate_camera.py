@@ -1,0 +1,95 @@
+"""Calibrate the camera's pose X_WC on the simulated twin (default) or the hardware.
+
+Usage (from the repository root):
+    .venv/bin/python apps/calibrate_camera.py [--method eye-to-hand|board] [--poses 12]
+        [--scenario default] [--camera camera0] [--seed 0] [--out results/calibration]
+        [--hardware]
+
+``board``: one image of the board lying at the scenario's ``board.X_WB``. ``eye-to-hand``: the
+board held by the hand (on the twin: welded to the palm), N robot poses moved through
+``panda.position``. Writes ``<out>/camera_pose.scenario.yaml`` (a scenario fragment) and
+``<out>/report.json`` (reprojection error, per-pose residuals). Exit code 0 on success, 1 when
+calibration failed, 2 when the hardware interface is not built yet.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+from calibration import (
+    CalibrationError,
+    EyeToHandConfig,
+    camera_scenario_fragment,
+    configured_camera_pose,
+    extrinsics_report,
+    hand_eye_report,
+    held_board_scenario,
+    run_board_extrinsics,
+    run_eye_to_hand,
+)
+from station.arm_motion import arm_move_to
+from station.builder import HardwareNotBuiltError, MakeStation
+from station.runner import StationSimulation
+from station.scenario import load_scenario
+
+_log = logging.getLogger("apps.calibrate_camera")
+
+
+def _parse(argv):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--method", choices=("eye-to-hand", "board"), default="eye-to-hand")
+    parser.add_argument("--poses", type=int, default=12, help="robot poses (eye-to-hand)")
+    parser.add_argument("--scenario", default="default")
+    parser.add_argument("--camera", default="camera0")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, default=Path("results/calibration"))
+    parser.add_argument("--hardware", action="store_true", help="the real cell (not built yet)")
+    return parser.parse_args(argv)
+
+
+def _calibrate(args, scenario):
+    if args.method == "board":
+        sim = StationSimulation(scenario)
+        result = run_board_extrinsics(sim, scenario, args.camera)
+        reference = configured_camera_pose(sim.plant, scenario.cameras[args.camera])
+        return result.X_WC, extrinsics_report(result, reference)
+    scenario = held_board_scenario(scenario)
+    sim = StationSimulation(scenario)
+    config = EyeToHandConfig(n_poses=args.poses, seed=args.seed)
+    run = run_eye_to_hand(sim, sim.plant, scenario, lambda q: arm_move_to(sim, q), config)
+    reference = configured_camera_pose(sim.plant, scenario.cameras[args.camera])
+    return run.X_WC, hand_eye_report(run.result, run.X_WA, reference)
+
+
+def main(argv=None) -> int:
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    args = _parse(argv)
+    scenario = load_scenario(args.scenario)
+    if args.hardware:
+        try:
+            MakeStation(scenario, hardware=True)
+        except HardwareNotBuiltError as error:
+            _log.error("hardware calibration is not built yet: %s", error)
+            return 2
+    try:
+        X_WC, report = _calibrate(args, scenario)
+    except CalibrationError as error:
+        _log.error("calibration failed: %s", error)
+        return 1
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "camera_pose.scenario.yaml").write_text(
+        camera_scenario_fragment(scenario.cameras[args.camera], X_WC))
+    (args.out / "report.json").write_text(json.dumps(report, indent=2))
+    _log.info("X_WC %s; RMS %.3f px; vs. configured pose %.2f mm / %.3f deg; wrote %s",
+              report["X_WC"], report["reprojection_rms_px"],
+              report.get("error_to_reference_mm", float("nan")),
+              report.get("error_to_reference_deg", float("nan")), args.out)
+    return 0 if report["success"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

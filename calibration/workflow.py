@@ -1,0 +1,97 @@
+"""The two calibration procedures end to end, on anything with the station's ports
+(``read(port)``, ``advance(seconds)``: ``StationSimulation`` now, the hardware runner later):
+
+- :func:`run_board_extrinsics`: one image of the board at its known pose ``scenario.board.X_WB``.
+- :func:`run_eye_to_hand`: N robot poses with the board held by the hand.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.math import RigidTransform
+
+from calibration.board import DEFAULT_BOARD, CharucoBoardSpec
+from calibration.collect import CollectionConfig, collect_hand_eye_samples
+from calibration.detection import BoardDetectionConfig
+from calibration.extrinsics import ExtrinsicsResult, camera_pose_from_board
+from calibration.hand_eye import HandEyeConfig, HandEyeResult, HandEyeSample, solve_eye_to_hand
+from calibration.intrinsics import CameraIntrinsics
+from calibration.twin import HeldBoardMount
+from calibration.views import ViewPlanConfig, plan_board_views
+
+__all__ = ["EyeToHandConfig", "EyeToHandRun", "configured_camera_pose", "run_board_extrinsics",
+           "run_eye_to_hand"]
+
+
+@dataclass(frozen=True)
+class EyeToHandConfig:
+    n_poses: int = 12
+    """Robot poses visited [-]."""
+    seed: int = 0
+    """Seed of the view sampling."""
+    mount: HeldBoardMount = field(default_factory=HeldBoardMount)
+    """Nominal board mount on the hand (only used to plan views)."""
+    views: ViewPlanConfig = field(default_factory=ViewPlanConfig)
+    collection: CollectionConfig = field(default_factory=CollectionConfig)
+    detection: BoardDetectionConfig = field(default_factory=BoardDetectionConfig)
+    hand_eye: HandEyeConfig = field(default_factory=HandEyeConfig)
+
+
+@dataclass(frozen=True)
+class EyeToHandRun:
+    """result: the calibration; X_WA: robot base in world; X_WC: calibrated camera in world;
+    samples: every visited pose (skipped ones flagged)."""
+
+    result: HandEyeResult
+    X_WA: RigidTransform
+    X_WC: RigidTransform
+    samples: list[HandEyeSample]
+
+
+def configured_camera_pose(plant, camera) -> RigidTransform:
+    """X_WC of a ``CameraConfig`` as configured in the scenario (the prior, not calibrated)."""
+    from pydrake.multibody.tree import ScopedName
+
+    context = plant.CreateDefaultContext()
+    name = camera.X_PB.base_frame
+    if not name or name == "world":
+        frame = plant.world_frame()
+    else:
+        scoped = ScopedName.Parse(name)
+        frame = plant.GetFrameByName(scoped.get_element(),
+                                     plant.GetModelInstanceByName(scoped.get_namespace()))
+    X_WP = frame.CalcPoseInWorld(context)
+    return X_WP @ camera.X_PB.GetDeterministicValue() @ camera.X_BC.GetDeterministicValue()
+
+
+def run_board_extrinsics(station, scenario, camera: str = "camera0",
+                         spec: CharucoBoardSpec = DEFAULT_BOARD,
+                         detection: BoardDetectionConfig = BoardDetectionConfig(),
+                         frame_period: float = 0.1) -> ExtrinsicsResult:
+    """X_WC from the board lying at ``scenario.board.X_WB``; raises BoardNotVisibleError."""
+    station.advance(frame_period)
+    intrinsics = CameraIntrinsics.from_camera_config(scenario.cameras[camera])
+    X_WB = scenario.board.X_WB.GetDeterministicValue()
+    return camera_pose_from_board(station.read(f"{camera}.rgb_image"), intrinsics, X_WB, spec,
+                                  detection)
+
+
+def run_eye_to_hand(station, plant, scenario, move_to: Callable[[np.ndarray], object],
+                    config: EyeToHandConfig = EyeToHandConfig(),
+                    spec: CharucoBoardSpec = DEFAULT_BOARD) -> EyeToHandRun:
+    """Plan views around the scenario's nominal camera pose, visit them with ``move_to``,
+    detect the board and solve eye-to-hand. Raises HandEyeError with too few usable poses."""
+    camera = scenario.cameras[config.collection.camera]
+    intrinsics = CameraIntrinsics.from_camera_config(camera)
+    X_WC_nominal = configured_camera_pose(plant, camera)
+    targets = plan_board_views(plant, X_WC_nominal, config.mount.X_PB, config.n_poses,
+                               np.random.default_rng(config.seed), spec, config.views)
+    samples = collect_hand_eye_samples(station, plant, targets, move_to, intrinsics, spec,
+                                       config.detection, config.collection)
+    result = solve_eye_to_hand(samples, intrinsics, config.hand_eye)
+    X_WA = plant.GetFrameByName(config.collection.base_frame).CalcPoseInWorld(
+        plant.CreateDefaultContext())
+    return EyeToHandRun(result, X_WA, X_WA @ result.X_AC, samples)
