@@ -1,7 +1,8 @@
 """The cell in Drake: model paths and generators, object sets, the port contract; the scenario
 (``station.scenario``), the simulated twin (``station.builder.MakeStation``), its runner, hand
 primitives and arm helpers (``station.runner``, ``station.hand_primitives``,
-``station.arm_motion``, ``station.sequences``); later the hardware interface and perception.
+``station.arm_motion``, ``station.sequences``), perception (``station.perception``) and the
+RealSense capture (``station.realsense``); later the hardware interface.
 
 Importing this package does not import pydrake; submodules that need it import it themselves
 (so ``Scenario``, ``MakeStation`` etc. are imported from their submodules).
