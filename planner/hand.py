@@ -29,7 +29,7 @@ _KIND = {"box": 0, "cylinder": 1}
 class HandQueryConfig:
     """point_spacing: surface sample spacing [m] for contact and close-hand queries."""
 
-    point_spacing: float = 0.003
+    point_spacing: float = 0.004
 
 
 @dataclass(frozen=True)
