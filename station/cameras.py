@@ -3,8 +3,10 @@ sampled at ``fps`` (``RgbdSensorDiscrete``), rendered by VTK (headless EGL works
 
 from __future__ import annotations
 
+from pydrake.common.value import Value
 from pydrake.geometry import MakeRenderEngineVtk, RenderEngineVtkParams
 from pydrake.multibody.tree import ScopedName
+from pydrake.systems.framework import LeafSystem
 from pydrake.systems.sensors import RgbdSensor, RgbdSensorDiscrete
 
 from station.errors import StationError
@@ -52,4 +54,28 @@ def add_camera(builder, plant, scene_graph, config) -> dict:
         ports[f"{config.name}.depth_image_32f"] = discrete.depth_image_32F_output_port()
     if config.label:
         ports[f"sim.{config.name}.label_image"] = discrete.label_image_output_port()
+    info = builder.AddNamedSystem(f"{config.name}.info", CameraInfoSource(
+        config.name, color.core().intrinsics(), depth.core().intrinsics()))
+    ports.update(info.ports())
     return ports
+
+
+class CameraInfoSource(LeafSystem):
+    """The intrinsics (``CameraInfo``, as ``Value[object]`` like the RealSense system) of the
+    colour and depth images, and ``frame_valid`` (always 1.0: rendered frames are complete)."""
+
+    def __init__(self, name: str, color_info, depth_info) -> None:
+        super().__init__()
+        self._ports = {
+            f"{name}.camera_info": self.DeclareAbstractOutputPort(
+                f"{name}.camera_info", lambda: Value[object](color_info),
+                lambda context, out: out.set_value(color_info)),
+            f"{name}.depth_camera_info": self.DeclareAbstractOutputPort(
+                f"{name}.depth_camera_info", lambda: Value[object](depth_info),
+                lambda context, out: out.set_value(depth_info)),
+            f"{name}.frame_valid": self.DeclareVectorOutputPort(
+                f"{name}.frame_valid", 1, lambda context, out: out.SetFromVector([1.0])),
+        }
+
+    def ports(self) -> dict:
+        return dict(self._ports)

@@ -144,8 +144,14 @@ STATION_PORTS: tuple[PortSpec, ...] = (
 CAMERA_PORTS: tuple[PortSpec, ...] = (
     PortSpec("{camera}.rgb_image", "out", "ImageRgba8U", 0, "Colour image."),
     PortSpec("{camera}.depth_image_32f", "out", "ImageDepth32F", 0,
-             "Depth [m] aligned to the colour image."),
+             "Depth [m] aligned to the colour image (0: no data)."),
     PortSpec("{camera}.X_WC", "out", "RigidTransform", 0, "Pose of the colour camera in world."),
+    PortSpec("{camera}.camera_info", "out", "CameraInfo", 0,
+             "Intrinsics of the colour image (and so of the aligned depth), as Value[object]."),
+    PortSpec("{camera}.depth_camera_info", "out", "CameraInfo", 0,
+             "Intrinsics of the depth image output, as Value[object]."),
+    PortSpec("{camera}.frame_valid", "out", "vector", 1,
+             "1.0 when the latest frame is usable (always in simulation), else 0.0."),
     PortSpec("sim.{camera}.label_image", "out", "ImageLabel16I", 0,
              "Per-pixel render labels (the plant's body index; sim only)."),
 )

@@ -5,7 +5,7 @@ D435 (or a recording of one) from the twin's ``RgbdSensorDiscrete``:
 - ``<name>.rgb_image`` (``ImageRgba8U``, alpha 255), ``<name>.depth_image_32f`` (``ImageDepth32F``
   [m], aligned to colour; 0 no data, inf beyond ``depth_max_m``), ``<name>.X_WC``
   (``RigidTransform``: the configured pose, e.g. from calibration, which the device cannot know);
-- and, beyond the simulated camera: ``<name>.camera_info`` (``CameraInfo`` of the colour image
+- ``<name>.camera_info`` (``CameraInfo`` of the colour image
   and so of the aligned depth), ``<name>.depth_camera_info`` (``CameraInfo`` of the depth image
   output), ``<name>.frame_valid`` (vector of 1: 1.0 when the latest depth is usable, else 0.0).
 
@@ -42,7 +42,6 @@ from station.realsense_config import (
 from station.realsense_device import RealSenseStream, connected_serials
 
 __all__ = [
-    "REALSENSE_EXTRA_PORTS",
     "DeviceInfo",
     "FrameResult",
     "RealSenseCamera",
@@ -62,10 +61,6 @@ __all__ = [
 ]
 
 _log = logging.getLogger("station.realsense")
-
-REALSENSE_EXTRA_PORTS = ("{camera}.camera_info", "{camera}.depth_camera_info",
-                         "{camera}.frame_valid")
-"""Ports this system exports beyond ``station.ports.CAMERA_PORTS`` (not yet on the twin)."""
 
 
 def camera_info(intrinsics: StreamIntrinsics) -> CameraInfo:

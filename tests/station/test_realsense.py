@@ -138,7 +138,7 @@ def test_drake_system_exports_the_simulated_camera_ports(recordings):
     names = {camera.get_output_port(i).get_name() for i in range(camera.num_output_ports())}
     contract = {p.name.format(camera="camera0") for p in CAMERA_PORTS
                 if not p.name.startswith(SIM_PREFIX)}
-    assert contract <= names and set(camera.ports()) == names
+    assert contract == names and set(camera.ports()) == names
     simulator = Simulator(camera)
     context = camera.GetMyContextFromRoot(simulator.get_mutable_context())
     simulator.AdvanceTo(0.01)  # the update at t = 0 pulls the first frame
