@@ -53,8 +53,8 @@ class RandomPlacement:
     """Object placed upright at a random position on the table top (seeded)."""
 
     seed: int = 0
-    x: list[float] = field(default_factory=lambda: [0.45, 0.65])
-    """Range [m] of the object's x in world."""
+    x: list[float] = field(default_factory=lambda: [0.55, 0.68])
+    """Range [m] of the object's x in world (clear of the board, which ends at x = 0.49)."""
     y: list[float] = field(default_factory=lambda: [-0.05, 0.20])
     """Range [m] of the object's y in world."""
     random_yaw: bool = True
