@@ -114,16 +114,10 @@ class PlannerHand:
         self.prim_link, self.prim_X_LG = np.array(links), np.array(poses)
 
     def _surface_table(self) -> None:
-        points, normals, link_index = [], [], []
-        for li, link in enumerate(self.link_names):
-            for c in self.spec.collisions.get(link, ()):
-                s = sample_collision(c, self.config.point_spacing)
-                points.append(s.points)
-                normals.append(s.normals)
-                link_index.append(np.full(len(s.points), li))
-        self.point_local = np.vstack(points)
-        self.point_normal_local = np.vstack(normals)
-        self.point_link = np.concatenate(link_index)
+        """The kinematics layer's surface samples (link frames), so both use the same ones."""
+        self.point_local = self.kinematics.points_link.numpy().copy()
+        self.point_normal_local = self.kinematics.normals_link.numpy().copy()
+        self.point_link = self.kinematics.point_link_index.numpy().copy()
         self._link_columns = [np.flatnonzero(self.point_link == li)
                               for li in range(len(self.link_names))]
 
