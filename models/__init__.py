@@ -1,4 +1,5 @@
-"""Torch models of the Multi-FinGAN stack: differentiable Barrett kinematics (more to come)."""
+"""Torch models of the Multi-FinGAN stack: differentiable Barrett kinematics (here) and shape
+completion (``models.shape_completion``: ``ShapeCompleter``); Multi-FinGAN itself comes later."""
 
 from models.errors import HandModelError, KinematicsInputError, ModelsError
 from models.kinematics import (
