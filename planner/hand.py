@@ -16,7 +16,6 @@ import torch
 from models.kinematics import (
     BarrettKinematics,
     HandKinematicsConfig,
-    HandKinematicsResult,
     sample_collision,
 )
 from planner.errors import GraspInputError
@@ -61,12 +60,6 @@ class PlannerHand:
         self._primitive_table()
         self._surface_table()
         self.fingers = tuple(self._chain(k) for k in (1, 2, 3))
-
-    def forward(self, X_OH: np.ndarray, q: np.ndarray) -> HandKinematicsResult:
-        X_OH, q = check_grasps(X_OH, q)
-        with torch.no_grad():
-            return self.kinematics(torch.from_numpy(q), torch.from_numpy(X_OH[:, :3, 3].copy()),
-                                   torch.from_numpy(X_OH[:, :3, :3].copy()))
 
     def link_poses(self, X_OH: np.ndarray, q: np.ndarray) -> np.ndarray:
         """B x L x 4 x 4 link poses in O, order ``link_names`` (no surface samples)."""
@@ -116,7 +109,6 @@ class PlannerHand:
     def _surface_table(self) -> None:
         """The kinematics layer's surface samples (link frames), so both use the same ones."""
         self.point_local = self.kinematics.points_link.numpy().copy()
-        self.point_normal_local = self.kinematics.normals_link.numpy().copy()
         self.point_link = self.kinematics.point_link_index.numpy().copy()
         self._link_columns = [np.flatnonzero(self.point_link == li)
                               for li in range(len(self.link_names))]

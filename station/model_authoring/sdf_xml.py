@@ -10,8 +10,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import numpy as np
-
 DRAKE_NS = "http://drake.mit.edu"
 
 Pose = Sequence[float]
@@ -66,16 +64,6 @@ def cylinder_inertia(mass: float, radius: float, length: float, com: Sequence[fl
     return Inertia(mass, tuple(com), i_perp, i_perp, mass * r2 / 2.0)
 
 
-def rotated_inertia(inertia: Inertia, rotation: np.ndarray) -> Inertia:
-    """Express a principal inertia given in a rotated frame R (link <- body) in the link frame."""
-    diag = np.diag([inertia.ixx, inertia.iyy, inertia.izz])
-    full = rotation @ diag @ rotation.T
-    return Inertia(
-        inertia.mass, inertia.com, full[0, 0], full[1, 1], full[2, 2],
-        full[0, 1], full[0, 2], full[1, 2],
-    )
-
-
 def box(size: Sequence[float]) -> str:
     return f"<box><size>{' '.join(fmt(s) for s in size)}</size></box>"
 
@@ -87,10 +75,6 @@ def cylinder(radius: float, length: float) -> str:
 def capsule(radius: float, length: float) -> str:
     """Capsule along the geometry frame's z; ``length`` is the cylindrical part only."""
     return f"<capsule><radius>{fmt(radius)}</radius><length>{fmt(length)}</length></capsule>"
-
-
-def sphere(radius: float) -> str:
-    return f"<sphere><radius>{fmt(radius)}</radius></sphere>"
 
 
 def mesh(uri: str, convex: bool = False) -> str:
