@@ -1,0 +1,138 @@
+"""Run grasp trials on the simulated station and log them (the project's main job).
+
+Each trial: capture -> segment -> complete -> grasp source -> evaluate and rank -> plan ->
+execute (approach, close, lift, return, rotate +-90 deg) -> judge -> log.
+
+Examples::
+
+    python apps/run_grasp_trial.py                                   # one trial, defaults
+    python apps/run_grasp_trial.py --object random --set ycb --split test --trials 20 --seed 0
+    python apps/run_grasp_trial.py --object box_6x6x12 --record results/trial.html
+    python apps/run_grasp_trial.py --oracle-perception --artifacts results/artifacts
+
+Exit status: 0 when every trial ran to a verdict (success or a failing stage: see the summary),
+2 on bad input (unknown scenario, object, set, source), 3 with ``--hardware`` (not built yet).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+
+from station.errors import StationError
+
+_log = logging.getLogger("run_grasp_trial")
+DEFAULT_LOG = Path("results/trials.sqlite")
+
+
+def _parse(argv):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--sim", action="store_true", default=True,
+                      help="run on the simulated twin (default)")
+    mode.add_argument("--hardware", action="store_true", help="run on the real cell (not built)")
+    p.add_argument("--scenario", default="default", help="named scenario (default: default)")
+    p.add_argument("--object", default=None,
+                   help="object name, or 'random' (drawn from --set/--split per trial); "
+                        "default: the scenario's object")
+    p.add_argument("--set", default="primitives", choices=("primitives", "ycb", "egad"))
+    p.add_argument("--split", default=None, choices=("train", "val", "test"))
+    p.add_argument("--pose", choices=("scenario", "random"), default=None,
+                   help="object pose: the scenario's, or a seeded random upright pose "
+                        "(default: random when --object is given)")
+    p.add_argument("--grasp-source", default="sa", help="sa (later: multifingan)")
+    p.add_argument("--sa-steps", type=int, default=10_000,
+                   help="annealing iterations of the sa source (GraspIt!'s full run: 40000)")
+    p.add_argument("--trials", type=int, default=1)
+    p.add_argument("--seed", type=int, default=0, help="trial k uses seed + k")
+    p.add_argument("--log", type=Path, default=DEFAULT_LOG, help="SQLite trial log")
+    p.add_argument("--artifacts", type=Path, default=None,
+                   help="keep per trial: frame, mask, completed mesh, candidates, plan")
+    p.add_argument("--meshcat", action="store_true", help="show live in Meshcat")
+    p.add_argument("--record", type=Path, default=None,
+                   help="standalone Meshcat HTML recording (trial k>0 gets suffix _k)")
+    p.add_argument("--oracle-perception", action="store_true",
+                   help="use the twin's true mesh and pose (debugging only; logged as such)")
+    p.add_argument("--verbose", action="store_true", help="log every library message")
+    return p.parse_args(argv)
+
+
+def _logging(verbose: bool) -> None:
+    logging.basicConfig(level=logging.INFO if verbose else logging.WARNING,
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s",
+                        datefmt="%H:%M:%S")
+    for name in ("run_grasp_trial", "station.trial", "planner.annealing"):
+        logging.getLogger(name).setLevel(logging.INFO)
+
+
+def _meshcat(args):
+    if not (args.meshcat or args.record):
+        return None
+    from pydrake.geometry import Meshcat
+    meshcat = Meshcat()
+    _log.info("Meshcat at %s", meshcat.web_url())
+    return meshcat
+
+
+def _line(outcome) -> str:
+    trial_id, choice, result, wall = (outcome.trial_id, outcome.choice, outcome.result,
+                                      outcome.wall_time)
+    verdict = "SUCCESS" if result.success else f"FAIL at {result.failed_stage}: {result.reason}"
+    eps = result.record.epsilon
+    extra = f" eps {eps:.3f}" if eps is not None else ""
+    return (f"trial {trial_id}: {choice.set}/{choice.name} {verdict}{extra} "
+            f"({result.record.num_candidates} candidates, {wall:.0f} s)")
+
+
+def main(argv=None) -> int:
+    args = _parse(argv)
+    _logging(args.verbose)
+    if args.hardware:
+        _log.error("--hardware: the hardware interface (Panda over LCM, BH8-282 over CAN, "
+                   "RealSense) is not built yet; run with --sim (the default)")
+        return 3
+    if args.trials < 1:
+        _log.error("--trials must be >= 1")
+        return 2
+    from station.scenario import load_scenario
+    from station.trial.grasp_source import make_grasp_source
+    from station.trial.log import TrialLog
+    from station.trial.run import TrialConfig
+    from station.trial.series import SeriesConfig, run_series
+    from station.trial.stats import wilson_interval
+
+    random_pose = None if args.pose is None else args.pose == "random"
+    config = SeriesConfig(args.scenario, args.object, args.set, args.split, random_pose,
+                          args.trials, args.seed,
+                          TrialConfig(grasp_source=args.grasp_source, sa_steps=args.sa_steps,
+                                      oracle_perception=args.oracle_perception),
+                          args.record, args.artifacts)
+    try:
+        base = load_scenario(args.scenario)
+        if base.object is None:
+            raise StationError(f"scenario {args.scenario!r} has no object to grasp")
+        make_grasp_source(args.grasp_source)  # fail early on an unknown source
+        completer = None
+        if not args.oracle_perception:
+            from models.shape_completion import ShapeCompleter
+            completer = ShapeCompleter.from_checkpoint()
+        meshcat = _meshcat(args)
+        results = []
+        with TrialLog(args.log) as log:
+            for outcome in run_series(base, config, log, completer, meshcat):
+                results.append(outcome.result.success)
+                print(_line(outcome), flush=True)
+    except StationError as error:
+        _log.error("%s", error)
+        return 2
+    n, s = len(results), int(sum(results))
+    low, high = wilson_interval(s, n)
+    print(f"success {s}/{n} = {s / n:.0%} (Wilson 95% [{low:.0%}, {high:.0%}]); "
+          f"log: {args.log}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

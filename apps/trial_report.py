@@ -1,0 +1,94 @@
+"""Success rates of the logged trials per grasp source and object, with Wilson intervals.
+
+    .venv/bin/python apps/trial_report.py --log results/trials.sqlite --by source,object
+    .venv/bin/python apps/trial_report.py --trial 12 --check-limits
+
+Prints the table and the failing stages per source and writes the table as CSV (default
+``trials_report.csv`` next to the log). ``--trial ID`` prints one trial; with
+``--check-limits`` its commanded trajectory is checked against the Franka limits.
+Exit codes: 0 done (limits respected), 1 limits violated, 2 bad input (e.g. no log).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from dataclasses import asdict
+from pathlib import Path
+
+from station.errors import StationError
+from station.trial.log import TrialLog
+from station.trial.stats import (
+    failure_counts,
+    format_failures,
+    format_success_table,
+    success_table,
+    write_success_csv,
+)
+
+BY = {"source": ("grasp_source",), "object": ("object_name",),
+      "source,object": ("grasp_source", "object_name")}
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--log", type=Path, default=Path("results/trials.sqlite"))
+    p.add_argument("--csv", type=Path, help="CSV to write (default: next to the log)")
+    p.add_argument("--by", choices=sorted(BY), default="source,object")
+    p.add_argument("--source", help="only this grasp source")
+    p.add_argument("--set", dest="object_set", help="only this object set")
+    p.add_argument("--split", help="only this split")
+    p.add_argument("--trial", type=int, help="print this trial instead of the table")
+    p.add_argument("--check-limits", action="store_true",
+                   help="with --trial: check its commanded trajectory against Franka's limits")
+    args = p.parse_args(argv)
+    if args.check_limits and args.trial is None:
+        p.error("--check-limits needs --trial ID")
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    if not args.log.is_file():
+        print(f"error: no trial log at {args.log}; run trials first or pass --log PATH",
+              file=sys.stderr)
+        return 2
+    try:
+        with TrialLog(args.log) as log:
+            if args.trial is not None:
+                return _show_trial(log, args.trial, args.check_limits)
+            filters = {k: v for k, v in (("grasp_source", args.source),
+                                         ("object_set", args.object_set),
+                                         ("split", args.split)) if v is not None}
+            rows = log.trials(**filters)
+    except StationError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    table = success_table(rows, by=BY[args.by])
+    print(f"{len(rows)} trials in {args.log}\n")
+    print(format_success_table(table))
+    print("\nfailing stages:")
+    print(format_failures(failure_counts(rows)))
+    out = write_success_csv(args.csv or args.log.parent / "trials_report.csv", table,
+                            by=BY[args.by])
+    print(f"\nwrote {out}")
+    return 0
+
+
+def _show_trial(log: TrialLog, trial_id: int, check_limits: bool) -> int:
+    row = log.trial(trial_id)
+    print(json.dumps(asdict(row), indent=2))
+    if not check_limits:
+        return 0
+    t, q = log.trajectory(trial_id)
+    try:
+        from planner.motion.limits import check_command_stream
+    except ImportError as err:
+        print(f"error: cannot import planner.motion.limits ({err})", file=sys.stderr)
+        return 2
+    result = check_command_stream(t, q)
+    verdict = "within" if result.success else "VIOLATES"
+    print(f"trial {trial_id}: {len(t)} commands, {verdict} Franka limits: {result.status}")
+    return 0 if result.success else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,195 @@
+"""Inverse kinematics of the hand frame ``bh_palm`` with Drake's ``InverseKinematics``: position
+and orientation constraints, joint limits, a minimum distance to everything the hand and arm
+may not touch (hand-object pairs excluded at the grasp), a cost to stay near a seed; random
+restarts; every solution is re-checked by the planning model's collision checker.
+
+``solve_cartesian_line`` follows a straight line of the hand (approach, lift) by IK waypoints.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.solvers import Solve
+
+from planner.errors import MotionInputError
+from planner.motion.model import HAND_FRAME, ArmCollisionChecker, PlanningModel
+
+__all__ = ["CartesianResult", "IkConfig", "IkResult", "solve_cartesian_line", "solve_hand_ik"]
+
+LOGGER = logging.getLogger(__name__)
+IK_STATUSES = ("ok", "no_solution", "in_collision")
+
+
+@dataclass(frozen=True)
+class IkConfig:
+    position_tolerance: float = 1e-3
+    """[m] largest distance of the hand frame origin from its target (a box of half-width
+    tolerance / sqrt(3) per axis)."""
+    orientation_tolerance: float = 0.01
+    """[rad] of the hand frame orientation."""
+    min_distance: float = 0.005
+    """[m] least signed distance between collision geometries (IK constraint); the checker's
+    padding is applied on top when the solution is checked."""
+    influence_distance: float = 0.05
+    """[m] distance beyond which pairs do not enter the minimum-distance constraint."""
+    restarts: int = 3
+    """Random initial guesses tried after the seed [-]."""
+    restart_spread: float = 0.6
+    """[rad] half-width of the uniform perturbation of the seed for a restart."""
+    seed: int = 0
+    """Of the restarts' random generator."""
+    line_step: float = 0.01
+    """[m] between waypoints of a Cartesian line."""
+    max_joint_step: float = 0.15
+    """[rad] largest change of any joint between consecutive line waypoints (larger: the IK
+    jumped to another branch, the line fails)."""
+
+
+@dataclass
+class IkResult:
+    success: bool
+    status: str
+    """One of IK_STATUSES."""
+    q: np.ndarray | None
+    """(7,) [rad] arm positions."""
+    attempts: int
+    wall_time: float
+    """[s]."""
+
+
+@dataclass
+class CartesianResult:
+    success: bool
+    status: str
+    """``ok`` or ``ik_failed at k/n`` / ``joint_jump at k/n`` / ``edge_in_collision at k/n``."""
+    waypoints: np.ndarray | None
+    """(k, 7) [rad], first = the given start."""
+    wall_time: float
+
+
+def _check_pose(X_WH) -> RigidTransform:
+    if not isinstance(X_WH, RigidTransform):
+        X = np.asarray(X_WH, dtype=float)
+        if X.shape != (4, 4) or not np.all(np.isfinite(X)):
+            raise MotionInputError(f"hand pose must be a RigidTransform or a finite 4x4, got "
+                                   f"{X.shape}")
+        X_WH = RigidTransform(X)
+    return X_WH
+
+
+def _program(model: PlanningModel, X_WH: RigidTransform, q_hand8, q_nominal,
+             hand_object_allowed: bool, config: IkConfig):
+    plant = model.plant
+    context = model.diagram.CreateDefaultContext()
+    if hand_object_allowed:
+        model.filter_hand_object_in_context(context)
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    ik = InverseKinematics(plant, plant_context, with_joint_limits=True)
+    q, prog = ik.q(), ik.get_mutable_prog()
+    hand = model.hand_index
+    prog.AddBoundingBoxConstraint(q_hand8, q_hand8, q[hand])
+    frame = plant.GetFrameByName(HAND_FRAME)
+    tol = config.position_tolerance / np.sqrt(3.0)
+    p = X_WH.translation()
+    ik.AddPositionConstraint(frame, np.zeros(3), plant.world_frame(), p - tol, p + tol)
+    ik.AddOrientationConstraint(plant.world_frame(), X_WH.rotation(), frame, RotationMatrix(),
+                                config.orientation_tolerance)
+    ik.AddMinimumDistanceLowerBoundConstraint(config.min_distance, config.influence_distance)
+    arm = model.arm_index
+    prog.AddQuadraticErrorCost(np.eye(7), q_nominal, q[arm])
+    return prog, q
+
+
+def solve_hand_ik(model: PlanningModel, X_WH, q_seed, q_hand8, hand_object_allowed=False,
+                  config: IkConfig = IkConfig(), q_nominal=None, checker=None) -> IkResult:
+    """Arm positions [rad] putting ``bh_palm`` at ``X_WH`` with the hand at ``q_hand8``.
+
+    ``hand_object_allowed`` leaves hand-object pairs out of the minimum-distance constraint.
+    Tries ``q_seed`` first, then ``config.restarts`` perturbed seeds; a solution counts only if
+    ``checker`` (default: the model's checker with the same hand-object rule) finds it free.
+    ``q_nominal`` (default ``q_seed``) is what the cost pulls towards.
+    """
+    start = time.perf_counter()
+    X_WH = _check_pose(X_WH)
+    q_seed = np.asarray(q_seed, dtype=float)
+    if q_seed.shape != (7,) or not np.all(np.isfinite(q_seed)):
+        raise MotionInputError(f"q_seed must be 7 finite arm positions [rad], got {q_seed}")
+    q_nominal = q_seed if q_nominal is None else np.asarray(q_nominal, dtype=float)
+    q_hand8 = np.asarray(q_hand8, dtype=float)
+    checker = checker or ArmCollisionChecker(model, q_hand8, hand_object_allowed)
+    prog, q = _program(model, X_WH, q_hand8, q_nominal, hand_object_allowed, config)
+    rng = np.random.default_rng(config.seed)
+    status = "no_solution"
+    for attempt in range(1 + config.restarts):
+        guess = q_seed if attempt == 0 else np.clip(
+            q_seed + rng.uniform(-config.restart_spread, config.restart_spread, 7),
+            model.q_min, model.q_max)
+        result = Solve(prog, model.full_q(guess, q_hand8))
+        if not result.is_success():
+            continue
+        q_arm = result.GetSolution(q)[model.arm_index]
+        if checker.config_free(q_arm):
+            return IkResult(True, "ok", q_arm, attempt + 1, time.perf_counter() - start)
+        status = "in_collision"
+    return IkResult(False, status, None, 1 + config.restarts, time.perf_counter() - start)
+
+
+def solve_cartesian_line(model: PlanningModel, q_start, X_WH_end, q_hand8,
+                         hand_object_allowed=False, config: IkConfig = IkConfig(),
+                         check_hand_object: bool | None = None) -> CartesianResult:
+    """Waypoints moving the hand on the straight line from its pose at ``q_start`` to
+    ``X_WH_end`` (orientation interpolated), every ``config.line_step``; each consecutive pair
+    must be a collision-free joint-space edge and differ by at most ``max_joint_step``.
+
+    ``hand_object_allowed``: hand-object pairs left out of IK's distance constraint;
+    ``check_hand_object`` (default: ``not hand_object_allowed``): whether the collision check
+    of the waypoints and edges includes them (with the model's hand-object padding)."""
+    start = time.perf_counter()
+    X_WH_end = _check_pose(X_WH_end)
+    q_start = np.asarray(q_start, dtype=float)
+    X_WH_start = model.hand_pose(q_start, q_hand8)
+    p0, p1 = X_WH_start.translation(), X_WH_end.translation()
+    n = max(1, int(np.ceil(np.linalg.norm(p1 - p0) / config.line_step)))
+    q0 = X_WH_start.rotation().ToQuaternion()
+    q1 = X_WH_end.rotation().ToQuaternion()
+    if check_hand_object is None:
+        check_hand_object = not hand_object_allowed
+    checker = ArmCollisionChecker(model, q_hand8, hand_object_allowed=not check_hand_object)
+    waypoints = [q_start]
+    line_config = IkConfig(**{**config.__dict__, "restarts": 0})
+    for k in range(1, n + 1):
+        s = k / n
+        target = RigidTransform(_slerp(q0, q1, s), (1 - s) * p0 + s * p1)
+        ik = solve_hand_ik(model, target, waypoints[-1], q_hand8, hand_object_allowed,
+                           line_config, checker=checker)
+        if not ik.success:
+            return CartesianResult(False, f"ik_failed at {k}/{n} ({ik.status})", None,
+                                   time.perf_counter() - start)
+        if np.abs(ik.q - waypoints[-1]).max() > config.max_joint_step:
+            return CartesianResult(False, f"joint_jump at {k}/{n}", None,
+                                   time.perf_counter() - start)
+        if not checker.edge_free(waypoints[-1], ik.q):
+            return CartesianResult(False, f"edge_in_collision at {k}/{n}", None,
+                                   time.perf_counter() - start)
+        waypoints.append(ik.q)
+    return CartesianResult(True, "ok", np.array(waypoints), time.perf_counter() - start)
+
+
+def _slerp(q0, q1, s: float) -> RotationMatrix:
+    from pydrake.common.eigen_geometry import Quaternion
+
+    a, b = q0.wxyz(), q1.wxyz()
+    if np.dot(a, b) < 0.0:
+        b = -b
+    theta = np.arccos(np.clip(np.dot(a, b), -1.0, 1.0))
+    if theta < 1e-9:
+        c = a
+    else:
+        c = (np.sin((1 - s) * theta) * a + np.sin(s * theta) * b) / np.sin(theta)
+    return RotationMatrix(Quaternion(c / np.linalg.norm(c)))

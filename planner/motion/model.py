@@ -1,0 +1,236 @@
+"""The cell as the motion planner sees it: a ``RobotDiagram`` of the scenario's directives
+(Panda, adapter, BH8-282, table, camera body), the ChArUco board and the estimated object as
+an obstacle, with a ``SceneGraphCollisionChecker`` over the arm and hand, and the adapter
+:class:`ArmCollisionChecker` the path planner uses (7 arm positions in, hand posture held).
+
+The estimated object enters as the convex hull of its (completed) mesh, welded at ``X_WO``:
+conservative for the arm; the hand is allowed to touch it only in the phases that end at or
+start from the grasp (``hand_object_allowed``), as the grasp evaluator already judged the hand's
+interpenetration.
+"""
+
+from __future__ import annotations
+
+import logging
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import CollisionFilterDeclaration, Convex, GeometrySet, ProximityProperties
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import ModelDirectives, ProcessModelDirectives
+from pydrake.multibody.tree import SpatialInertia
+from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
+
+from planner.errors import MotionInputError
+from station.model_authoring.panda import PANDA_Q_MAX, PANDA_Q_MIN, PANDA_READY_Q
+from station.paths import add_project_packages, package_uri
+from station.ports import HAND_JOINTS, PANDA_JOINTS
+
+__all__ = ["DISTAL_COUPLING", "ArmCollisionChecker", "PlanningModel", "PlanningModelConfig",
+           "hand_q8", "preshape"]
+
+LOGGER = logging.getLogger(__name__)
+HAND_FRAME = "bh_palm"
+OBJECT_MODEL = "estimated_object"
+
+
+@dataclass(frozen=True)
+class PlanningModelConfig:
+    edge_step: float = 0.02
+    """[rad] joint-space step at which straight edges are collision-checked."""
+    env_padding: float = 0.01
+    """[m] padding of robot-environment pairs (table, camera, board, object)."""
+    self_padding: float = 0.0
+    """[m] padding of robot self-collision pairs."""
+    hand_object_padding: float = -0.002
+    """[m] padding of hand-object pairs when they are checked (approach): negative tolerates
+    the contact the grasp evaluation accepted (the mesh is the estimate, its hull is used)."""
+    time_step: float = 0.001
+    """[s] of the planning plant (discrete, as the hand's couplers need; only kinematics used)."""
+
+
+DISTAL_COUPLING = 0.84 / 2.44
+"""Distal / proximal angle of a BH8-282 finger moved before breakaway (TorqueSwitch)."""
+
+
+def preshape(q_grasp, opening: float) -> np.ndarray:
+    """The hand posture (grasp vector [rad]) the hand is moved to before the approach: the
+    grasp's spread, each proximal joint opened by ``opening`` [rad] (not below 0) and the
+    distal joints where the TorqueSwitch puts them for that proximal angle."""
+    q = np.asarray(q_grasp, dtype=float).reshape(-1)
+    if q.shape != (7,) or not np.all(np.isfinite(q)):
+        raise MotionInputError(f"hand joints must be 7 finite values, got {q}")
+    prox = np.maximum(q[1:4] - opening, 0.0)
+    return np.concatenate([[q[0]], prox, DISTAL_COUPLING * prox])
+
+
+def hand_q8(q_grasp) -> np.ndarray:
+    """The 8 hand joint positions (order ``station.ports.HAND_JOINTS``) of the grasp vector
+    ``[spread, prox1, prox2, prox3, dist1, dist2, dist3]`` [rad]; both spread joints get the
+    spread angle."""
+    q = np.asarray(q_grasp, dtype=float).reshape(-1)
+    if q.shape != (7,) or not np.all(np.isfinite(q)):
+        raise MotionInputError(f"hand joints must be 7 finite values [spread, prox1..3, "
+                               f"dist1..3] [rad], got {q}")
+    return np.concatenate([[q[0], q[0]], q[1:]])
+
+
+class PlanningModel:
+    """Planning plant, its collision checker and the indices of the arm and hand positions.
+
+    ``directives``: ``ModelDirective`` list of the cell (e.g. ``Scenario.directives``);
+    ``board_pose``: X_WB of the ChArUco board (None: no board); ``object_mesh``: a
+    ``trimesh.Trimesh`` in the object frame O, welded at ``X_WO`` (None: no object).
+    """
+
+    def __init__(self, directives, board_pose: RigidTransform | None = None,
+                 object_mesh=None, X_WO: RigidTransform | None = None,
+                 config: PlanningModelConfig = PlanningModelConfig()):
+        self.config = config
+        builder = RobotDiagramBuilder(time_step=config.time_step)
+        plant, parser = builder.plant(), builder.parser()
+        add_project_packages(parser)
+        ProcessModelDirectives(ModelDirectives(directives=list(directives)), parser)
+        if board_pose is not None:
+            (board,) = parser.AddModels(url=package_uri("charuco_board/charuco_board.sdf"))
+            plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("charuco_board", board),
+                             board_pose)
+        self.object_body = None
+        self._tmp = None
+        if object_mesh is not None:
+            self.object_body = self._add_object(plant, object_mesh, X_WO or RigidTransform())
+        plant.Finalize()
+        self.panda = plant.GetModelInstanceByName("panda")
+        _filter_base_table(plant, builder.scene_graph(), self.panda)
+        self.diagram = builder.Build()
+        self.plant = plant
+        self.scene_graph = self.diagram.scene_graph()
+        self.hand = plant.GetModelInstanceByName("bh282")
+        robots = [self.panda, self.hand]
+        if plant.HasModelInstanceNamed("adapter"):
+            robots.append(plant.GetModelInstanceByName("adapter"))
+        self.arm_index = np.array([plant.GetJointByName(n, self.panda).position_start()
+                                   for n in PANDA_JOINTS])
+        self.hand_index = np.array([plant.GetJointByName(n, self.hand).position_start()
+                                    for n in HAND_JOINTS])
+        self.q_default = plant.GetPositions(plant.CreateDefaultContext())
+        self.q_min, self.q_max = np.array(PANDA_Q_MIN), np.array(PANDA_Q_MAX)
+        self.q_ready = np.array(PANDA_READY_Q)
+        self.checker = SceneGraphCollisionChecker(
+            model=self.diagram, robot_model_instances=robots, edge_step_size=config.edge_step,
+            env_collision_padding=config.env_padding,
+            self_collision_padding=config.self_padding)
+        self.hand_bodies = [plant.get_body(i) for i in plant.GetBodyIndices(self.hand)]
+        self._hand_object_filtered = False
+        if self.object_body is not None:
+            for body in self.hand_bodies:
+                self.checker.SetPaddingBetween(body, self.object_body,
+                                               config.hand_object_padding)
+
+    # Construction ------------------------------------------------------------------------
+    def _add_object(self, plant, mesh, X_WO: RigidTransform):
+        import trimesh
+
+        hull = trimesh.Trimesh(np.asarray(mesh.vertices), np.asarray(mesh.faces)).convex_hull
+        self._tmp = tempfile.TemporaryDirectory(prefix="planning_object_")
+        path = Path(self._tmp.name) / "object_hull.obj"
+        hull.export(path)
+        instance = plant.AddModelInstance(OBJECT_MODEL)
+        body = plant.AddRigidBody("object", instance, SpatialInertia.SolidSphereWithMass(0.1,
+                                                                                        0.05))
+        plant.RegisterCollisionGeometry(body, RigidTransform(), Convex(str(path)), "object_hull",
+                                        ProximityProperties())
+        plant.WeldFrames(plant.world_frame(), body.body_frame(), X_WO)
+        return body
+
+    # Configurations ----------------------------------------------------------------------
+    def full_q(self, q_arm, q_hand8=None) -> np.ndarray:
+        """The plant's position vector with the arm at ``q_arm`` and the hand at ``q_hand8``
+        (8 values, HAND_JOINTS order; default: the plant's default, open)."""
+        q = self.q_default.copy()
+        q[self.arm_index] = np.asarray(q_arm, dtype=float)
+        if q_hand8 is not None:
+            q[self.hand_index] = np.asarray(q_hand8, dtype=float)
+        return q
+
+    def hand_pose(self, q_arm, q_hand8=None) -> RigidTransform:
+        """X_WH of the hand frame ``bh_palm`` at ``q_arm`` [rad]."""
+        context = self.plant.CreateDefaultContext()
+        self.plant.SetPositions(context, self.full_q(q_arm, q_hand8))
+        return self.plant.GetFrameByName(HAND_FRAME).CalcPoseInWorld(context)
+
+    def set_hand_object_allowed(self, allowed: bool) -> None:
+        """Filter (True) or check (False) hand-object pairs in the collision checker."""
+        if self.object_body is None or allowed == self._hand_object_filtered:
+            return
+        for body in self.hand_bodies:
+            self.checker.SetCollisionFilteredBetween(body, self.object_body, allowed)
+        self._hand_object_filtered = allowed
+
+    def filter_hand_object_in_context(self, diagram_context) -> None:
+        """Exclude hand-object geometry pairs in a diagram context's scene graph (for IK's
+        minimum-distance constraint at the grasp)."""
+        if self.object_body is None:
+            return
+        hand_geoms = [g for b in self.hand_bodies
+                      for g in self.plant.GetCollisionGeometriesForBody(b)]
+        object_geoms = self.plant.GetCollisionGeometriesForBody(self.object_body)
+        sg_context = self.scene_graph.GetMyMutableContextFromRoot(diagram_context)
+        self.scene_graph.collision_filter_manager(sg_context).Apply(
+            CollisionFilterDeclaration().ExcludeBetween(GeometrySet(hand_geoms),
+                                                        GeometrySet(object_geoms)))
+
+
+def _filter_base_table(plant, scene_graph, panda) -> None:
+    """The base links stand on the table (link 1 only turns about the vertical axis; its
+    capsule reaches below the padded table surface): exclude those pairs in the scene graph,
+    so IK's distance constraint and the collision checker both ignore them."""
+    if not plant.HasModelInstanceNamed("table"):
+        return
+    table = plant.GetModelInstanceByName("table")
+    table_geoms = [g for i in plant.GetBodyIndices(table)
+                   for g in plant.GetCollisionGeometriesForBody(plant.get_body(i))]
+    base_geoms = [g for name in ("panda_link0", "panda_link1")
+                  for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name, panda))]
+    scene_graph.collision_filter_manager().Apply(
+        CollisionFilterDeclaration().ExcludeBetween(GeometrySet(base_geoms),
+                                                    GeometrySet(table_geoms)))
+
+
+class ArmCollisionChecker:
+    """7-DoF view of a :class:`PlanningModel`'s checker with the hand held at ``q_hand8`` and
+    hand-object contact allowed or not (``planner.motion.path_planner.ArmChecker``)."""
+
+    def __init__(self, model: PlanningModel, q_hand8, hand_object_allowed: bool = False):
+        self.model = model
+        self.q_hand8 = np.asarray(q_hand8, dtype=float)
+        self.hand_object_allowed = hand_object_allowed
+        self.q_min, self.q_max = model.q_min, model.q_max
+
+    def _full(self, q_arm) -> np.ndarray:
+        self.model.set_hand_object_allowed(self.hand_object_allowed)
+        return self.model.full_q(q_arm, self.q_hand8)
+
+    def config_free(self, q) -> bool:
+        return bool(self.model.checker.CheckConfigCollisionFree(self._full(q)))
+
+    def configs_free(self, Q) -> np.ndarray:
+        Q = np.atleast_2d(np.asarray(Q, dtype=float))
+        full = [self._full(q) for q in Q]
+        return np.array(self.model.checker.CheckConfigsCollisionFree(full), dtype=bool)
+
+    def edge_free(self, qa, qb) -> bool:
+        return bool(self.model.checker.CheckEdgeCollisionFree(self._full(qa), self._full(qb)))
+
+    def colliding_pairs(self, q) -> list[tuple[str, str]]:
+        """Names of the body pairs in collision at ``q`` (for error messages)."""
+        report = self.model.checker.CalcRobotClearance(self._full(q), 0.0)
+        plant = self.model.plant
+        pairs = []
+        for a, b, d in zip(report.robot_indices(), report.other_indices(), report.distances(),
+                           strict=True):
+            if d <= 0.0:
+                pairs.append((plant.get_body(a).name(), plant.get_body(b).name()))
+        return pairs

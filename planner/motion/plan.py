@@ -1,0 +1,259 @@
+"""The arm motion of one grasp trial, planned before anything moves.
+
+For a ranked list of grasps (X_OH, pre-grasp hand posture, closed hand posture) on an object at
+``X_WO``, take the first one whose every phase plans:
+
+1. ``pregrasp``: IK of the pre-grasp pose (the grasp pose backed off along the hand's approach
+   axis +z_H by ``pregrasp_distance``) with the hand pre-shaped (the source's posture opened by
+   ``preshape_opening``), then a collision-checked RRT-Connect path from the start
+   configuration (object and table obstacles, hand included).
+2. ``approach``: IK of the grasp pose, then the straight Cartesian line pre-grasp -> grasp,
+   checked with the pre-shaped hand against the object's hull too (hand-object padding of
+   ``PlanningModelConfig``: touching within a tolerance is allowed at the grasp).
+3. ``lift``: straight line up by ``lift_height`` with the hand at the closed posture.
+4. ``return``: collision-checked path back to the start configuration.
+5. ``rotate``: joint 7 by +angle, back, by -angle, back (each edge checked).
+
+Every phase is timed with ``planner.motion.timing`` (Toppra, jerk-bounded, verified at 1 kHz
+against Franka's limits). Nothing here commands the robot.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.math import RigidTransform
+
+from planner.errors import MotionInputError
+from planner.motion.ik import IkConfig, solve_cartesian_line, solve_hand_ik
+from planner.motion.model import ArmCollisionChecker, PlanningModel, hand_q8, preshape
+from planner.motion.path_planner import PathPlannerConfig, plan_joint_path
+from planner.motion.timing import TimingConfig, time_joint_path
+
+__all__ = ["GraspCandidate", "MotionPlanConfig", "PHASES", "PlanResult", "PlannedPhase",
+           "plan_grasp_motion", "plan_joint_motion"]
+
+LOGGER = logging.getLogger(__name__)
+PHASES = ("pregrasp", "approach", "lift", "return", "rotate")
+
+
+@dataclass(frozen=True)
+class MotionPlanConfig:
+    pregrasp_distance: float = 0.10
+    """[m] back-off of the pre-grasp pose along -z_H."""
+    lift_height: float = 0.15
+    """[m] straight lift along world +z after closing."""
+    rotate_angle: float = np.pi / 2
+    """[rad] joint-7 rotation each way at the start configuration."""
+    max_candidates: int = 20
+    """Most candidates tried, in rank order."""
+    preshape_opening: float = 0.5
+    """[rad] the proximal joints are opened by this from the grasp's posture before the
+    approach (the paper's small gap, closed by close-until-stall)."""
+    ik: IkConfig = IkConfig()
+    path: PathPlannerConfig = PathPlannerConfig()
+    timing: TimingConfig = TimingConfig()
+
+
+@dataclass(frozen=True)
+class GraspCandidate:
+    X_OH: np.ndarray
+    """(4, 4) hand pose in the object frame."""
+    q_pregrasp: np.ndarray
+    """(7,) [rad] the source's hand posture at the grasp pose (opened by
+    ``preshape_opening`` for transit and approach)."""
+    q_grasp: np.ndarray
+    """(7,) [rad] hand posture after closing (collision model of lift, return, rotate)."""
+
+
+@dataclass
+class PlannedPhase:
+    name: str
+    """``pregrasp``, ``approach``, ``lift``, ``return``, ``rotate_plus``, ``rotate_back``,
+    ``rotate_minus``, ``rotate_home``."""
+    waypoints: np.ndarray
+    trajectory: object
+    """``planner.motion.timing.TimedTrajectory``."""
+
+
+@dataclass
+class PlanResult:
+    success: bool
+    status: str
+    """``ok``, ``no_candidates``, ``no_reachable_grasp (...)``, or a single motion's failure."""
+    phases: dict[str, bool] = field(default_factory=dict)
+    """Per PHASES entry, of the chosen (or last tried) candidate."""
+    chosen_index: int | None = None
+    """Index into the candidate list given (not the rank)."""
+    motions: list[PlannedPhase] = field(default_factory=list)
+    attempts: list[dict] = field(default_factory=list)
+    """Per candidate tried: index and the failing phase with its reason."""
+    X_WH_grasp: RigidTransform | None = None
+    X_WH_pregrasp: RigidTransform | None = None
+    timings: dict[str, float] = field(default_factory=dict)
+    """[s] wall: ik, paths, timing, total."""
+
+    @property
+    def duration(self) -> float:
+        """[s] of arm motion (hand motions not included)."""
+        return float(sum(m.trajectory.duration for m in self.motions))
+
+
+class _PhaseFailed(Exception):
+    def __init__(self, phase: str, reason: str):
+        super().__init__(f"{phase}: {reason}")
+        self.phase, self.reason = phase, reason
+
+
+class _Timer:
+    def __init__(self):
+        self.totals: dict[str, float] = {"ik": 0.0, "paths": 0.0, "timing": 0.0}
+
+    def add(self, key: str, start: float) -> None:
+        self.totals[key] += time.perf_counter() - start
+
+
+def _timed(name, waypoints, kind, config, timer) -> PlannedPhase:
+    start = time.perf_counter()
+    result = time_joint_path(np.asarray(waypoints), config.timing, kind=kind)
+    timer.add("timing", start)
+    if not result.success:
+        raise _PhaseFailed(name, f"timing failed: {result.status}")
+    return PlannedPhase(name, np.asarray(waypoints), result.trajectory)
+
+
+def _path(name, checker, qa, qb, config, timer) -> np.ndarray:
+    start = time.perf_counter()
+    result = plan_joint_path(checker, qa, qb, config.path)
+    timer.add("paths", start)
+    if not result.success:
+        raise _PhaseFailed(name, f"path: {result.status}")
+    return result.waypoints
+
+
+def _line(name, model, q_from, X_to, hand8, config, timer, check_hand_object) -> np.ndarray:
+    start = time.perf_counter()
+    result = solve_cartesian_line(model, q_from, X_to, hand8, True, config.ik,
+                                  check_hand_object)
+    timer.add("ik", start)
+    if not result.success:
+        raise _PhaseFailed(name, f"cartesian line: {result.status}")
+    return result.waypoints
+
+
+def _ik(name, model, X_WH, q_seed, hand8, allowed, config, timer, checker=None):
+    start = time.perf_counter()
+    result = solve_hand_ik(model, X_WH, q_seed, hand8, allowed, config.ik, q_nominal=q_seed,
+                           checker=checker)
+    timer.add("ik", start)
+    if not result.success:
+        raise _PhaseFailed(name, f"ik: {result.status}")
+    return result.q
+
+
+def _plan_candidate(model, q_start, X_WO, cand: GraspCandidate, config, timer, phases):
+    pre8 = hand_q8(preshape(cand.q_pregrasp, config.preshape_opening))
+    grasp8 = hand_q8(cand.q_grasp)
+    X_WH = X_WO @ RigidTransform(np.asarray(cand.X_OH, dtype=float))
+    X_WP = X_WH @ RigidTransform([0.0, 0.0, -config.pregrasp_distance])
+    open_checker = ArmCollisionChecker(model, pre8)
+    q_grasp = _ik("approach", model, X_WH, q_start, pre8, True, config, timer, open_checker)
+    q_pre = _ik("pregrasp", model, X_WP, q_grasp, pre8, False, config, timer)
+    transit = _path("pregrasp", open_checker, q_start, q_pre, config, timer)
+    motions = [_timed("pregrasp", transit, "polyline", config, timer)]
+    phases["pregrasp"] = True
+    approach = _line("approach", model, q_pre, X_WH, pre8, config, timer, True)
+    motions.append(_timed("approach", approach, "smooth", config, timer))
+    phases["approach"] = True
+    X_lift = RigidTransform(X_WH.rotation(), X_WH.translation() + [0, 0, config.lift_height])
+    lift = _line("lift", model, approach[-1], X_lift, grasp8, config, timer, False)
+    motions.append(_timed("lift", lift, "smooth", config, timer))
+    phases["lift"] = True
+    held = ArmCollisionChecker(model, grasp8, hand_object_allowed=True)
+    back = _path("return", held, lift[-1], q_start, config, timer)
+    motions.append(_timed("return", back, "polyline", config, timer))
+    phases["return"] = True
+    motions.extend(_rotations(held, q_start, config, timer))
+    phases["rotate"] = True
+    return motions, X_WH, X_WP
+
+
+def _rotations(checker, q_home, config, timer) -> list[PlannedPhase]:
+    plus, minus = q_home.copy(), q_home.copy()
+    plus[6] += config.rotate_angle
+    minus[6] -= config.rotate_angle
+    out = []
+    legs = [("rotate_plus", q_home, plus), ("rotate_back", plus, q_home),
+            ("rotate_minus", q_home, minus), ("rotate_home", minus, q_home)]
+    for name, qa, qb in legs:
+        if np.any(qb < checker.q_min) or np.any(qb > checker.q_max):
+            raise _PhaseFailed("rotate", f"{name}: joint 7 target {qb[6]:.3f} rad outside "
+                                         f"[{checker.q_min[6]:.3f}, {checker.q_max[6]:.3f}]")
+        if not checker.edge_free(qa, qb):
+            raise _PhaseFailed("rotate", f"{name}: edge in collision")
+        out.append(_timed("rotate", np.array([qa, qb]), "polyline", config, timer))
+        out[-1].name = name
+    return out
+
+
+def _check_start(model: PlanningModel, q_start) -> np.ndarray:
+    q = np.asarray(q_start, dtype=float)
+    if q.shape != (7,) or not np.all(np.isfinite(q)):
+        raise MotionInputError(f"q_start must be 7 finite arm positions [rad], got {q}")
+    return q
+
+
+def plan_grasp_motion(model: PlanningModel, q_start, X_WO: RigidTransform,
+                      candidates: list[GraspCandidate], order=None,
+                      config: MotionPlanConfig = MotionPlanConfig()) -> PlanResult:
+    """Plan the trial's arm motion for the first reachable candidate in ``order`` (indices
+    into ``candidates``; default: as given). Returns a :class:`PlanResult`; a failure commands
+    nothing and says, per candidate tried, which phase failed and why."""
+    start = time.perf_counter()
+    q_start = _check_start(model, q_start)
+    order = list(range(len(candidates))) if order is None else [int(i) for i in order]
+    timer = _Timer()
+    result = PlanResult(False, "no_candidates")
+    for index in order[:config.max_candidates]:
+        phases = dict.fromkeys(PHASES, False)
+        try:
+            motions, X_WH, X_WP = _plan_candidate(model, q_start, X_WO, candidates[index],
+                                                  config, timer, phases)
+        except _PhaseFailed as failure:
+            result.attempts.append({"index": index, "phase": failure.phase,
+                                    "reason": failure.reason})
+            result.phases = phases
+            LOGGER.info("candidate %d: %s failed (%s)", index, failure.phase, failure.reason)
+            continue
+        result = PlanResult(True, "ok", phases, index, motions, result.attempts, X_WH, X_WP)
+        break
+    if not result.success and result.attempts:
+        counts: dict[str, int] = {}
+        for attempt in result.attempts:
+            counts[attempt["phase"]] = counts.get(attempt["phase"], 0) + 1
+        summary = ", ".join(f"{k} {v}" for k, v in counts.items())
+        result.status = f"no_reachable_grasp ({len(result.attempts)} tried; failed at {summary})"
+    result.timings = {**timer.totals, "total": time.perf_counter() - start}
+    return result
+
+
+def plan_joint_motion(model: PlanningModel, q_start, q_goal, q_hand=np.zeros(7),
+                      config: MotionPlanConfig = MotionPlanConfig()) -> PlanResult:
+    """A single collision-checked, timed move ``q_start`` -> ``q_goal`` [rad] with the hand at
+    ``q_hand`` (grasp vector). Failure statuses are the path planner's (``goal_in_collision``,
+    ``goal_out_of_limits``, ``no_path``, ...) or the timing's; nothing is commanded."""
+    start = time.perf_counter()
+    q_start = _check_start(model, q_start)
+    timer = _Timer()
+    try:
+        checker = ArmCollisionChecker(model, hand_q8(q_hand))
+        path = _path("move", checker, q_start, q_goal, config, timer)
+        motion = _timed("move", path, "polyline", config, timer)
+    except _PhaseFailed as failure:
+        return PlanResult(False, failure.reason.removeprefix("path: "),
+                          timings={**timer.totals, "total": time.perf_counter() - start})
+    return PlanResult(True, "ok", motions=[motion],
+                      timings={**timer.totals, "total": time.perf_counter() - start})

@@ -1,0 +1,224 @@
+"""One grasp trial on the station, stage by stage:
+
+capture -> segment -> complete -> grasp source -> evaluate and rank -> plan -> execute -> judge
+
+Each stage is timed; the first one that fails ends the trial with its stage and reason. Only
+the judge (and ``oracle_perception``, a debugging mode logged as such) reads ``sim.*`` ports.
+The result carries a :class:`station.trial.log.TrialRecord` ready for the trial log.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from planner.motion.model import PlanningModel, preshape
+from planner.motion.plan import GraspCandidate, MotionPlanConfig, plan_grasp_motion
+from planner.ranking import RankingConfig
+from station.trial.execute import CommandStream, ExecutionConfig, execute_plan
+from station.trial.grasp_source import evaluate_candidates, make_grasp_source, object_info
+from station.trial.judge import JudgeConfig, SimJudge
+from station.trial.log import TrialRecord
+from station.trial.perception_stage import capture_frame, estimate_object, oracle_estimate
+
+__all__ = ["STAGES", "TrialConfig", "TrialContext", "TrialResult", "run_trial"]
+
+LOGGER = logging.getLogger(__name__)
+STAGES = ("perception", "completion", "grasp_source", "evaluation", "planning", "execution",
+          "judge")
+
+
+@dataclass
+class TrialConfig:
+    grasp_source: str = "sa"
+    sa_steps: int | None = 10_000
+    """Annealing iterations of the ``sa`` source (None: the baseline's full 40 000)."""
+    seed: int = 0
+    oracle_perception: bool = False
+    camera: str = "camera0"
+    settle_time: float = 0.5
+    """[s] simulated before the capture (the object settles on the table)."""
+    plan: MotionPlanConfig = field(default_factory=MotionPlanConfig)
+    ranking: RankingConfig = field(default_factory=RankingConfig)
+    execution: ExecutionConfig = field(default_factory=ExecutionConfig)
+    judge: JudgeConfig = field(default_factory=JudgeConfig)
+
+
+@dataclass
+class TrialContext:
+    """What a trial needs besides the station: names for the log and the shared models."""
+
+    scenario: object
+    scenario_name: str
+    scenario_hash: str
+    code_revision: str
+    object_set: str
+    object_name: str
+    split: str | None
+    completer: object | None = None
+    """``models.shape_completion.ShapeCompleter`` (not needed with oracle perception)."""
+    hand: object | None = None
+    """``planner.hand.PlannerHand`` shared between trials."""
+
+
+@dataclass
+class TrialResult:
+    success: bool
+    failed_stage: str | None
+    reason: str | None
+    record: TrialRecord
+    estimate: object | None = None
+    candidates: object | None = None
+    ranked: object | None = None
+    plan: object | None = None
+    execution: object | None = None
+    judge: object | None = None
+    capture: object | None = None
+
+
+class _Failed(Exception):
+    def __init__(self, stage: str, reason: str):
+        super().__init__(f"{stage}: {reason}")
+        self.stage, self.reason = stage, reason
+
+
+class _Trial:
+    def __init__(self, sim, context: TrialContext, config: TrialConfig):
+        self.sim, self.ctx, self.config = sim, context, config
+        self.times: dict[str, float] = {}
+        self.out = TrialResult(False, None, None, None)
+        self.extra: dict = {}
+
+    def _stage(self, name: str, function):
+        start = time.perf_counter()
+        try:
+            return function()
+        finally:
+            self.times[name] = self.times.get(name, 0.0) + time.perf_counter() - start
+
+    def perceive(self):
+        sim, config = self.sim, self.config
+        sim.advance(config.settle_time)
+        if config.oracle_perception:
+            estimate = self._stage("perception", lambda: oracle_estimate(
+                sim, self.ctx.scenario.object))
+        else:
+            capture = self._stage("perception", lambda: capture_frame(sim, config.camera))
+            self.out.capture = capture
+            estimate = estimate_object(capture, self.ctx.completer)
+            self.times["perception"] += estimate.timings.get("segmentation", 0.0)
+            self.times["completion"] = estimate.timings.get("completion", 0.0)
+        self.out.estimate = estimate
+        if not estimate.success:
+            stage = "completion" if estimate.status.startswith("completion") else "perception"
+            raise _Failed(stage, estimate.status)
+        return estimate
+
+    def grasps(self, estimate):
+        config = self.config
+        source = make_grasp_source(config.grasp_source, config.seed, config.sa_steps,
+                                   self.ctx.hand)
+        self.ctx.hand = source.hand
+
+        def generate():
+            info = object_info(estimate.mesh_O)
+            return info, source.generate(info)
+
+        info, candidates = self._stage("grasp_source", generate)
+        self.out.candidates = candidates
+        if not candidates.success:
+            raise _Failed("grasp_source", candidates.status)
+        plane = None if estimate.segmentation is None else estimate.segmentation.plane
+        ranked = self._stage("evaluation", lambda: evaluate_candidates(
+            source.hand, info, candidates, estimate.X_WO.GetAsMatrix4(), plane,
+            config.plan.pregrasp_distance, config.ranking))
+        self.out.ranked = ranked
+        return candidates, ranked
+
+    def plan(self, estimate, candidates, ranked):
+        scenario = self.ctx.scenario
+
+        def run():
+            board = scenario.board.X_WB.GetDeterministicValue() if scenario.board.add else None
+            model = PlanningModel(scenario.directives, board, estimate.mesh_O, estimate.X_WO)
+            cands = [GraspCandidate(candidates.X_OH[i], candidates.q_pregrasp[i],
+                                    ranked.q_grasp[i]) for i in range(len(candidates.X_OH))]
+            return model, plan_grasp_motion(model, self.sim.panda_q(), estimate.X_WO, cands,
+                                            ranked.order, self.config.plan)
+
+        model, plan = self._stage("planning", run)
+        self.out.plan = plan
+        self.extra["plan"] = {"status": plan.status, "phases": plan.phases,
+                              "attempts": plan.attempts, "timings": plan.timings,
+                              "arm_motion_duration": plan.duration if plan.success else None}
+        if not plan.success:
+            raise _Failed("planning", plan.status)
+        return model, plan
+
+    def execute(self, model, plan, stream, judge, q_pregrasp):
+        execution = self._stage("execution", lambda: execute_plan(
+            self.sim, stream, plan, q_pregrasp, self.config.execution))
+        self.out.execution = execution
+        self.extra["execution"] = {"status": execution.status, "phases": execution.phases,
+                                   "sim_time": execution.sim_time,
+                                   "tracking_error": execution.tracking_error}
+        if not execution.success:
+            raise _Failed("execution", execution.status)
+        palm = model.hand_pose(self.sim.panda_q()).translation()
+        verdict = self._stage("judge", lambda: judge.judge(palm))
+        self.out.judge = verdict
+        self.extra["judge"] = verdict.__dict__
+        if not verdict.success:
+            raise _Failed("judge", verdict.status)
+
+
+def run_trial(sim, context: TrialContext, config: TrialConfig = TrialConfig()) -> TrialResult:
+    """Run one trial on ``sim`` (a fresh ``station.runner.StationSimulation``)."""
+    started = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    trial = _Trial(sim, context, config)
+    stream = CommandStream(sim, config.execution.period)
+    judge = SimJudge(sim, config.judge)
+    failed = reason = None
+    try:
+        estimate = trial.perceive()
+        candidates, ranked = trial.grasps(estimate)
+        model, plan = trial.plan(estimate, candidates, ranked)
+        trial.execute(model, plan, stream, judge, preshape(
+            candidates.q_pregrasp[plan.chosen_index], config.plan.preshape_opening))
+    except _Failed as failure:
+        failed, reason = failure.stage, failure.reason
+        LOGGER.info("trial failed at %s: %s", failed, reason)
+    trial.out.success = failed is None
+    trial.out.failed_stage, trial.out.reason = failed, reason
+    trial.out.record = _record(trial, stream, started)
+    return trial.out
+
+
+def _record(trial: _Trial, stream: CommandStream, started: str) -> TrialRecord:
+    out, ctx, config = trial.out, trial.ctx, trial.config
+    chosen = epsilon = volume = None
+    index = out.plan.chosen_index if out.plan is not None else None
+    if index is not None:
+        X_OH = out.candidates.X_OH[index]
+        chosen = {"X_OH": X_OH.tolist(), "q": out.ranked.q_grasp[index].tolist(),
+                  "q_pregrasp": out.candidates.q_pregrasp[index].tolist(),
+                  "X_WO_estimate": out.estimate.X_WO.GetAsMatrix4().tolist(),
+                  "rank": int(np.flatnonzero(out.ranked.order == index)[0])}
+        epsilon = float(out.ranked.epsilon[index])
+        volume = float(out.ranked.interpenetration_cm3[index]) * 1e-6
+    t, Q = stream.arrays()
+    moved = bool(np.any(np.abs(Q - Q[0]) > 0.0))
+    return TrialRecord(
+        object_name=ctx.object_name, object_set=ctx.object_set, split=ctx.split,
+        grasp_source=config.grasp_source, seed=config.seed, scenario_name=ctx.scenario_name,
+        scenario_hash=ctx.scenario_hash, code_revision=ctx.code_revision, success=out.success,
+        failed_stage=out.failed_stage, reason=out.reason, stage_times=dict(trial.times),
+        chosen_grasp=chosen, chosen_index=index, epsilon=epsilon, interpenetration=volume,
+        num_candidates=0 if out.candidates is None else len(out.candidates.X_OH),
+        oracle_perception=config.oracle_perception, hardware=False,
+        trajectory_t=t, trajectory_q=Q, extra={**trial.extra, "arm_moved": moved,
+                                               "sa_steps": config.sa_steps},
+        started_at=started)

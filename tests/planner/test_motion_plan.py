@@ -1,0 +1,151 @@
+"""The planning model, IK, ranking and the trial's arm motion plan (planner.motion.plan)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+from pydrake.math import RigidTransform, RotationMatrix
+
+from planner.errors import GraspInputError, MotionInputError
+from planner.motion import (
+    ArmCollisionChecker,
+    GraspCandidate,
+    MotionPlanConfig,
+    PlanningModel,
+    check_command_stream,
+    hand_q8,
+    plan_grasp_motion,
+    plan_joint_motion,
+    preshape,
+    solve_hand_ik,
+)
+from planner.ranking import RankingConfig, rank_grasps
+from station.scenario import Scenario
+
+CYLINDER_AT = np.array([0.55, 0.05, 0.075])
+"""Centre [m] of a 6 cm x 15 cm cylinder standing on the table."""
+
+
+@pytest.fixture(scope="module")
+def model():
+    scenario = Scenario()
+    mesh = trimesh.creation.cylinder(radius=0.03, height=0.15, sections=48)
+    return PlanningModel(scenario.directives, scenario.board.X_WB.GetDeterministicValue(), mesh,
+                         RigidTransform(CYLINDER_AT))
+
+
+def _top_grasp(height_above_top=0.015):
+    """Palm facing down above the cylinder, fingers half closed around it."""
+    X_OH = RigidTransform(RotationMatrix.MakeXRotation(np.pi), [0, 0, 0.075 + height_above_top])
+    q = np.array([0.0, 1.2, 1.2, 1.2, 0.4, 0.4, 0.4])
+    return GraspCandidate(X_OH.GetAsMatrix4(), q, q + [0, 0.15, 0.15, 0.15, 0.05, 0.05, 0.05])
+
+
+def test_ready_configuration_is_free_and_table_collisions_are_found(model):
+    checker = ArmCollisionChecker(model, hand_q8(np.zeros(7)))
+    assert checker.config_free(model.q_ready)
+    down = model.q_ready.copy()
+    down[1] = 1.5  # shoulder forward: the hand goes through the table
+    assert not checker.config_free(down)
+    assert ("bh_base_link", "table_top") in checker.colliding_pairs(down)
+
+
+def test_hand_object_pairs_are_checked_unless_allowed(model):
+    q_hand = hand_q8([0.0, 1.2, 1.2, 1.2, 0.4, 0.4, 0.4])
+    X_WH = RigidTransform(RotationMatrix.MakeXRotation(np.pi), CYLINDER_AT + [0, 0, 0.06])
+    q = solve_hand_ik(model, X_WH, model.q_ready, q_hand, hand_object_allowed=True).q
+    assert q is not None  # the palm 1.5 cm inside the top: only hand-object contact
+    assert ArmCollisionChecker(model, q_hand, hand_object_allowed=True).config_free(q)
+    assert not ArmCollisionChecker(model, q_hand, hand_object_allowed=False).config_free(q)
+
+
+def test_ik_reaches_the_pose_within_tolerance(model):
+    X_WH = RigidTransform(RotationMatrix.MakeXRotation(np.pi), [0.45, -0.1, 0.3])
+    result = solve_hand_ik(model, X_WH, model.q_ready, hand_q8(np.zeros(7)))
+    assert result.success, result.status
+    X = model.hand_pose(result.q)
+    assert np.linalg.norm(X.translation() - X_WH.translation()) < 1.5e-3
+    angle = RotationMatrix(X.rotation().inverse() @ X_WH.rotation()).ToAngleAxis().angle()
+    assert angle < 0.011
+
+
+def test_ik_rejects_bad_input(model):
+    with pytest.raises(MotionInputError):
+        solve_hand_ik(model, np.full((4, 4), np.nan), model.q_ready, hand_q8(np.zeros(7)))
+    with pytest.raises(MotionInputError):
+        hand_q8([0.0, 1.0])
+
+
+def test_preshape_opens_the_fingers_and_couples_the_distal_joints():
+    q = preshape([0.3, 1.2, 0.2, 0.9, 0.5, 0.5, 0.5], opening=0.5)
+    np.testing.assert_allclose(q[:4], [0.3, 0.7, 0.0, 0.4])
+    np.testing.assert_allclose(q[4:], q[1:4] * 0.84 / 2.44)
+
+
+def test_ranking_rule():
+    vol = [0.0, 0.02, 0.5, 0.0, np.nan]
+    eps = [0.01, 0.05, 0.2, 0.01, 0.3]
+    # 0.0 and 0.02 cm^3 share the first 0.1 cm^3 bucket: epsilon decides, ties by index.
+    assert rank_grasps(vol, eps).tolist() == [1, 0, 3, 2, 4]
+    assert rank_grasps(vol, eps, RankingConfig(interpenetration_resolution=0.0)).tolist() == [
+        0, 3, 1, 2, 4]
+    with pytest.raises(GraspInputError):
+        rank_grasps([0.0], [0.1, 0.2])
+
+
+def test_goal_in_collision_or_out_of_limits_is_a_typed_failure(model):
+    down = model.q_ready.copy()
+    down[1] = 1.5
+    result = plan_joint_motion(model, model.q_ready, down)
+    assert not result.success and result.status == "goal_in_collision"
+    assert result.motions == []
+    beyond = model.q_ready.copy()
+    beyond[3] = 0.5  # joint 4 must stay below -0.0698 rad
+    result = plan_joint_motion(model, model.q_ready, beyond)
+    assert not result.success and result.status == "goal_out_of_limits"
+    assert result.motions == []
+
+
+def test_unreachable_grasp_is_reported_per_candidate(model):
+    far = RigidTransform([1.6, 0.0, 0.3])  # 1.6 m away: beyond the Panda's reach
+    result = plan_grasp_motion(model, model.q_ready, far, [_top_grasp()])
+    assert not result.success
+    assert result.status.startswith("no_reachable_grasp")
+    assert result.attempts == [{"index": 0, "phase": "approach", "reason": "ik: no_solution"}]
+    assert result.chosen_index is None and result.motions == []
+
+
+def test_top_grasp_plan_has_every_phase_and_respects_franka_limits(model):
+    candidates = [_top_grasp(height_above_top=-0.30), _top_grasp()]  # first: palm inside
+    config = MotionPlanConfig()
+    result = plan_grasp_motion(model, model.q_ready, RigidTransform(CYLINDER_AT), candidates,
+                               order=[0, 1], config=config)
+    assert result.success, (result.status, result.attempts)
+    assert result.chosen_index == 1 and result.attempts[0]["index"] == 0
+    assert all(result.phases.values())
+    names = [m.name for m in result.motions]
+    assert names == ["pregrasp", "approach", "lift", "return", "rotate_plus", "rotate_back",
+                     "rotate_minus", "rotate_home"]
+    motions = {m.name: m for m in result.motions}
+    np.testing.assert_allclose(motions["pregrasp"].trajectory.q_start, model.q_ready)
+    np.testing.assert_allclose(motions["rotate_home"].trajectory.q_end, model.q_ready)
+    # The approach is a straight line of the hand ending at the grasp pose.
+    _, Q = motions["approach"].trajectory.sample(0.01)
+    p = np.array([model.hand_pose(q).translation() for q in Q])
+    start, end = p[0], result.X_WH_grasp.translation()
+    assert np.linalg.norm(p[-1] - end) < 2e-3
+    axis = (end - start) / np.linalg.norm(end - start)
+    off_line = np.linalg.norm((p - start) - np.outer((p - start) @ axis, axis), axis=1)
+    assert off_line.max() < 3e-3
+    assert np.linalg.norm(end - start) == pytest.approx(config.pregrasp_distance, abs=2e-3)
+    # The lift rises by lift_height.
+    lift_end = model.hand_pose(motions["lift"].trajectory.q_end).translation()
+    assert lift_end[2] - end[2] == pytest.approx(config.lift_height, abs=2e-3)
+    # Every motion's 1 kHz command stream, and all of them back to back, within the limits.
+    streams = [m.trajectory.sample(1e-3)[1] for m in result.motions]
+    for motion, Q in zip(result.motions, streams, strict=True):
+        check = check_command_stream(np.arange(len(Q)) * 1e-3, Q)
+        assert check.success, (motion.name, check.status)
+    Q = np.vstack(streams)
+    assert check_command_stream(np.arange(len(Q)) * 1e-3, Q).success
