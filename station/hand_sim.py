@@ -9,6 +9,8 @@ Finger k before breakaway: distal reference = ``distal_coupling`` x proximal ref
 train). Proximal blocked while closing (PD torque >= ``breakaway_torque`` and slower than
 ``stall_velocity`` for ``detect_time``) -> breakaway: the proximal reference freezes and the distal
 reference keeps closing at ``distal_speed`` until the distal stalls or reaches its limit. A
+motor whose reference has reached its goal while its joint stands still short of it (held by a
+load below the stall torque) counts as stalled after ``detect_time``. A
 blocked distal before breakaway stalls the whole finger. A stalled motor keeps its reference
 (the worm drive holds the squeeze). Opening (OPEN, or MOVE below the current angle) resets the
 TorqueSwitch. The spread motor moves F1 and F2 (coupled by the model's coupler constraint);
@@ -125,6 +127,11 @@ class BarrettHandSim(LeafSystem):
         torque = self._kp[i] * abs(x[_REF][i] - q[i])
         return torque >= self._stall_torque[i] and abs(v[i]) < self._config.stall_velocity
 
+    def _stopped_short(self, reference_at_goal: bool, i: int, v) -> bool:
+        """The reference has arrived but the joint stands still short of it: a load holds it
+        with less than the stall torque (counted as a stall once it lasts detect_time)."""
+        return reference_at_goal and abs(v[i]) < self._config.stall_velocity
+
     def _count(self, x, where, index, condition) -> bool:
         """Advance the detection timer ``x[where][index]``; True once it reaches detect_time."""
         timer = x[where]
@@ -160,10 +167,12 @@ class BarrettHandSim(LeafSystem):
         if x[_BREAK][finger]:
             ref[d] = min(ref[d] + config.distal_speed * dt, DISTAL_MAX, q[d] + self._lead[d])
             x[_REF] = ref
-            if self._count(x, _TIMER, motor, self._blocked(x, d, q, v)):
-                x[_STALL][motor] = x[_DONE][motor] = 1.0
-            elif ref[d] >= DISTAL_MAX - 1e-9 and abs(q[d] - DISTAL_MAX) < config.position_tolerance:
+            at_limit = ref[d] >= DISTAL_MAX - 1e-9
+            if at_limit and abs(q[d] - DISTAL_MAX) < config.position_tolerance:
                 x[_DONE][motor] = 1.0
+            elif self._count(x, _TIMER, motor, self._blocked(x, d, q, v)
+                             or self._stopped_short(at_limit, d, v)):
+                x[_STALL][motor] = x[_DONE][motor] = 1.0
             return
         closing = goal > ref[p]
         step = config.finger_speed * dt
@@ -176,7 +185,9 @@ class BarrettHandSim(LeafSystem):
         x[_REF] = ref
         if self._count(x, _BTIMER, finger, closing and self._blocked(x, p, q, v)):
             x[_BREAK][finger] = 1.0
-        if self._count(x, _TIMER, motor, closing and self._blocked(x, d, q, v)):
-            x[_STALL][motor] = x[_DONE][motor] = 1.0
-        elif abs(ref[p] - goal) < 1e-9 and abs(q[p] - goal) < config.position_tolerance:
+        at_goal = abs(ref[p] - goal) < 1e-9
+        if at_goal and abs(q[p] - goal) < config.position_tolerance:
             x[_DONE][motor] = 1.0
+        elif self._count(x, _TIMER, motor, (closing and self._blocked(x, d, q, v))
+                         or self._stopped_short(at_goal, p, v)):
+            x[_STALL][motor] = x[_DONE][motor] = 1.0

@@ -99,6 +99,10 @@ def _arm(sim, stream, motion, config: ExecutionConfig, result: ExecutionResult) 
     return True
 
 
+def _flags(values) -> str:
+    return "".join("1" if v else "0" for v in values)
+
+
 def execute_plan(sim, stream: CommandStream, plan, q_preshape, config: ExecutionConfig =
                  ExecutionConfig()) -> ExecutionResult:
     """Run ``plan`` (a successful ``planner.motion.PlanResult``) with the hand pre-shaped to
@@ -118,7 +122,10 @@ def execute_plan(sim, stream: CommandStream, plan, q_preshape, config: Execution
             outcome = step()
             ok = outcome.success
             if not ok:
-                result.status = f"{name}: {outcome.status}"
+                st = outcome.state
+                result.status = (f"{name}: {outcome.status} (done {_flags(st.done)}, stalled "
+                                 f"{_flags(st.stalled)}, breakaway {_flags(st.breakaway)}, "
+                                 f"q {np.round(st.grasp_q, 2).tolist()})")
         else:
             ok = _arm(sim, stream, step, config, result)
         result.phases[name] = ok

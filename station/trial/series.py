@@ -43,6 +43,8 @@ class SeriesConfig:
     record: Path | None = None
     """Meshcat HTML recording of trial 0 (trial k > 0: suffix ``_k``)."""
     artifacts: Path | None = None
+    placement_draws: int = 20
+    """Random poses drawn until one does not collide with the board or the robot."""
 
 
 @dataclass
@@ -68,6 +70,23 @@ def _choice(config: SeriesConfig, scenario, rng) -> ObjectChoice:
         return ObjectChoice(obj.set, obj.name, None)
     return choose_object(config.object, config.object_set, config.split, obj.resolved_root(),
                          rng)
+
+
+def _placed(base_scenario, choice, rng, meshcat, draws: int):
+    """Place the object (redrawing a random pose that collides with the board or robot) and
+    build the twin."""
+    from station.runner import StationSimulation
+    from station.scene_object import ObjectPlacementError
+
+    for attempt in range(draws if rng is not None else 1):
+        scenario = place_object(base_scenario, choice, rng)
+        try:
+            return scenario, StationSimulation(scenario, meshcat=meshcat)
+        except ObjectPlacementError as error:
+            if rng is None or attempt == draws - 1:
+                raise
+            LOGGER.info("redrawing the object pose: %s", error)
+    raise AssertionError("unreachable")
 
 
 class _Recorder:
@@ -96,7 +115,6 @@ class _Recorder:
 def run_series(base_scenario, config: SeriesConfig, log: TrialLog, completer=None,
                meshcat=None) -> Iterator[TrialOutcome]:
     """Run ``config.trials`` trials, yielding each as it is logged."""
-    from station.runner import StationSimulation
     from station.trial.artifacts import write_artifacts
 
     hand = None
@@ -109,10 +127,10 @@ def run_series(base_scenario, config: SeriesConfig, log: TrialLog, completer=Non
         random_pose = config.random_pose
         if random_pose is None:
             random_pose = config.object is not None
-        scenario = place_object(base_scenario, choice, rng if random_pose else None)
         if meshcat is not None:
             meshcat.Delete()
-        sim = StationSimulation(scenario, meshcat=meshcat)
+        scenario, sim = _placed(base_scenario, choice, rng if random_pose else None, meshcat,
+                                config.placement_draws)
         recorder = _Recorder(sim, meshcat, _record_path(config.record, k))
         context = trial_context(scenario, config.scenario_name, choice, completer, hand)
         trial_config = config.trial or TrialConfig()
