@@ -16,8 +16,8 @@ Deviations from GraspIt!, with reasons:
 - Lockstep steps: a chain whose 11 neighbours are all illegal stays put (SimAnn's FAIL) but its
   step counter advances with the others (GraspIt! does not advance it); FAILs are counted in
   ``AnnealingResult.failed``. Legality = no hand surface sample (``collision_spacing`` grid)
-  inside the object by more than ``collision_margin``; GraspIt! also rejects self-collisions,
-  which are not checked here.
+  inside the object (or below ``table_plane`` when given) by more than ``collision_margin``;
+  GraspIt! also rejects self-collisions, which are not checked here.
 - Start states are uniform in the search ranges (redrawn while in collision) instead of the hand's
   current pose in the GraspIt! scene.
 - Distances come from the object's SDF grid (trilinear) instead of GraspIt!'s exact mesh
@@ -79,6 +79,10 @@ class AnnealingConfig:
     start_attempts: int = 200
     collision_spacing: float = 0.01
     collision_margin: float = 0.0
+    table_plane: tuple[float, float, float, float] | None = None
+    """Obstacle half-space (the table) in the object frame: ``(nx, ny, nz, offset)`` with
+    ``n . p + offset >= 0`` the free side (n unit, pointing up); hand samples below it are
+    illegal, as GraspIt! treats the table as an obstacle body. None: the object alone."""
     progress_every: int = 1000
     evaluate: bool = True
     seed: int = 0
@@ -151,8 +155,12 @@ class _Scorer:
         R, t = link_poses[:, :, :3, :3], link_poses[:, :, :3, 3]
         points = [pts @ R[:, li].transpose(0, 2, 1) + t[:, li, None]
                   for li, pts in enumerate(self.samples)]
-        d = self.obj.sdf.distance(np.concatenate(points, axis=1).reshape(-1, 3))
-        return d.reshape(len(states), -1).min(axis=1) >= -self.config.collision_margin, link_poses
+        points = np.concatenate(points, axis=1).reshape(-1, 3)
+        d = self.obj.sdf.distance(points).reshape(len(states), -1)
+        if self.config.table_plane is not None:
+            plane = np.asarray(self.config.table_plane, dtype=float)
+            d = np.minimum(d, (points @ plane[:3] + plane[3]).reshape(len(states), -1))
+        return d.min(axis=1) >= -self.config.collision_margin, link_poses
 
     def energies(self, link_poses: np.ndarray) -> EnergyBatch:
         batch = self.energy(*self.contacts.pose(link_poses))

@@ -26,7 +26,8 @@ from planner.sdf_grid import ObjectSdf
 from station.errors import StationError
 
 __all__ = ["GRASP_SOURCES", "CandidateSet", "GraspSourceError", "RankedCandidates",
-           "SaGraspSource", "evaluate_candidates", "make_grasp_source"]
+           "SaGraspSource", "evaluate_candidates", "hand_heights", "make_grasp_source",
+           "object_info", "table_plane_in_object"]
 
 LOGGER = logging.getLogger(__name__)
 GRASP_SOURCES = ("sa",)
@@ -85,7 +86,9 @@ class SaGraspSource:
         self.config = replace(config, evaluate=False)
         self.hand = hand or PlannerHand()
 
-    def generate(self, obj: ObjectInfo) -> CandidateSet:
+    def generate(self, obj: ObjectInfo, table_plane_O=None) -> CandidateSet:
+        """Candidates on ``obj``; ``table_plane_O``: ``(nx, ny, nz, offset)`` of the table in O
+        (an obstacle for the annealer's legality test), or None."""
         start = time.perf_counter()
         total = self.config.steps - self.config.k0
 
@@ -93,9 +96,9 @@ class SaGraspSource:
             LOGGER.info("sa: %d/%d iterations, best energy %.4g, %.0f s", step - self.config.k0,
                         total, best, time.perf_counter() - start)
 
-        result = plan_grasps_sa(self.hand, obj, replace(self.config,
-                                                        progress_every=max(1, total // 5)),
-                                progress)
+        plane = None if table_plane_O is None else tuple(float(v) for v in table_plane_O)
+        config = replace(self.config, progress_every=max(1, total // 5), table_plane=plane)
+        result = plan_grasps_sa(self.hand, obj, config, progress)
         timings = {"anneal": time.perf_counter() - start}
         meta = {"steps": self.config.steps, "k0": self.config.k0, "chains": self.config.chains,
                 "seed": self.config.seed, "status": result.status}
@@ -117,6 +120,15 @@ def make_grasp_source(name: str, seed: int = 0, sa_steps: int | None = None,
         raise GraspSourceError("grasp source 'multifingan' is not built yet (Multi-FinGAN comes "
                                f"with its own issue); valid: {', '.join(GRASP_SOURCES)}")
     raise GraspSourceError(f"unknown grasp source {name!r}; valid: {', '.join(GRASP_SOURCES)}")
+
+
+def table_plane_in_object(X_WO: np.ndarray, plane=None, table_z: float = 0.0) -> np.ndarray:
+    """``(nx, ny, nz, offset)`` of the table plane in the object frame O: the segmentation's
+    fitted ``plane`` (``station.perception.Plane``, world) or, without one, world z = table_z."""
+    n_W, offset_W = ((np.array([0.0, 0.0, 1.0]), -table_z) if plane is None
+                     else (np.asarray(plane.normal, dtype=float), float(plane.offset)))
+    R, p = X_WO[:3, :3], X_WO[:3, 3]
+    return np.concatenate([R.T @ n_W, [offset_W + n_W @ p]])
 
 
 def object_info(mesh_O) -> ObjectInfo:

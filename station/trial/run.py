@@ -19,7 +19,12 @@ from planner.motion.model import PlanningModel, preshape
 from planner.motion.plan import GraspCandidate, MotionPlanConfig, plan_grasp_motion
 from planner.ranking import RankingConfig
 from station.trial.execute import CommandStream, ExecutionConfig, execute_plan
-from station.trial.grasp_source import evaluate_candidates, make_grasp_source, object_info
+from station.trial.grasp_source import (
+    evaluate_candidates,
+    make_grasp_source,
+    object_info,
+    table_plane_in_object,
+)
 from station.trial.judge import JudgeConfig, SimJudge
 from station.trial.log import TrialRecord
 from station.trial.perception_stage import capture_frame, estimate_object, oracle_estimate
@@ -123,19 +128,25 @@ class _Trial:
                                    self.ctx.hand)
         self.ctx.hand = source.hand
 
+        plane = None if estimate.segmentation is None else estimate.segmentation.plane
+        X_WO = estimate.X_WO.GetAsMatrix4()
+        table_O = table_plane_in_object(X_WO, plane, self.ctx.scenario.object.table_z)
+
         def generate():
             info = object_info(estimate.mesh_O)
-            return info, source.generate(info)
+            return info, source.generate(info, table_O)
 
         info, candidates = self._stage("grasp_source", generate)
         self.out.candidates = candidates
         if not candidates.success:
             raise _Failed("grasp_source", candidates.status)
-        plane = None if estimate.segmentation is None else estimate.segmentation.plane
         ranked = self._stage("evaluation", lambda: evaluate_candidates(
-            source.hand, info, candidates, estimate.X_WO.GetAsMatrix4(), plane,
-            config.plan.pregrasp_distance, config.ranking))
+            source.hand, info, candidates, X_WO, plane, config.plan.pregrasp_distance,
+            config.ranking))
         self.out.ranked = ranked
+        if len(ranked.order) == 0:
+            raise _Failed("evaluation", f"all {len(candidates.X_OH)} candidates reach below "
+                                        "the table plane")
         return candidates, ranked
 
     def plan(self, estimate, candidates, ranked):

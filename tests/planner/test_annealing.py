@@ -161,3 +161,20 @@ def test_finds_force_closure_on_cylinder(hand, cylinder):
     r = plan_grasps_sa(hand, cylinder, SHORT, progress=lambda k, e: steps.append(k))
     assert r.status == "ok" and r.evaluation.force_closure.sum() >= 1
     assert steps[-1] == SHORT.steps and steps[0] == SHORT.k0 + SHORT.progress_every
+
+
+def test_table_plane_keeps_every_kept_hand_above_it(hand, box, box_run):
+    """The table 6 cm below the box centre (its bottom face): no kept state reaches below it,
+    while without the table some do (grasps from underneath)."""
+    plane = (0.0, 0.0, 1.0, 0.06)
+    config = AnnealingConfig(steps=30_600, k0=30_000, chains=8, keep=20, seed=3,
+                             table_plane=plane, evaluate=False)
+    result = plan_grasps_sa(hand, box, config)
+    assert len(result.X_OH) > 0
+
+    def lowest(run):
+        points = hand.surface_points(hand.link_poses(run.X_OH, run.q_pregrasp))
+        return points[..., 2].min(axis=1) + plane[3]
+
+    assert lowest(result).min() >= -0.01  # legality samples every 1 cm, surface finer
+    assert lowest(box_run).min() < -0.02
