@@ -2,13 +2,17 @@
 PY := .venv/bin/python
 STAMP := .venv/.setup-done
 
-.PHONY: setup test demo lint objects models check-models clean-venv
+.PHONY: setup trial test demo lint objects models check-models clean-venv
 
 setup: $(STAMP)
 
 $(STAMP): pyproject.toml scripts/setup.sh
 	./scripts/setup.sh
 	touch $(STAMP)
+
+## One complete simulated grasp trial (the main job); logs to results/trials.sqlite.
+trial: setup
+	$(PY) apps/run_grasp_trial.py --sim --record results/trial.html
 
 ## Run the test suite (what CI runs).
 test: setup
