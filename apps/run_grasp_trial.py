@@ -49,7 +49,8 @@ def _parse(argv):
     p.add_argument("--seed", type=int, default=0, help="trial k uses seed + k")
     p.add_argument("--log", type=Path, default=DEFAULT_LOG, help="SQLite trial log")
     p.add_argument("--artifacts", type=Path, default=None,
-                   help="keep per trial: frame, mask, completed mesh, candidates, plan")
+                   help="keep per trial: frame, mask, completed mesh, candidates, plan, "
+                        "Meshcat recording")
     p.add_argument("--meshcat", action="store_true", help="show live in Meshcat")
     p.add_argument("--record", type=Path, default=None,
                    help="standalone Meshcat HTML recording (trial k>0 gets suffix _k)")
@@ -68,7 +69,7 @@ def _logging(verbose: bool) -> None:
 
 
 def _meshcat(args):
-    if not (args.meshcat or args.record):
+    if not (args.meshcat or args.record or args.artifacts):
         return None
     from pydrake.geometry import Meshcat
     meshcat = Meshcat()

@@ -43,9 +43,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--trial", type=int, help="print this trial instead of the table")
     p.add_argument("--check-limits", action="store_true",
                    help="with --trial: check its commanded trajectory against Franka's limits")
+    p.add_argument("--replay", type=Path, default=None,
+                   help="with --trial: write a Meshcat HTML replay of its arm motion")
     args = p.parse_args(argv)
-    if args.check_limits and args.trial is None:
-        p.error("--check-limits needs --trial ID")
+    if (args.check_limits or args.replay) and args.trial is None:
+        p.error("--check-limits and --replay need --trial ID")
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     if not args.log.is_file():
         print(f"error: no trial log at {args.log}; run trials first or pass --log PATH",
@@ -54,7 +56,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with TrialLog(args.log) as log:
             if args.trial is not None:
-                return _show_trial(log, args.trial, args.check_limits)
+                code = _show_trial(log, args.trial, args.check_limits)
+                if args.replay is not None:
+                    _replay(log, args.trial, args.replay)
+                return code
             filters = {k: v for k, v in (("grasp_source", args.source),
                                          ("object_set", args.object_set),
                                          ("split", args.split)) if v is not None}
@@ -71,6 +76,16 @@ def main(argv: list[str] | None = None) -> int:
                             by=BY[args.by])
     print(f"\nwrote {out}")
     return 0
+
+
+def _replay(log: TrialLog, trial_id: int, out: Path) -> None:
+    from station.trial.replay import replay_html
+
+    t, q = log.trajectory(trial_id)
+    html = replay_html(log.trial(trial_id).extra.get("scenario_yaml", ""), t, q)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(html)
+    print(f"wrote replay {out}")
 
 
 def _show_trial(log: TrialLog, trial_id: int, check_limits: bool) -> int:

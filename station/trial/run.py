@@ -59,6 +59,8 @@ class TrialContext:
     scenario: object
     scenario_name: str
     scenario_hash: str
+    scenario_yaml: str
+    """The scenario as YAML (stored with the trial so that it can be rebuilt and replayed)."""
     code_revision: str
     object_set: str
     object_name: str
@@ -231,5 +233,6 @@ def _record(trial: _Trial, stream: CommandStream, started: str) -> TrialRecord:
         num_candidates=0 if out.candidates is None else len(out.candidates.X_OH),
         oracle_perception=config.oracle_perception, hardware=False,
         trajectory_t=t, trajectory_q=Q, extra={**trial.extra, "arm_moved": moved,
-                                               "sa_steps": config.sa_steps},
+                                               "sa_steps": config.sa_steps,
+                                               "scenario_yaml": ctx.scenario_yaml},
         started_at=started)

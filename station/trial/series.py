@@ -90,25 +90,29 @@ def _placed(base_scenario, choice, rng, meshcat, draws: int):
 
 
 class _Recorder:
-    def __init__(self, sim, meshcat, path: Path | None):
+    """Meshcat recording of one trial, written to ``path`` and/or kept for the artifacts."""
+
+    def __init__(self, sim, meshcat, path: Path | None, keep: bool):
         from pydrake.geometry import MeshcatVisualizer
 
         self.meshcat, self.path = meshcat, path
+        self.active = meshcat is not None and (path is not None or keep)
         self.visualizers = [s for s in sim.station.GetSystems()
-                            if isinstance(s, MeshcatVisualizer)] if path else []
+                            if isinstance(s, MeshcatVisualizer)] if self.active else []
         for v in self.visualizers:
             v.StartRecording()
 
     def finish(self) -> str | None:
-        if not self.path:
+        if not self.active:
             return None
         for v in self.visualizers:
             v.StopRecording()
             v.PublishRecording()
         html = self.meshcat.StaticHtml()
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.path.write_text(html)
-        LOGGER.info("recording written to %s", self.path)
+        if self.path is not None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.path.write_text(html)
+            LOGGER.info("recording written to %s", self.path)
         return html
 
 
@@ -131,7 +135,8 @@ def run_series(base_scenario, config: SeriesConfig, log: TrialLog, completer=Non
             meshcat.Delete()
         scenario, sim = _placed(base_scenario, choice, rng if random_pose else None, meshcat,
                                 config.placement_draws)
-        recorder = _Recorder(sim, meshcat, _record_path(config.record, k))
+        recorder = _Recorder(sim, meshcat, _record_path(config.record, k),
+                             keep=config.artifacts is not None)
         context = trial_context(scenario, config.scenario_name, choice, completer, hand)
         trial_config = config.trial or TrialConfig()
         trial_config = TrialConfig(**{**trial_config.__dict__, "seed": seed})

@@ -91,7 +91,7 @@ def place_object(scenario: Scenario, choice: ObjectChoice, rng: np.random.Genera
 def trial_context(scenario: Scenario, scenario_name: str, choice: ObjectChoice,
                   completer=None, hand=None) -> TrialContext:
     text = yaml_dump_typed(scenario)
-    return TrialContext(scenario, scenario_name, scenario_hash(text), code_revision(),
+    return TrialContext(scenario, scenario_name, scenario_hash(text), text, code_revision(),
                         choice.set, choice.name, choice.split, completer, hand)
 
 

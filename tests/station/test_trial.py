@@ -44,6 +44,7 @@ def test_seeded_end_to_end_trial_on_a_primitive_succeeds_and_is_logged(tmp_path,
         t, Q = log.trajectory(row.id)
     assert row.success and row.object_name == "cylinder_r3_h15" and row.grasp_source == "sa"
     assert row.failed_stage is None and not row.oracle_perception
+    assert "cylinder_r3_h15" in row.extra["scenario_yaml"]  # stored for replay
     assert row.num_candidates > 0 and row.chosen_grasp is not None
     assert set(row.stage_times) >= {"perception", "completion", "grasp_source", "evaluation",
                                     "planning", "execution", "judge"}
@@ -150,3 +151,21 @@ def test_app_bad_input_exits_with_a_clear_message(tmp_path, args, code, message)
                          capture_output=True, text=True, timeout=300)
     assert run.returncode == code, run.stderr
     assert message in run.stderr
+
+
+def test_replay_rebuilds_the_scenario_and_records_the_arm():
+    from pydrake.common.yaml import yaml_dump_typed
+
+    from station.errors import StationError
+    from station.model_authoring.panda import PANDA_READY_Q
+    from station.scenario import Scenario
+    from station.trial.replay import replay_html
+
+    t = np.arange(0.0, 0.5, 1e-3)
+    Q = np.tile(PANDA_READY_Q, (len(t), 1))
+    Q[:, 0] += 0.4 * t
+    html = replay_html(yaml_dump_typed(Scenario()), t, Q, fps=20)
+    assert html.lstrip().lower().startswith("<!doctype html") or "<html" in html[:2000].lower()
+    assert "set_animation" in html and len(html) > 100_000  # an animation with the geometry
+    with pytest.raises(StationError, match="no stored scenario"):
+        replay_html("", t, Q)
