@@ -5,7 +5,7 @@ For a ranked list of grasps (X_OH, pre-grasp hand posture, closed hand posture) 
 
 1. ``pregrasp``: IK of the pre-grasp pose (the grasp pose backed off along the hand's approach
    axis +z_H by ``pregrasp_distance``) with the hand pre-shaped (the source's posture opened by
-   ``preshape_opening``), then a collision-checked RRT-Connect path from the start
+   each of ``preshape_openings`` in turn), then a collision-checked RRT-Connect path from the start
    configuration (object and table obstacles, hand included).
 2. ``approach``: IK of the grasp pose, then the straight Cartesian line pre-grasp -> grasp,
    checked with the pre-shaped hand against the object's hull too (hand-object padding of
@@ -13,6 +13,11 @@ For a ranked list of grasps (X_OH, pre-grasp hand posture, closed hand posture) 
 3. ``lift``: straight line up by ``lift_height`` with the hand at the closed posture.
 4. ``return``: collision-checked path back to the start configuration.
 5. ``rotate``: joint 7 by +angle, back, by -angle, back (each edge checked).
+
+After the approach the collision model keeps the pre-shaped hand with hand-object pairs
+filtered: the closing fingers move inwards, within the pre-shape's envelope around the object
+(the estimated closed posture, found without the table, would reach into it for low objects);
+the held object itself is not modelled.
 
 Every phase is timed with ``planner.motion.timing`` (Toppra, jerk-bounded, verified at 1 kHz
 against Franka's limits). Nothing here commands the robot.
@@ -50,9 +55,10 @@ class MotionPlanConfig:
     """[rad] joint-7 rotation each way at the start configuration."""
     max_candidates: int = 20
     """Most candidates tried, in rank order."""
-    preshape_opening: float = 0.5
-    """[rad] the proximal joints are opened by this from the grasp's posture before the
-    approach (the paper's small gap, closed by close-until-stall)."""
+    preshape_openings: tuple[float, ...] = (0.5, 0.25, 0.0)
+    """[rad] the proximal joints are opened by this from the source's posture before the
+    approach (the paper's small gap, closed by close-until-stall); tried in order per candidate
+    (a wide pre-shape reaches into the table in top grasps of low objects)."""
     ik: IkConfig = IkConfig()
     path: PathPlannerConfig = PathPlannerConfig()
     timing: TimingConfig = TimingConfig()
@@ -66,7 +72,8 @@ class GraspCandidate:
     """(7,) [rad] the source's hand posture at the grasp pose (opened by
     ``preshape_opening`` for transit and approach)."""
     q_grasp: np.ndarray
-    """(7,) [rad] hand posture after closing (collision model of lift, return, rotate)."""
+    """(7,) [rad] hand posture after closing on the estimate (recorded; not in the collision
+    model, see the module docstring)."""
 
 
 @dataclass
@@ -95,6 +102,8 @@ class PlanResult:
     X_WH_pregrasp: RigidTransform | None = None
     timings: dict[str, float] = field(default_factory=dict)
     """[s] wall: ik, paths, timing, total."""
+    q_preshape: np.ndarray | None = None
+    """(7,) [rad] the chosen hand pre-shape (grasp vector) of transit and approach."""
 
     @property
     def duration(self) -> float:
@@ -154,9 +163,8 @@ def _ik(name, model, X_WH, q_seed, hand8, allowed, config, timer, checker=None):
     return result.q
 
 
-def _plan_candidate(model, q_start, X_WO, cand: GraspCandidate, config, timer, phases):
-    pre8 = hand_q8(preshape(cand.q_pregrasp, config.preshape_opening))
-    grasp8 = hand_q8(cand.q_grasp)
+def _plan_candidate(model, q_start, X_WO, cand: GraspCandidate, opening, config, timer, phases):
+    pre8 = hand_q8(preshape(cand.q_pregrasp, opening))
     X_WH = X_WO @ RigidTransform(np.asarray(cand.X_OH, dtype=float))
     X_WP = X_WH @ RigidTransform([0.0, 0.0, -config.pregrasp_distance])
     open_checker = ArmCollisionChecker(model, pre8)
@@ -169,10 +177,10 @@ def _plan_candidate(model, q_start, X_WO, cand: GraspCandidate, config, timer, p
     motions.append(_timed("approach", approach, "smooth", config, timer))
     phases["approach"] = True
     X_lift = RigidTransform(X_WH.rotation(), X_WH.translation() + [0, 0, config.lift_height])
-    lift = _line("lift", model, approach[-1], X_lift, grasp8, config, timer, False)
+    lift = _line("lift", model, approach[-1], X_lift, pre8, config, timer, False)
     motions.append(_timed("lift", lift, "smooth", config, timer))
     phases["lift"] = True
-    held = ArmCollisionChecker(model, grasp8, hand_object_allowed=True)
+    held = ArmCollisionChecker(model, pre8, hand_object_allowed=True)
     back = _path("return", held, lift[-1], q_start, config, timer)
     motions.append(_timed("return", back, "polyline", config, timer))
     phases["return"] = True
@@ -218,24 +226,31 @@ def plan_grasp_motion(model: PlanningModel, q_start, X_WO: RigidTransform,
     timer = _Timer()
     result = PlanResult(False, "no_candidates")
     for index in order[:config.max_candidates]:
-        phases = dict.fromkeys(PHASES, False)
-        try:
-            motions, X_WH, X_WP = _plan_candidate(model, q_start, X_WO, candidates[index],
-                                                  config, timer, phases)
-        except _PhaseFailed as failure:
-            result.attempts.append({"index": index, "phase": failure.phase,
-                                    "reason": failure.reason})
-            result.phases = phases
-            LOGGER.info("candidate %d: %s failed (%s)", index, failure.phase, failure.reason)
-            continue
-        result = PlanResult(True, "ok", phases, index, motions, result.attempts, X_WH, X_WP)
-        break
+        for opening in config.preshape_openings:
+            phases = dict.fromkeys(PHASES, False)
+            try:
+                motions, X_WH, X_WP = _plan_candidate(model, q_start, X_WO, candidates[index],
+                                                      opening, config, timer, phases)
+            except _PhaseFailed as failure:
+                result.attempts.append({"index": index, "opening": opening,
+                                        "phase": failure.phase, "reason": failure.reason})
+                result.phases = phases
+                LOGGER.info("candidate %d, opening %.2f rad: %s failed (%s)", index, opening,
+                            failure.phase, failure.reason)
+                continue
+            result = PlanResult(True, "ok", phases, index, motions, result.attempts, X_WH, X_WP,
+                                q_preshape=preshape(candidates[index].q_pregrasp, opening))
+            break
+        if result.success:
+            break
     if not result.success and result.attempts:
         counts: dict[str, int] = {}
         for attempt in result.attempts:
             counts[attempt["phase"]] = counts.get(attempt["phase"], 0) + 1
         summary = ", ".join(f"{k} {v}" for k, v in counts.items())
-        result.status = f"no_reachable_grasp ({len(result.attempts)} tried; failed at {summary})"
+        tried = len({a["index"] for a in result.attempts})
+        result.status = (f"no_reachable_grasp ({tried} tried, {len(result.attempts)} "
+                         f"pre-shapes; failed at {summary})")
     result.timings = {**timer.totals, "total": time.perf_counter() - start}
     return result
 

@@ -58,7 +58,7 @@ class RankedCandidates:
     interpenetration_cm3: np.ndarray
     timings: dict[str, float]
     table_height: np.ndarray
-    """(N,) [m] lowest hand point above the table over the checked postures."""
+    """(N,) [m] lowest hand point above the table at the grasp and pre-grasp poses."""
 
     def grasp_set(self, candidates: CandidateSet, source: str, object_name: str) -> GraspSet:
         """All candidates with their scores and rank, in the project's grasp format."""
@@ -156,14 +156,14 @@ def evaluate_candidates(hand: PlannerHand, obj: ObjectInfo, candidates: Candidat
                         config: EvaluationConfig = EvaluationConfig(close_hand=True)
                         ) -> RankedCandidates:
     """Close the hand on each candidate, score and rank them (``planner.ranking``); candidates
-    whose hand reaches below the table (pre-shaped at the grasp or pre-grasp pose, or closed)
-    are left out of the order (they cannot be reached)."""
+    whose hand, at the source's posture, reaches below the table at the grasp or the pre-grasp
+    pose are left out of the order (they cannot be reached; the closed posture is not checked:
+    close-hand does not know the table, the real fingers stop on it)."""
     evaluation = evaluate_grasps(hand, obj, candidates.X_OH, candidates.q_pregrasp, config)
     order = rank_grasps(evaluation.interpenetration_cm3, evaluation.epsilon, ranking)
-    low = np.minimum.reduce([
+    low = np.minimum(
         hand_heights(hand, candidates.X_OH, candidates.q_pregrasp, X_WO, table_plane),
-        hand_heights(hand, candidates.X_OH, candidates.q_pregrasp, X_WO, table_plane, backoff),
-        hand_heights(hand, candidates.X_OH, np.asarray(evaluation.q), X_WO, table_plane)])
+        hand_heights(hand, candidates.X_OH, candidates.q_pregrasp, X_WO, table_plane, backoff))
     above = low > ranking.table_clearance
     LOGGER.info("%d of %d candidates reach below the table plane", int((~above).sum()),
                 len(above))

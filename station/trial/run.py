@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.motion.model import PlanningModel, preshape
+from planner.motion.model import PlanningModel
 from planner.motion.plan import GraspCandidate, MotionPlanConfig, plan_grasp_motion
 from planner.ranking import RankingConfig
 from station.trial.execute import CommandStream, ExecutionConfig, execute_plan
@@ -199,8 +199,7 @@ def run_trial(sim, context: TrialContext, config: TrialConfig = TrialConfig()) -
         estimate = trial.perceive()
         candidates, ranked = trial.grasps(estimate)
         model, plan = trial.plan(estimate, candidates, ranked)
-        trial.execute(model, plan, stream, judge, preshape(
-            candidates.q_pregrasp[plan.chosen_index], config.plan.preshape_opening))
+        trial.execute(model, plan, stream, judge, plan.q_preshape)
     except _Failed as failure:
         failed, reason = failure.stage, failure.reason
         LOGGER.info("trial failed at %s: %s", failed, reason)
@@ -218,6 +217,7 @@ def _record(trial: _Trial, stream: CommandStream, started: str) -> TrialRecord:
         X_OH = out.candidates.X_OH[index]
         chosen = {"X_OH": X_OH.tolist(), "q": out.ranked.q_grasp[index].tolist(),
                   "q_pregrasp": out.candidates.q_pregrasp[index].tolist(),
+                  "q_preshape": out.plan.q_preshape.tolist(),
                   "X_WO_estimate": out.estimate.X_WO.GetAsMatrix4().tolist(),
                   "rank": int(np.flatnonzero(out.ranked.order == index)[0])}
         epsilon = float(out.ranked.epsilon[index])

@@ -112,7 +112,8 @@ def test_unreachable_grasp_is_reported_per_candidate(model):
     result = plan_grasp_motion(model, model.q_ready, far, [_top_grasp()])
     assert not result.success
     assert result.status.startswith("no_reachable_grasp")
-    assert result.attempts == [{"index": 0, "phase": "approach", "reason": "ik: no_solution"}]
+    assert [a["phase"] for a in result.attempts] == ["approach"] * 3  # each pre-shape
+    assert {a["reason"] for a in result.attempts} == {"ik: no_solution"}
     assert result.chosen_index is None and result.motions == []
 
 
