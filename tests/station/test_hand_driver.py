@@ -72,3 +72,19 @@ def test_fully_blocked_finger_stalls_and_opening_resets_the_switch(plant):
                      driver, context)
     assert not any(state.breakaway) and not any(state.stalled)
     assert np.array(state.q[2:]) == pytest.approx(0.0, abs=1e-6)
+
+
+def test_distal_held_just_short_of_its_limit_counts_as_stalled(plant):
+    """After breakaway the distal reference reaches its 0.84 rad limit while a load holds the
+    link at 0.80 rad with less than the stall torque: the motion ends as a stall (it used to
+    wait for the limit forever and CLOSE timed out)."""
+    def held_short(ref):
+        q = ref.copy()
+        q[2:5] = np.minimum(q[2:5], 0.8)
+        q[5:8] = np.minimum(q[5:8], 0.80)
+        return q, np.zeros(8)
+
+    state, *_ = _run(plant, hand_command(HandMode.CLOSE), held_short, 1500)
+    assert all(state.breakaway)
+    assert all(state.done[1:]) and all(state.stalled[1:])
+    assert np.array(state.q[5:8]) == pytest.approx(0.80)
