@@ -118,6 +118,9 @@ class PlanningModel:
         self.q_default = plant.GetPositions(plant.CreateDefaultContext())
         self.q_min, self.q_max = np.array(PANDA_Q_MIN), np.array(PANDA_Q_MAX)
         self.q_ready = np.array(PANDA_READY_Q)
+        self.shoulder = plant.GetFrameByName("panda_link2", self.panda).CalcPoseInWorld(
+            plant.CreateDefaultContext()).translation()
+        """[m] origin of panda_link2 (on joint 2's axis) in world."""
         self.checker = SceneGraphCollisionChecker(
             model=self.diagram, robot_model_instances=robots, edge_step_size=config.edge_step,
             env_collision_padding=config.env_padding,

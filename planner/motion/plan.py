@@ -55,6 +55,9 @@ class MotionPlanConfig:
     """[rad] joint-7 rotation each way at the start configuration."""
     max_candidates: int = 20
     """Most candidates tried, in rank order."""
+    reach_radius: float = 1.0
+    """[m] a hand pose farther than this from the shoulder (joint 2's axis) fails without IK
+    (the Panda reaches 0.855 m from it; the adapter and palm add about 0.1 m)."""
     preshape_openings: tuple[float, ...] = (0.5, 0.25, 0.0)
     """[rad] the proximal joints are opened by this from the source's posture before the
     approach (the paper's small gap, closed by close-until-stall); tried in order per candidate
@@ -167,6 +170,11 @@ def _plan_candidate(model, q_start, X_WO, cand: GraspCandidate, opening, config,
     pre8 = hand_q8(preshape(cand.q_pregrasp, opening))
     X_WH = X_WO @ RigidTransform(np.asarray(cand.X_OH, dtype=float))
     X_WP = X_WH @ RigidTransform([0.0, 0.0, -config.pregrasp_distance])
+    for name, X in (("approach", X_WH), ("pregrasp", X_WP)):
+        distance = float(np.linalg.norm(X.translation() - model.shoulder))
+        if distance > config.reach_radius:
+            raise _PhaseFailed(name, f"out_of_reach ({distance:.2f} m from the shoulder > "
+                                     f"{config.reach_radius} m)")
     open_checker = ArmCollisionChecker(model, pre8)
     q_grasp = _ik("approach", model, X_WH, q_start, pre8, True, config, timer, open_checker)
     q_pre = _ik("pregrasp", model, X_WP, q_grasp, pre8, False, config, timer)

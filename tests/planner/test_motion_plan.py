@@ -113,6 +113,11 @@ def test_unreachable_grasp_is_reported_per_candidate(model):
     assert not result.success
     assert result.status.startswith("no_reachable_grasp")
     assert [a["phase"] for a in result.attempts] == ["approach"] * 3  # each pre-shape
+    assert all(a["reason"].startswith("out_of_reach") for a in result.attempts)
+    # Within the reach radius but not reachable in that orientation: IK says so.
+    below = RigidTransform([0.55, 0.05, -0.2])  # under the table
+    result = plan_grasp_motion(model, model.q_ready, below, [_top_grasp()])
+    assert not result.success
     assert {a["reason"] for a in result.attempts} == {"ik: no_solution"}
     assert result.chosen_index is None and result.motions == []
 
