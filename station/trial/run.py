@@ -2,7 +2,9 @@
 
 capture -> segment -> complete -> grasp source -> evaluate and rank -> plan -> execute -> judge
 
-Each stage is timed; the first one that fails ends the trial with its stage and reason. Only
+Each stage is timed; the first one that fails ends the trial with its stage and reason. A stage
+that raises (a computation failed, as opposed to finding nothing) also ends it, with the
+reason ``error: <type>: <message>`` and ``extra["error"]`` set, so a series goes on. Only
 the judge (and ``oracle_perception``, a debugging mode logged as such) reads ``sim.*`` ports.
 The result carries a :class:`station.trial.log.TrialRecord` ready for the trial log.
 """
@@ -18,6 +20,7 @@ import numpy as np
 from planner.motion.model import PlanningModel
 from planner.motion.plan import GraspCandidate, MotionPlanConfig, plan_grasp_motion
 from planner.ranking import RankingConfig
+from station.perception import Plane
 from station.trial.execute import CommandStream, ExecutionConfig, execute_plan
 from station.trial.grasp_source import (
     evaluate_candidates,
@@ -98,8 +101,10 @@ class _Trial:
         self.times: dict[str, float] = {}
         self.out = TrialResult(False, None, None, None)
         self.extra: dict = {}
+        self.current = STAGES[0]
 
     def _stage(self, name: str, function):
+        self.current = name
         start = time.perf_counter()
         try:
             return function()
@@ -131,8 +136,10 @@ class _Trial:
         self.ctx.hand = source.hand
 
         plane = None if estimate.segmentation is None else estimate.segmentation.plane
+        if plane is None:  # oracle perception: the scenario's table height
+            plane = Plane(np.array([0.0, 0.0, 1.0]), -self.ctx.scenario.object.table_z)
         X_WO = estimate.X_WO.GetAsMatrix4()
-        table_O = table_plane_in_object(X_WO, plane, self.ctx.scenario.object.table_z)
+        table_O = table_plane_in_object(X_WO, plane)
 
         def generate():
             info = object_info(estimate.mesh_O)
@@ -203,6 +210,10 @@ def run_trial(sim, context: TrialContext, config: TrialConfig = TrialConfig()) -
     except _Failed as failure:
         failed, reason = failure.stage, failure.reason
         LOGGER.info("trial failed at %s: %s", failed, reason)
+    except Exception as error:  # a computation failed: logged as such, the series goes on
+        failed, reason = trial.current, f"error: {type(error).__name__}: {error}"
+        trial.extra["error"] = True
+        LOGGER.exception("trial stopped by an error in stage %s", failed)
     trial.out.success = failed is None
     trial.out.failed_stage, trial.out.reason = failed, reason
     trial.out.record = _record(trial, stream, started)
