@@ -169,3 +169,24 @@ def test_replay_rebuilds_the_scenario_and_records_the_arm():
     assert "set_animation" in html and len(html) > 100_000  # an animation with the geometry
     with pytest.raises(StationError, match="no stored scenario"):
         replay_html("", t, Q)
+
+
+def test_a_stage_that_raises_ends_the_trial_as_an_error(monkeypatch, tmp_path):
+    """'The computation failed' is a logged failure of its stage, distinct from 'no grasp'."""
+    import station.trial.run as run_module
+
+    class _Broken:
+        hand = None
+
+        def generate(self, obj, table_plane_O=None):
+            raise RuntimeError("solver crashed")
+
+    monkeypatch.setattr(run_module, "make_grasp_source", lambda *args, **kwargs: _Broken())
+    scenario = load_scenario("no_camera")
+    config = SeriesConfig("no_camera", trials=1, trial=TrialConfig(oracle_perception=True))
+    with TrialLog(tmp_path / "trials.sqlite") as log:
+        (outcome,) = list(run_series(scenario, config, log))
+        (row,) = log.trials()
+    assert not outcome.result.success
+    assert row.failed_stage == "grasp_source"
+    assert row.reason == "error: RuntimeError: solver crashed" and row.extra["error"] is True
