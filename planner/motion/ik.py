@@ -23,7 +23,7 @@ from planner.motion.model import HAND_FRAME, ArmCollisionChecker, PlanningModel
 __all__ = ["CartesianResult", "IkConfig", "IkResult", "solve_cartesian_line", "solve_hand_ik"]
 
 LOGGER = logging.getLogger(__name__)
-IK_STATUSES = ("ok", "no_solution", "in_collision")
+IK_STATUSES = ("ok", "no_solution", "in_collision", "solver_error")
 
 
 @dataclass(frozen=True)
@@ -130,7 +130,13 @@ def solve_hand_ik(model: PlanningModel, X_WH, q_seed, q_hand8, hand_object_allow
         guess = q_seed if attempt == 0 else np.clip(
             q_seed + rng.uniform(-config.restart_spread, config.restart_spread, 7),
             model.q_min, model.q_max)
-        result = Solve(prog, model.full_q(guess, q_hand8))
+        try:
+            result = Solve(prog, model.full_q(guess, q_hand8))
+        except RuntimeError as error:  # FCL's distance query can fail on touching capsules
+            LOGGER.warning("IK attempt %d: the solver stopped on an error (%s); next guess",
+                           attempt + 1, str(error).splitlines()[0][:200])
+            status = "solver_error" if status == "no_solution" else status
+            continue
         if not result.is_success():
             continue
         q_arm = result.GetSolution(q)[model.arm_index]
