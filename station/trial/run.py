@@ -153,6 +153,8 @@ class _Trial:
             source.hand, info, candidates, X_WO, plane, config.plan.pregrasp_distance,
             config.ranking))
         self.out.ranked = ranked
+        LOGGER.info("evaluation: %d candidates, %d with force closure, %d to try",
+                    len(ranked.epsilon), int((ranked.epsilon > 0).sum()), len(ranked.order))
         if len(ranked.order) == 0:
             raise _Failed("evaluation", f"all {len(candidates.X_OH)} candidates reach below "
                                         "the table plane")
@@ -171,6 +173,10 @@ class _Trial:
 
         model, plan = self._stage("planning", run)
         self.out.plan = plan
+        LOGGER.info("planning: %s after %d attempts in %.1f s%s", plan.status,
+                    len(plan.attempts), plan.timings.get("total", 0.0),
+                    f"; candidate {plan.chosen_index}, {plan.duration:.1f} s of arm motion"
+                    if plan.success else "")
         self.extra["plan"] = {"status": plan.status, "phases": plan.phases,
                               "attempts": plan.attempts, "timings": plan.timings,
                               "arm_motion_duration": plan.duration if plan.success else None}
@@ -182,6 +188,8 @@ class _Trial:
         execution = self._stage("execution", lambda: execute_plan(
             self.sim, stream, plan, q_pregrasp, self.config.execution))
         self.out.execution = execution
+        LOGGER.info("execution: %s, %.1f s simulated in %.1f s", execution.status,
+                    execution.sim_time, execution.wall_time)
         self.extra["execution"] = {"status": execution.status, "phases": execution.phases,
                                    "sim_time": execution.sim_time,
                                    "tracking_error": execution.tracking_error}
