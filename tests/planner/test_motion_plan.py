@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import trimesh
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from pydrake.math import RigidTransform, RotationMatrix
 
 from planner.errors import GraspInputError, MotionInputError
@@ -12,6 +14,7 @@ from planner.motion import (
     ArmCollisionChecker,
     GraspCandidate,
     MotionPlanConfig,
+    PathPlannerConfig,
     PlanningModel,
     check_command_stream,
     hand_q8,
@@ -155,3 +158,33 @@ def test_top_grasp_plan_has_every_phase_and_respects_franka_limits(model):
         assert check.success, (motion.name, check.status)
     Q = np.vstack(streams)
     assert check_command_stream(np.arange(len(Q)) * 1e-3, Q).success
+
+
+@settings(max_examples=200, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_random_collision_free_moves_stay_free_and_within_franka_limits(model, seed):
+    """Property: for random collision-free start/goal pairs, a successful plan (RRT-Connect path
+    + timing) is collision-free along its samples and its 1 kHz stream within every limit; a
+    failure is a typed status with no motion."""
+    rng = np.random.default_rng(seed)
+    checker = ArmCollisionChecker(model, hand_q8(np.zeros(7)))
+
+    def free_configuration():
+        while True:
+            q = rng.uniform(model.q_min, model.q_max)
+            if checker.config_free(q):
+                return q
+
+    start, goal = free_configuration(), free_configuration()
+    config = MotionPlanConfig(path=PathPlannerConfig(timeout=2.0, attempts=1, seed=seed % 1000))
+    result = plan_joint_motion(model, start, goal, config=config)
+    if not result.success:
+        assert result.status in ("no_path", "invalid_path") and result.motions == []
+        return
+    trajectory = result.motions[0].trajectory
+    np.testing.assert_array_equal(trajectory.q_start, start)
+    np.testing.assert_array_equal(trajectory.q_end, goal)
+    t, Q = trajectory.sample(1e-3)
+    check = check_command_stream(t, Q)
+    assert check.success, check.status
+    assert checker.configs_free(Q[::20]).all()
