@@ -24,10 +24,9 @@ __all__ = ["RankingConfig", "rank_grasps"]
 class RankingConfig:
     interpenetration_resolution: float = 0.1
     """[cm^3] volumes in the same multiple of this count as equal."""
-    table_clearance: float = -0.002
+    table_clearance: float = 0.0
     """[m] least height of the hand above the table plane for a candidate to be tried (used by
-    the trial's evaluation stage, which knows the table; the annealer checks samples every 1 cm,
-    the finer surface samples may touch)."""
+    the trial's evaluation stage, which knows the table)."""
     require_force_closure: bool = False
     """Drop candidates whose epsilon is 0 (no force closure after close-hand)."""
 

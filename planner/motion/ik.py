@@ -33,9 +33,10 @@ class IkConfig:
     tolerance / sqrt(3) per axis)."""
     orientation_tolerance: float = 0.01
     """[rad] of the hand frame orientation."""
-    min_distance: float = 0.005
+    min_distance: float = 0.003
     """[m] least signed distance between collision geometries (IK constraint); the checker's
-    padding is applied on top when the solution is checked."""
+    paddings (1 cm to the environment, 3 mm hand-table) are applied when the solution is
+    checked."""
     influence_distance: float = 0.05
     """[m] distance beyond which pairs do not enter the minimum-distance constraint."""
     restarts: int = 3

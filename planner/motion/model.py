@@ -44,6 +44,9 @@ class PlanningModelConfig:
     """[m] padding of robot-environment pairs (table, camera, board, object)."""
     self_padding: float = 0.0
     """[m] padding of robot self-collision pairs."""
+    hand_table_padding: float = 0.003
+    """[m] padding of hand-table pairs: fingertips work close to the table when grasping low
+    objects (the annealer keeps the hand 5 mm above it)."""
     hand_object_padding: float = -0.002
     """[m] padding of hand-object pairs when they are checked (approach): negative tolerates
     the contact the grasp evaluation accepted (the mesh is the estimate, its hull is used)."""
@@ -131,6 +134,12 @@ class PlanningModel:
             for body in self.hand_bodies:
                 self.checker.SetPaddingBetween(body, self.object_body,
                                                config.hand_object_padding)
+        if plant.HasModelInstanceNamed("table"):
+            table = plant.GetModelInstanceByName("table")
+            for body in self.hand_bodies:
+                for index in plant.GetBodyIndices(table):
+                    self.checker.SetPaddingBetween(body, plant.get_body(index),
+                                                   config.hand_table_padding)
 
     # Construction ------------------------------------------------------------------------
     def _add_object(self, plant, mesh, X_WO: RigidTransform):

@@ -49,6 +49,9 @@ class TrialConfig:
     camera: str = "camera0"
     settle_time: float = 0.5
     """[s] simulated before the capture (the object settles on the table)."""
+    table_clearance: float = 0.005
+    """[m] the grasp source keeps the hand this far above the table plane (the planner pads
+    hand-table pairs by 3 mm)."""
     plan: MotionPlanConfig = field(default_factory=MotionPlanConfig)
     ranking: RankingConfig = field(default_factory=RankingConfig)
     execution: ExecutionConfig = field(default_factory=ExecutionConfig)
@@ -140,6 +143,7 @@ class _Trial:
             plane = Plane(np.array([0.0, 0.0, 1.0]), -self.ctx.scenario.object.table_z)
         X_WO = estimate.X_WO.GetAsMatrix4()
         table_O = table_plane_in_object(X_WO, plane)
+        table_O[3] -= config.table_clearance  # n . p + offset >= clearance
 
         def generate():
             info = object_info(estimate.mesh_O)
