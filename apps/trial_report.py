@@ -89,8 +89,10 @@ def _replay(log: TrialLog, trial_id: int, out: Path) -> None:
 
 
 def _show_trial(log: TrialLog, trial_id: int, check_limits: bool) -> int:
-    row = log.trial(trial_id)
-    print(json.dumps(asdict(row), indent=2))
+    row = asdict(log.trial(trial_id))
+    if row["extra"].get("scenario_yaml"):  # long; kept for --replay
+        row["extra"]["scenario_yaml"] = f"<{len(row['extra']['scenario_yaml'])} characters>"
+    print(json.dumps(row, indent=2))
     if not check_limits:
         return 0
     t, q = log.trajectory(trial_id)
