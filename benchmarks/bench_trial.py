@@ -36,6 +36,8 @@ def _parse(argv):
     p.add_argument("--sa-steps", type=int, default=10_000)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--scenario", default="default")
+    p.add_argument("--oracle-perception", action="store_true",
+                   help="the twin's true mesh and pose instead of perception (isolates its error)")
     p.add_argument("--out", type=Path, default=Path("results/bench_trial.json"))
     return p.parse_args(argv)
 
@@ -51,7 +53,8 @@ def main(argv=None) -> int:
     logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(name)s: %(message)s")
     logging.getLogger("station.trial.run").setLevel(logging.INFO)
     config = SeriesConfig(args.scenario, "random", args.set, args.split, True, args.trials,
-                          args.seed, TrialConfig(grasp_source="sa", sa_steps=args.sa_steps))
+                          args.seed, TrialConfig(grasp_source="sa", sa_steps=args.sa_steps,
+                                                 oracle_perception=args.oracle_perception))
     log_path = args.out.with_suffix(".sqlite")
     log_path.unlink(missing_ok=True)
     completer = ShapeCompleter.from_checkpoint()
@@ -79,6 +82,7 @@ def main(argv=None) -> int:
                "median_trial_wall_s": float(np.median([r["wall_time"] for r in rows])),
                "total_wall_s": time.perf_counter() - start, "peak_memory_mib": _peak_mib(),
                "sa_steps": args.sa_steps, "set": args.set, "split": args.split,
+               "oracle_perception": args.oracle_perception,
                "seed": args.seed, "rows": rows}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(summary, indent=1))
