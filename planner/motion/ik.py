@@ -95,6 +95,7 @@ def _program(model: PlanningModel, X_WH: RigidTransform, q_hand8, q_nominal,
     q, prog = ik.q(), ik.get_mutable_prog()
     hand = model.hand_index
     prog.AddBoundingBoxConstraint(q_hand8, q_hand8, q[hand])
+    prog.AddBoundingBoxConstraint(model.q_min, model.q_max, q[model.arm_index])
     frame = plant.GetFrameByName(HAND_FRAME)
     tol = config.position_tolerance / np.sqrt(3.0)
     p = X_WH.translation()

@@ -50,6 +50,9 @@ class PlanningModelConfig:
     hand_object_padding: float = -0.002
     """[m] padding of hand-object pairs when they are checked (approach): negative tolerates
     the contact the grasp evaluation accepted (the mesh is the estimate, its hull is used)."""
+    joint_limit_margin: float = 0.01
+    """[rad] kept from each of Franka's position limits by IK and the path planner (a command at
+    the limit leaves no room for tracking overshoot)."""
     time_step: float = 0.001
     """[s] of the planning plant (discrete, as the hand's couplers need; only kinematics used)."""
 
@@ -119,7 +122,10 @@ class PlanningModel:
         self.hand_index = np.array([plant.GetJointByName(n, self.hand).position_start()
                                     for n in HAND_JOINTS])
         self.q_default = plant.GetPositions(plant.CreateDefaultContext())
-        self.q_min, self.q_max = np.array(PANDA_Q_MIN), np.array(PANDA_Q_MAX)
+        margin = config.joint_limit_margin
+        self.q_min = np.array(PANDA_Q_MIN) + margin
+        self.q_max = np.array(PANDA_Q_MAX) - margin
+        """[rad] the arm's planning limits: Franka's, less ``joint_limit_margin``."""
         self.q_ready = np.array(PANDA_READY_Q)
         self.shoulder = plant.GetFrameByName("panda_link2", self.panda).CalcPoseInWorld(
             plant.CreateDefaultContext()).translation()

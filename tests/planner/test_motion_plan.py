@@ -24,6 +24,7 @@ from planner.motion import (
     solve_hand_ik,
 )
 from planner.ranking import RankingConfig, rank_grasps
+from station.model_authoring.panda import PANDA_Q_MAX
 from station.scenario import Scenario
 
 CYLINDER_AT = np.array([0.55, 0.05, 0.075])
@@ -67,6 +68,9 @@ def test_ik_reaches_the_pose_within_tolerance(model):
     X_WH = RigidTransform(RotationMatrix.MakeXRotation(np.pi), [0.45, -0.1, 0.3])
     result = solve_hand_ik(model, X_WH, model.q_ready, hand_q8(np.zeros(7)))
     assert result.success, result.status
+    # Within Franka's limits less the planning margin.
+    assert np.all(result.q >= model.q_min - 1e-9) and np.all(result.q <= model.q_max + 1e-9)
+    assert np.all(model.q_max < np.array(PANDA_Q_MAX))
     X = model.hand_pose(result.q)
     assert np.linalg.norm(X.translation() - X_WH.translation()) < 1.5e-3
     angle = RotationMatrix(X.rotation().inverse() @ X_WH.rotation()).ToAngleAxis().angle()
