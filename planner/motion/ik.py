@@ -62,6 +62,8 @@ class IkResult:
     attempts: int
     wall_time: float
     """[s]."""
+    detail: str = ""
+    """For ``in_collision``: the colliding body pairs of the last solution found."""
 
 
 @dataclass
@@ -144,8 +146,12 @@ def solve_hand_ik(model: PlanningModel, X_WH, q_seed, q_hand8, hand_object_allow
         q_arm = result.GetSolution(q)[model.arm_index]
         if checker.config_free(q_arm):
             return IkResult(True, "ok", q_arm, attempt + 1, time.perf_counter() - start)
-        status = "in_collision"
-    return IkResult(False, status, None, 1 + config.restarts, time.perf_counter() - start)
+        status, colliding = "in_collision", q_arm
+    detail = ""
+    if status == "in_collision":
+        detail = ", ".join(f"{a}-{b}" for a, b in checker.colliding_pairs(colliding)[:4])
+    return IkResult(False, status, None, 1 + config.restarts, time.perf_counter() - start,
+                    detail)
 
 
 def solve_cartesian_line(model: PlanningModel, q_start, X_WH_end, q_hand8,

@@ -162,7 +162,8 @@ def _ik(name, model, X_WH, q_seed, hand8, allowed, config, timer, checker=None):
                            checker=checker)
     timer.add("ik", start)
     if not result.success:
-        raise _PhaseFailed(name, f"ik: {result.status}")
+        detail = f" ({result.detail})" if result.detail else ""
+        raise _PhaseFailed(name, f"ik: {result.status}{detail}")
     return result.q
 
 

@@ -62,6 +62,10 @@ def test_hand_object_pairs_are_checked_unless_allowed(model):
     assert q is not None  # the palm 1.5 cm inside the top: only hand-object contact
     assert ArmCollisionChecker(model, q_hand, hand_object_allowed=True).config_free(q)
     assert not ArmCollisionChecker(model, q_hand, hand_object_allowed=False).config_free(q)
+    strict = ArmCollisionChecker(model, q_hand, hand_object_allowed=False)
+    refused = solve_hand_ik(model, X_WH, model.q_ready, q_hand, hand_object_allowed=True,
+                            checker=strict)
+    assert refused.status == "in_collision" and "-object" in refused.detail
 
 
 def test_ik_reaches_the_pose_within_tolerance(model):
