@@ -72,20 +72,29 @@ def render_twin_frame(scenario, camera: str = "camera0",
         robot_boxes=robot_exclusion_boxes(sim.plant, query))
 
 
-def resting_pose_yaml(vertices_O: np.ndarray, rng: np.random.Generator, x=(0.56, 0.70),
-                      y=(-0.10, 0.15), lying: bool = False, clearance: float = 5.0e-4) -> str:
-    """YAML ``X_WO`` (a ``Transform``) placing a mesh (vertices in the object frame [m]) with
-    its lowest vertex ``clearance`` [m] above the table z = 0: uniform x, y [m] and yaw; with
-    ``lying`` first turned 90 deg about x (a cylinder or box on its side)."""
-    from pydrake.math import RollPitchYaw, RotationMatrix
+def resting_pose(vertices_O: np.ndarray, rng: np.random.Generator, x=(0.56, 0.70),
+                 y=(-0.10, 0.15), lying: bool = False, clearance: float = 5.0e-4,
+                 table_z: float = 0.0):
+    """X_WO (``RigidTransform``) placing a mesh (vertices in the object frame [m]) with its
+    lowest vertex ``clearance`` [m] above the table at ``table_z`` [m]: uniform yaw, then x,
+    y [m]; with ``lying`` first turned 90 deg about x (a cylinder or box on its side)."""
+    from pydrake.math import RigidTransform, RotationMatrix
 
     yaw = rng.uniform(-np.pi, np.pi)
     R = RotationMatrix.MakeZRotation(yaw)
     if lying:
         R = R @ RotationMatrix.MakeXRotation(np.pi / 2)
-    z = clearance - float(np.min(vertices_O @ R.matrix().T[:, 2]))
-    rpy = np.rad2deg(RollPitchYaw(R).vector())
-    p = [rng.uniform(*x), rng.uniform(*y), z]
+    z = table_z + clearance - float(np.min(vertices_O @ R.matrix().T[:, 2]))
+    return RigidTransform(R, [rng.uniform(*x), rng.uniform(*y), z])
+
+
+def resting_pose_yaml(vertices_O: np.ndarray, rng: np.random.Generator, x=(0.56, 0.70),
+                      y=(-0.10, 0.15), lying: bool = False, clearance: float = 5.0e-4) -> str:
+    """:func:`resting_pose` as YAML (a ``Transform``), for inline scenarios."""
+    from pydrake.math import RollPitchYaw
+
+    X = resting_pose(vertices_O, rng, x, y, lying, clearance)
+    p, rpy = X.translation(), np.rad2deg(RollPitchYaw(X.rotation()).vector())
     return (f"{{translation: [{p[0]:.5f}, {p[1]:.5f}, {p[2]:.5f}], "
             f"rotation: !Rpy {{deg: [{rpy[0]:.4f}, {rpy[1]:.4f}, {rpy[2]:.4f}]}}}}")
 

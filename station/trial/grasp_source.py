@@ -122,11 +122,10 @@ def make_grasp_source(name: str, seed: int = 0, sa_steps: int | None = None,
     raise GraspSourceError(f"unknown grasp source {name!r}; valid: {', '.join(GRASP_SOURCES)}")
 
 
-def table_plane_in_object(X_WO: np.ndarray, plane=None, table_z: float = 0.0) -> np.ndarray:
-    """``(nx, ny, nz, offset)`` of the table plane in the object frame O: the segmentation's
-    fitted ``plane`` (``station.perception.Plane``, world) or, without one, world z = table_z."""
-    n_W, offset_W = ((np.array([0.0, 0.0, 1.0]), -table_z) if plane is None
-                     else (np.asarray(plane.normal, dtype=float), float(plane.offset)))
+def table_plane_in_object(X_WO: np.ndarray, plane) -> np.ndarray:
+    """``(nx, ny, nz, offset)`` of the table ``plane`` (``station.perception.Plane``, world)
+    in the object frame O."""
+    n_W, offset_W = np.asarray(plane.normal, dtype=float), float(plane.offset)
     R, p = X_WO[:3, :3], X_WO[:3, 3]
     return np.concatenate([R.T @ n_W, [offset_W + n_W @ p]])
 
@@ -137,21 +136,20 @@ def object_info(mesh_O) -> ObjectInfo:
 
 
 def hand_heights(hand: PlannerHand, X_OH: np.ndarray, q: np.ndarray, X_WO: np.ndarray,
-                 plane=None, backoff: float = 0.0) -> np.ndarray:
-    """Lowest height [m] of each hand's surface samples above the table: world z, or the
-    height above ``plane`` (``station.perception.Plane``); ``backoff`` [m] moves the hand
-    back along -z_H first (the pre-grasp pose)."""
+                 plane, backoff: float = 0.0) -> np.ndarray:
+    """Lowest height [m] of each hand's surface samples above the table ``plane``
+    (``station.perception.Plane``, world); ``backoff`` [m] moves the hand back along -z_H first
+    (the pre-grasp pose)."""
     X = np.asarray(X_OH, dtype=float).copy()
     X[:, :3, 3] -= backoff * X[:, :3, 2]
     points_O = hand.surface_points(hand.link_poses(X, q))
     points_W = points_O @ X_WO[:3, :3].T + X_WO[:3, 3]
-    heights = points_W[..., 2] if plane is None else plane.height(points_W.reshape(-1, 3)
-                                                                  ).reshape(points_W.shape[:2])
+    heights = plane.height(points_W.reshape(-1, 3)).reshape(points_W.shape[:2])
     return heights.min(axis=1)
 
 
 def evaluate_candidates(hand: PlannerHand, obj: ObjectInfo, candidates: CandidateSet,
-                        X_WO: np.ndarray, table_plane=None, backoff: float = 0.10,
+                        X_WO: np.ndarray, table_plane, backoff: float = 0.10,
                         ranking: RankingConfig = RankingConfig(),
                         config: EvaluationConfig = EvaluationConfig(close_hand=True)
                         ) -> RankedCandidates:

@@ -10,11 +10,11 @@ import logging
 import numpy as np
 from pydrake.common.schema import Transform
 from pydrake.common.yaml import yaml_dump_typed
-from pydrake.math import RigidTransform, RollPitchYaw
 
 from station.objects import UnknownObjectError, find_object, load_manifest
 from station.objects.primitives import PRIMITIVES
 from station.objects.splits import assign_split
+from station.perception.twin import resting_pose
 from station.scenario import ObjectConfig, Scenario, ScenarioError
 from station.trial.log_io import code_revision, scenario_hash
 from station.trial.perception_stage import true_object_mesh
@@ -79,12 +79,9 @@ def place_object(scenario: Scenario, choice: ObjectChoice, rng: np.random.Genera
     base = scenario.object or ObjectConfig()
     obj = dataclasses.replace(base, set=choice.set, name=choice.name)
     if rng is not None:
-        vertices = np.asarray(true_object_mesh(obj).vertices)
-        R = RollPitchYaw(0.0, 0.0, rng.uniform(-np.pi, np.pi)).ToRotationMatrix()
-        z = obj.table_z + config.clearance - float(np.min(vertices @ R.matrix().T[:, 2]))
-        p = [rng.uniform(*config.x), rng.uniform(*config.y), z]
-        obj = dataclasses.replace(obj, X_WO=Transform(RigidTransform(R, p)),
-                                  random_on_table=None)
+        X_WO = resting_pose(np.asarray(true_object_mesh(obj).vertices), rng, config.x,
+                            config.y, clearance=config.clearance, table_z=obj.table_z)
+        obj = dataclasses.replace(obj, X_WO=Transform(X_WO), random_on_table=None)
     return dataclasses.replace(scenario, object=obj).validate()
 
 
