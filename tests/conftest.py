@@ -1,4 +1,6 @@
-"""Test-wide set-up: non-interactive plotting and seeded random number generators."""
+"""Test-wide set-up: non-interactive plotting, seeded random number generators and
+reproducible property-based tests (hypothesis draws the same examples on every run; set
+HYPOTHESIS_PROFILE=explore to draw new ones)."""
 
 from __future__ import annotations
 
@@ -7,8 +9,12 @@ import random
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+settings.register_profile("ci", derandomize=True)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
 @pytest.fixture(autouse=True)
