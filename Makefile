@@ -30,7 +30,7 @@ lint: setup
 objects: setup
 	$(PY) apps/make_objects.py --out data/objects
 
-## Regenerate the committed model files in sdf/ from station/model_authoring.
+## Regenerate the committed model files in sdf/ from cell/authoring.
 models: setup
 	$(PY) apps/make_models.py
 

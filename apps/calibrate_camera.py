@@ -6,8 +6,9 @@ Usage (from the repository root):
         [--hardware]
 
 ``board``: one image of the board lying at the scenario's ``board.X_WB``. ``eye-to-hand``: the
-board held by the hand (on the twin: welded to the palm), N robot poses moved through
-``panda.position``. Writes ``<out>/camera_pose.scenario.yaml`` (a scenario fragment) and
+board held by the hand (on the twin: welded to the palm), N robot poses, each reached by a
+collision-checked, Franka-limited motion of the planner streamed to ``panda.position``.
+Writes ``<out>/camera_pose.scenario.yaml`` (a scenario fragment) and
 ``<out>/report.json`` (reprojection error, per-pose residuals). Exit code 0 on success, 1 when
 calibration failed, 2 when the hardware interface is not built yet.
 """
@@ -23,6 +24,7 @@ from pathlib import Path
 from calibration import (
     CalibrationError,
     EyeToHandConfig,
+    PlannedMover,
     camera_scenario_fragment,
     configured_camera_pose,
     extrinsics_report,
@@ -31,7 +33,7 @@ from calibration import (
     run_board_extrinsics,
     run_eye_to_hand,
 )
-from station.arm_motion import arm_move_to
+from planner.motion import PlanningModel
 from station.builder import HardwareNotBuiltError, MakeStation
 from station.runner import StationSimulation
 from station.scenario import load_scenario
@@ -60,7 +62,8 @@ def _calibrate(args, scenario):
     scenario = held_board_scenario(scenario)
     sim = StationSimulation(scenario)
     config = EyeToHandConfig(n_poses=args.poses, seed=args.seed)
-    run = run_eye_to_hand(sim, sim.plant, scenario, lambda q: arm_move_to(sim, q), config)
+    model = PlanningModel.for_scenario(scenario)
+    run = run_eye_to_hand(sim, sim.plant, scenario, PlannedMover(sim, model), config, model=model)
     reference = configured_camera_pose(sim.plant, scenario.cameras[args.camera])
     return run.X_WC, hand_eye_report(run.result, run.X_WA, reference)
 

@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from objects import DEFAULT_OUTPUT_ROOT
+from objects.errors import ObjectsError
 from planner.errors import PlannerError
 from planner.evaluate import EvaluationConfig, evaluate_grasps
 from planner.evaluate_io import annotated_grasps
@@ -21,8 +23,6 @@ from planner.grasp_io import load_grasps, save_grasps
 from planner.hand import PlannerHand
 from planner.objects import load_object
 from planner.quality import QualityConfig
-from station.errors import StationError
-from station.objects import DEFAULT_OUTPUT_ROOT
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -44,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
         hand = PlannerHand()
         X, q = grasps.arrays()
         ev = evaluate_grasps(hand, obj.info, X, q, config)
-    except (PlannerError, StationError) as err:
+    except (PlannerError, ObjectsError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     out = annotated_grasps(grasps, ev, hand.link_names, config)

@@ -24,7 +24,7 @@ import numpy as np
 from tqdm import tqdm
 
 from models.shape_completion import VoxelGridConfig, object_samples, save_samples
-from station.objects import load_manifest
+from objects import load_manifest
 
 _log = logging.getLogger("make_completion_data")
 

@@ -1,4 +1,4 @@
-"""Regenerate the model files under sdf/ from station/model_authoring (run after editing it)."""
+"""Regenerate the model files under sdf/ from cell/authoring (run after editing it)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import logging
 import sys
 from pathlib import Path
 
-from station.model_authoring.write import stale_models, write_models
-from station.paths import SDF_DIR
+from cell.authoring.write import stale_models, write_models
+from cell.paths import SDF_DIR
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -5,7 +5,7 @@ Example::
     python apps/make_objects.py --sets ycb,egad,primitives --out data/objects --seed 0
 
 Writes ``<out>/<set>/<name>/`` (OBJ, convex collision pieces, SDF) and the manifests
-``<out>/<set>/manifest.csv`` and ``<out>/manifest.csv``. See ``station/objects/README.md``.
+``<out>/<set>/manifest.csv`` and ``<out>/manifest.csv``. See ``objects/README.md``.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from station.objects import (
+from objects import (
     SET_NAMES,
     CollisionConfig,
     EgadConfig,

@@ -15,14 +15,14 @@ from pathlib import Path
 
 import numpy as np
 
+from objects import DEFAULT_OUTPUT_ROOT
+from objects.errors import ObjectsError
 from planner.annealing import AnnealingConfig, plan_grasps_sa
 from planner.errors import PlannerError
 from planner.evaluate_io import annotated_grasps
 from planner.grasp_io import Grasp, GraspSet, save_grasps
 from planner.hand import PlannerHand
 from planner.objects import load_object
-from station.errors import StationError
-from station.objects import DEFAULT_OUTPUT_ROOT
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -44,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
                                  seed=args.seed)
         hand = PlannerHand()
         result = plan_grasps_sa(hand, obj.info, config, progress=_progress(config))
-    except (PlannerError, StationError) as err:
+    except (PlannerError, ObjectsError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     elapsed = time.perf_counter() - start

@@ -21,7 +21,9 @@ import logging
 import sys
 from pathlib import Path
 
+from objects.errors import ObjectsError
 from station.errors import StationError
+from trial.errors import TrialError
 
 _log = logging.getLogger("run_grasp_trial")
 DEFAULT_LOG = Path("results/trials.sqlite")
@@ -42,7 +44,8 @@ def _parse(argv):
     p.add_argument("--pose", choices=("scenario", "random"), default=None,
                    help="object pose: the scenario's, or a seeded random upright pose "
                         "(default: random when --object is given)")
-    p.add_argument("--grasp-source", default="sa", help="sa (later: multifingan)")
+    p.add_argument("--grasp-source", default="sa",
+                   help="a registered grasp source: sa ('multifingan' is not built yet)")
     p.add_argument("--sa-steps", type=int, default=10_000,
                    help="annealing iterations of the sa source (GraspIt!'s full run: 40000)")
     p.add_argument("--trials", type=int, default=1)
@@ -64,7 +67,7 @@ def _logging(verbose: bool) -> None:
     logging.basicConfig(level=logging.INFO if verbose else logging.WARNING,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s",
                         datefmt="%H:%M:%S")
-    for name in ("run_grasp_trial", "station.trial", "planner.annealing"):
+    for name in ("run_grasp_trial", "trial", "planner.annealing"):
         logging.getLogger(name).setLevel(logging.INFO)
 
 
@@ -98,11 +101,11 @@ def main(argv=None) -> int:
         _log.error("--trials must be >= 1")
         return 2
     from station.scenario import load_scenario
-    from station.trial.grasp_source import make_grasp_source
-    from station.trial.log import TrialLog
-    from station.trial.run import TrialConfig
-    from station.trial.series import SeriesConfig, run_series
-    from station.trial.stats import wilson_interval
+    from trial.grasp_sources import make_grasp_source
+    from trial.log import TrialLog
+    from trial.run import TrialConfig
+    from trial.series import SeriesConfig, run_series
+    from trial.stats import wilson_interval
 
     random_pose = None if args.pose is None else args.pose == "random"
     config = SeriesConfig(args.scenario, args.object, args.set, args.split, random_pose,
@@ -117,15 +120,15 @@ def main(argv=None) -> int:
         make_grasp_source(args.grasp_source)  # fail early on an unknown source
         completer = None
         if not args.oracle_perception:
-            from models.shape_completion import ShapeCompleter
-            completer = ShapeCompleter.from_checkpoint()
+            from models.shape_completion import VoxelShapeCompleter
+            completer = VoxelShapeCompleter.from_checkpoint()
         meshcat = _meshcat(args)
         results = []
         with TrialLog(args.log) as log:
             for outcome in run_series(base, config, log, completer, meshcat):
                 results.append(outcome.result.success)
                 print(_line(outcome), flush=True)
-    except StationError as error:
+    except (StationError, ObjectsError, TrialError) as error:
         _log.error("%s", error)
         return 2
     n, s = len(results), int(sum(results))

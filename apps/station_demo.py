@@ -1,4 +1,5 @@
-"""Run the simulated station's close-lift-rotate sequence, optionally in Meshcat.
+"""Run the simulated station's close-lift-rotate sequence (every arm motion planned, timed and
+checked by the motion planner), optionally in Meshcat.
 
 Examples::
 
@@ -16,10 +17,13 @@ import logging
 import sys
 from pathlib import Path
 
+from objects.errors import ObjectsError
+from planner.motion import PlanningModel
+from planner.motion.setup import pose_hand_over_object
 from station.errors import StationError
 from station.runner import StationSimulation
 from station.scenario import load_scenario
-from station.sequences import close_lift_rotate, pose_hand_over_object
+from trial.sequences import close_lift_rotate
 
 _log = logging.getLogger("station_demo")
 
@@ -51,16 +55,18 @@ def main(argv=None) -> int:
             meshcat = Meshcat(MeshcatParams(host="localhost", port=args.port))
             _log.info("Meshcat at %s", meshcat.web_url())
         sim = StationSimulation(scenario, meshcat=meshcat)
-    except StationError as error:
+    except (StationError, ObjectsError) as error:
         _log.error("%s", error)
         return 2
     visualizers = _visualizers(sim) if args.record else []
     for visualizer in visualizers:
         visualizer.StartRecording()
-    if not pose_hand_over_object(sim, scenario):
-        _log.error("no IK solution for the pre-grasp pose")
+    model = PlanningModel.for_scenario(scenario)
+    ik = pose_hand_over_object(sim, scenario, model=model)
+    if not ik.success:
+        _log.error("no IK solution for the pre-grasp pose (%s)", ik.status)
         return 1
-    result = close_lift_rotate(sim)
+    result = close_lift_rotate(sim, model)
     _log.info("%s: phases %s, %.1f s simulated in %.1f s", result.status, result.phases,
               result.sim_time, result.wall_time)
     if args.record:

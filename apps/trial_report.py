@@ -18,9 +18,9 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
-from station.errors import StationError
-from station.trial.log import TrialLog
-from station.trial.stats import (
+from trial.errors import TrialError
+from trial.log import TrialLog
+from trial.stats import (
     failure_counts,
     format_failures,
     format_success_table,
@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
                                          ("object_set", args.object_set),
                                          ("split", args.split)) if v is not None}
             rows = log.trials(**filters)
-    except StationError as err:
+    except TrialError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     table = success_table(rows, by=BY[args.by])
@@ -79,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _replay(log: TrialLog, trial_id: int, out: Path) -> None:
-    from station.trial.replay import replay_html
+    from trial.replay import replay_html
 
     t, q = log.trajectory(trial_id)
     html = replay_html(log.trial(trial_id).extra.get("scenario_yaml", ""), t, q)

@@ -26,16 +26,16 @@ import trimesh
 from models.shape_completion import (
     DEFAULT_CHECKPOINT,
     METHODS,
-    ShapeCompleter,
+    VoxelShapeCompleter,
     score_view,
     summarize,
 )
-from station.objects import load_manifest
+from objects import load_manifest
 
 _log = logging.getLogger("bench_completion")
 
 
-def _forward_ms(completer: ShapeCompleter, repeat: int = 20) -> float:
+def _forward_ms(completer: VoxelShapeCompleter, repeat: int = 20) -> float:
     r = completer.config.grid.resolution
     grid = np.zeros((r, r, r), bool)
     grid[15:25, 15:25, 10:15] = True
@@ -56,7 +56,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("results/completion_benchmark.json"))
     args = parser.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    completer = ShapeCompleter.from_checkpoint(args.checkpoint, threshold=args.threshold)
+    completer = VoxelShapeCompleter.from_checkpoint(args.checkpoint, threshold=args.threshold)
     report = {"checkpoint": str(args.checkpoint), "threads": torch.get_num_threads(),
               "forward_ms_mean": _forward_ms(completer), "sets": {}}
     for set_name in ("ycb", "egad"):

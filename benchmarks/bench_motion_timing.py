@@ -18,9 +18,9 @@ import time
 
 import numpy as np
 
+from cell.panda import PANDA_READY_Q
 from planner.motion.limits import FrankaLimits, check_command_stream
 from planner.motion.timing import time_joint_path
-from station.model_authoring.panda import PANDA_READY_Q
 
 
 def _families(rng: np.random.Generator, n: int, limits: FrankaLimits):

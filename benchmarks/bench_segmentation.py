@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from station.objects import (
+from objects import (
     PRIMITIVES,
     CollisionConfig,
     EgadConfig,
@@ -26,8 +26,8 @@ from station.objects import (
     materialize_objects,
     primitive_mesh,
 )
-from station.perception import SegmentationConfig, segment_object, valid_depth
-from station.perception.twin import (
+from perception import SegmentationConfig, segment_object, valid_depth
+from perception.twin import (
     label_precision_recall,
     object_vertices,
     render_twin_frame,

@@ -15,18 +15,21 @@ import copy
 import statistics
 import time
 
+from planner.motion import PlanningModel
+from planner.motion.setup import pose_hand_over_object
 from station.builder import MakeStation
 from station.runner import StationSimulation
 from station.scenario import load_scenario
-from station.sequences import close_lift_rotate, pose_hand_over_object
+from trial.sequences import close_lift_rotate
 
 
 def _sequence_rtf(scenario) -> tuple[float, float, str]:
     sim = StationSimulation(scenario)
-    if not pose_hand_over_object(sim, scenario):
+    model = PlanningModel.for_scenario(scenario)
+    if not pose_hand_over_object(sim, scenario, model=model).success:
         raise SystemExit("IK failed for the pre-grasp pose")
     sim.advance(0.05)
-    result = close_lift_rotate(sim)
+    result = close_lift_rotate(sim, model)
     return result.sim_time / result.wall_time, result.sim_time, result.status
 
 

@@ -20,12 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
-from models.shape_completion import ShapeCompleter
+from models.shape_completion import VoxelShapeCompleter
 from station.scenario import load_scenario
-from station.trial.log import TrialLog
-from station.trial.run import STAGES, TrialConfig
-from station.trial.series import SeriesConfig, run_series
-from station.trial.stats import wilson_interval
+from trial.log import TrialLog
+from trial.run import STAGES, TrialConfig
+from trial.series import SeriesConfig, run_series
+from trial.stats import wilson_interval
 
 
 def _parse(argv):
@@ -51,13 +51,13 @@ def _peak_mib() -> dict[str, float]:
 def main(argv=None) -> int:
     args = _parse(argv)
     logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(name)s: %(message)s")
-    logging.getLogger("station.trial.run").setLevel(logging.INFO)
+    logging.getLogger("trial.run").setLevel(logging.INFO)
     config = SeriesConfig(args.scenario, "random", args.set, args.split, True, args.trials,
                           args.seed, TrialConfig(grasp_source="sa", sa_steps=args.sa_steps,
                                                  oracle_perception=args.oracle_perception))
     log_path = args.out.with_suffix(".sqlite")
     log_path.unlink(missing_ok=True)
-    completer = ShapeCompleter.from_checkpoint()
+    completer = VoxelShapeCompleter.from_checkpoint()
     rows = []
     start = time.perf_counter()
     with TrialLog(log_path) as log:

@@ -1,8 +1,8 @@
 """Camera calibration: the ChArUco board specification, board detection and pose, camera
 extrinsics from the board at a known pose, eye-to-hand calibration with the board held by the
-hand, and the scenario YAML fragment / report they produce."""
+hand, and the scenario YAML fragment / report they produce. The board itself (specification,
+printed image) is a fact of the cell: ``cell.board``, re-exported here."""
 
-from calibration.board import DEFAULT_BOARD, CharucoBoardSpec, board_image, make_board
 from calibration.collect import CollectionConfig, collect_hand_eye_samples, gripper_pose
 from calibration.detection import (
     BoardDetectionConfig,
@@ -12,7 +12,6 @@ from calibration.detection import (
 )
 from calibration.errors import (
     BoardNotVisibleError,
-    BoardSpecError,
     CalibrationError,
     CameraIntrinsicsError,
     HandEyeError,
@@ -26,6 +25,7 @@ from calibration.hand_eye import (
     solve_eye_to_hand,
 )
 from calibration.intrinsics import CameraIntrinsics
+from calibration.motion import MoveResult, PlannedMover, PlannedMoverConfig
 from calibration.output import (
     camera_scenario_fragment,
     extrinsics_report,
@@ -43,6 +43,8 @@ from calibration.workflow import (
     run_board_extrinsics,
     run_eye_to_hand,
 )
+from cell.board import DEFAULT_BOARD, CharucoBoardSpec, board_image, make_board
+from cell.errors import BoardSpecError
 
 __all__ = [
     "DEFAULT_BOARD",
@@ -58,6 +60,9 @@ __all__ = [
     "EyeToHandConfig",
     "EyeToHandRun",
     "ExtrinsicsResult",
+    "MoveResult",
+    "PlannedMover",
+    "PlannedMoverConfig",
     "HandEyeConfig",
     "HandEyeError",
     "HandEyeResult",

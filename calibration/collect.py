@@ -1,8 +1,9 @@
 """Robot poses and images collected through the station's ports, identical on the twin and on
-hardware: the arm is moved by a caller-supplied ``move_to(q)`` (e.g. ``station.arm_motion.
-arm_move_to`` through ``panda.position``), then ``panda.position_measured`` and
-``<camera>.rgb_image`` are read; the gripper pose is forward kinematics of the measured joints
-through the plant (``CalcRelativeTransform``). No ``sim.*`` port is read."""
+hardware: the arm is moved by a caller-supplied ``move_to(q)`` (e.g.
+``calibration.motion.PlannedMover``: planned, checked, streamed to ``panda.position``), then
+``panda.position_measured`` and ``<camera>.rgb_image`` are read; the gripper pose is forward
+kinematics of the measured joints through the plant (``CalcRelativeTransform``). No ``sim.*``
+port is read."""
 
 from __future__ import annotations
 
@@ -13,10 +14,11 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.math import RigidTransform
 
-from calibration.board import DEFAULT_BOARD, CharucoBoardSpec
 from calibration.detection import BoardDetectionConfig, detect_board_pose
 from calibration.hand_eye import HandEyeSample
 from calibration.intrinsics import CameraIntrinsics
+from cell.board import DEFAULT_BOARD, CharucoBoardSpec
+from cell.panda import PANDA_BASE_FRAME, PANDA_FLANGE_FRAME, PANDA_MODEL
 
 __all__ = ["CollectionConfig", "collect_hand_eye_samples", "gripper_pose"]
 
@@ -27,10 +29,10 @@ _log = logging.getLogger(__name__)
 class CollectionConfig:
     camera: str = "camera0"
     """Port prefix of the calibrated camera."""
-    arm_instance: str = "panda"
-    base_frame: str = "panda_link0"
+    arm_instance: str = PANDA_MODEL
+    base_frame: str = PANDA_BASE_FRAME
     """Robot base frame A (the world origin of the station)."""
-    gripper_frame: str = "panda_link8"
+    gripper_frame: str = PANDA_FLANGE_FRAME
     """Gripper frame G the board is rigidly attached to (the flange; pure arm kinematics)."""
     settle_time: float = 0.5
     """[s] waited after each move before the stillness check."""

@@ -1,6 +1,6 @@
 """ChArUco board detection and pose: ``cv2.aruco.CharucoDetector`` finds the markers and
 interpolates the chessboard corners, ``cv2.solvePnP`` (IPPE for planar targets, refined by
-Levenberg-Marquardt) gives ``X_CB``, the pose of the board frame B (see calibration.board) in the
+Levenberg-Marquardt) gives ``X_CB``, the pose of the board frame B (see cell.board) in the
 camera's optical frame C (+z forward, +x right, +y down)."""
 
 from __future__ import annotations
@@ -12,10 +12,10 @@ import cv2
 import numpy as np
 from pydrake.math import RigidTransform
 
-from calibration.board import DEFAULT_BOARD, CharucoBoardSpec, make_board
 from calibration.errors import BoardNotVisibleError
 from calibration.intrinsics import CameraIntrinsics
 from calibration.poses import rigid_from_rvec
+from cell.board import DEFAULT_BOARD, CharucoBoardSpec, make_board
 
 __all__ = ["BoardDetectionConfig", "BoardPoseResult", "detect_board_pose", "to_gray"]
 

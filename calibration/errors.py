@@ -7,10 +7,6 @@ class CalibrationError(Exception):
     """Base class of every error raised by :mod:`calibration`."""
 
 
-class BoardSpecError(CalibrationError):
-    """A ChArUco board specification is inconsistent (sizes, counts or dictionary)."""
-
-
 class BoardNotVisibleError(CalibrationError):
     """The ChArUco board is not (or not enough of it is) visible in the image."""
 

@@ -7,9 +7,9 @@ from dataclasses import dataclass
 
 from pydrake.math import RigidTransform
 
-from calibration.board import DEFAULT_BOARD, CharucoBoardSpec
 from calibration.detection import BoardDetectionConfig, BoardPoseResult, detect_board_pose
 from calibration.intrinsics import CameraIntrinsics
+from cell.board import DEFAULT_BOARD, CharucoBoardSpec
 
 __all__ = ["ExtrinsicsResult", "camera_pose_from_board"]
 

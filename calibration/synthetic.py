@@ -9,8 +9,8 @@ import cv2
 import numpy as np
 from pydrake.math import RigidTransform
 
-from calibration.board import DEFAULT_BOARD, CharucoBoardSpec, board_image
 from calibration.intrinsics import CameraIntrinsics
+from cell.board import DEFAULT_BOARD, CharucoBoardSpec, board_image
 
 __all__ = ["SyntheticViewConfig", "synthetic_board_view"]
 

@@ -12,11 +12,12 @@ from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import AddModel, AddWeld, ModelDirective
 
-from calibration.board import DEFAULT_BOARD
+from cell.barrett import HAND_FRAME, HAND_MODEL
+from cell.board import DEFAULT_BOARD
+from cell.names import BOARD_MODEL, BOARD_SDF
+from cell.paths import package_uri
 
 __all__ = ["HeldBoardMount", "held_board_scenario"]
-
-BOARD_MODEL = "charuco_board"
 
 
 def _default_X_PB() -> RigidTransform:
@@ -29,7 +30,7 @@ def _default_X_PB() -> RigidTransform:
 
 @dataclass(frozen=True)
 class HeldBoardMount:
-    parent_frame: str = "bh282::bh_palm"
+    parent_frame: str = f"{HAND_MODEL}::{HAND_FRAME}"
     """Scoped frame the board is welded to."""
     X_PB: RigidTransform = field(default_factory=_default_X_PB)
     """Board frame in the parent frame [m]."""
@@ -37,16 +38,14 @@ class HeldBoardMount:
 
 def held_board_scenario(scenario, mount: HeldBoardMount = HeldBoardMount()):
     """A copy of ``scenario`` with the board welded to the hand and no object or table board."""
-    from station.paths import package_uri
-
     result = copy.deepcopy(scenario)
     result.board.add = False
     result.object = None
     result.directives = list(result.directives) + [
         ModelDirective(add_model=AddModel(name=BOARD_MODEL,
-                                          file=package_uri("charuco_board/charuco_board.sdf"))),
+                                          file=package_uri(BOARD_SDF))),
         ModelDirective(add_weld=AddWeld(parent=mount.parent_frame,
-                                        child=f"{BOARD_MODEL}::charuco_board",
+                                        child=f"{BOARD_MODEL}::{BOARD_MODEL}",
                                         X_PC=Transform(mount.X_PB))),
     ]
     return result

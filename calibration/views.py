@@ -1,7 +1,8 @@
 """Robot poses for eye-to-hand calibration: board poses spread over the camera's view (distance,
-tilt about both image axes, in-plane rotation), turned into arm joint targets by IK for a
-*nominal* camera pose and board mount. The calibration does not use the nominal values; they
-only need to be good enough that the board is seen."""
+tilt about both image axes, in-plane rotation), turned into arm joint targets by the motion
+planner's collision-checked IK (``planner.motion``) for a *nominal* camera pose and board mount.
+The calibration does not use the nominal values; they only need to be good enough that the board
+is seen."""
 
 from __future__ import annotations
 
@@ -11,7 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw
 
-from calibration.board import DEFAULT_BOARD, CharucoBoardSpec
+from cell.board import DEFAULT_BOARD, CharucoBoardSpec
+from planner.motion import PlanningModel, solve_hand_ik
 
 __all__ = ["ViewPlanConfig", "plan_board_views"]
 
@@ -38,27 +40,29 @@ def _sample_X_CB(rng, spec: CharucoBoardSpec, config: ViewPlanConfig) -> RigidTr
     return RigidTransform(R_CB, centre - R_CB.multiply(half))
 
 
-def plan_board_views(plant, X_WC: RigidTransform, X_HB: RigidTransform, n: int,
+def plan_board_views(model: PlanningModel, X_WC: RigidTransform, X_HB: RigidTransform, n: int,
                      rng: np.random.Generator, spec: CharucoBoardSpec = DEFAULT_BOARD,
-                     config: ViewPlanConfig = ViewPlanConfig(), q_seed=None) -> list[np.ndarray]:
-    """Up to ``n`` arm joint targets [rad] showing the board's printed face to the camera.
+                     config: ViewPlanConfig = ViewPlanConfig(), q_seed=None,
+                     q_hand8=None) -> list[np.ndarray]:
+    """Up to ``n`` collision-free arm joint targets [rad] showing the board's printed face to
+    the camera.
 
-    X_WC: nominal camera pose; X_HB: nominal board pose on the hand frame ``bh_palm``.
-    Views whose IK fails are redrawn (``max_attempts_per_view``); fewer than ``n`` may return.
+    ``model``: the planning model of the cell with the board held (welded to the hand);
+    X_WC: nominal camera pose; X_HB: nominal board pose on the hand frame ``bh_palm``;
+    ``q_seed``: IK seed (default the ready pose); ``q_hand8``: the hand's 8 joint positions
+    (default open). Views whose IK fails or collides are redrawn (``max_attempts_per_view``);
+    fewer than ``n`` may return.
     """
-    from station.arm_motion import solve_hand_ik
-
-    if q_seed is None:
-        context = plant.CreateDefaultContext()
-        q_seed = plant.GetPositions(context, plant.GetModelInstanceByName("panda"))
+    q_seed = model.q_ready if q_seed is None else np.asarray(q_seed, dtype=float)
+    q_hand8 = np.zeros(len(model.hand_index)) if q_hand8 is None else np.asarray(q_hand8)
     targets = []
     for _ in range(n * config.max_attempts_per_view):
         if len(targets) == n:
             break
         X_WH = X_WC @ _sample_X_CB(rng, spec, config) @ X_HB.inverse()
-        q = solve_hand_ik(plant, X_WH, q_seed)
-        if q is not None:
-            targets.append(q)
+        ik = solve_hand_ik(model, X_WH, q_seed, q_hand8)
+        if ik.success:
+            targets.append(ik.q)
     if len(targets) < n:
         _log.warning("planned %d of %d board views (IK failures)", len(targets), n)
     return targets

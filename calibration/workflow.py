@@ -1,5 +1,5 @@
-"""The two calibration procedures end to end, on anything with the station's ports
-(``read(port)``, ``advance(seconds)``: ``StationSimulation`` now, the hardware runner later):
+"""The two calibration procedures end to end, on any ``station.protocols.StationRunner``
+(``StationSimulation``; the hardware runner, not built yet, will implement the same):
 
 - :func:`run_board_extrinsics`: one image of the board at its known pose ``scenario.board.X_WB``.
 - :func:`run_eye_to_hand`: N robot poses with the board held by the hand.
@@ -13,7 +13,6 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.math import RigidTransform
 
-from calibration.board import DEFAULT_BOARD, CharucoBoardSpec
 from calibration.collect import CollectionConfig, collect_hand_eye_samples
 from calibration.detection import BoardDetectionConfig
 from calibration.extrinsics import ExtrinsicsResult, camera_pose_from_board
@@ -21,6 +20,9 @@ from calibration.hand_eye import HandEyeConfig, HandEyeResult, HandEyeSample, so
 from calibration.intrinsics import CameraIntrinsics
 from calibration.twin import HeldBoardMount
 from calibration.views import ViewPlanConfig, plan_board_views
+from cell.board import DEFAULT_BOARD, CharucoBoardSpec
+from planner.motion import PlanningModel
+from station.protocols import StationRunner
 
 __all__ = ["EyeToHandConfig", "EyeToHandRun", "configured_camera_pose", "run_board_extrinsics",
            "run_eye_to_hand"]
@@ -67,7 +69,7 @@ def configured_camera_pose(plant, camera) -> RigidTransform:
     return X_WP @ camera.X_PB.GetDeterministicValue() @ camera.X_BC.GetDeterministicValue()
 
 
-def run_board_extrinsics(station, scenario, camera: str = "camera0",
+def run_board_extrinsics(station: StationRunner, scenario, camera: str = "camera0",
                          spec: CharucoBoardSpec = DEFAULT_BOARD,
                          detection: BoardDetectionConfig = BoardDetectionConfig(),
                          frame_period: float = 0.1) -> ExtrinsicsResult:
@@ -79,15 +81,20 @@ def run_board_extrinsics(station, scenario, camera: str = "camera0",
                                   detection)
 
 
-def run_eye_to_hand(station, plant, scenario, move_to: Callable[[np.ndarray], object],
+def run_eye_to_hand(station: StationRunner, plant, scenario,
+                    move_to: Callable[[np.ndarray], object],
                     config: EyeToHandConfig = EyeToHandConfig(),
-                    spec: CharucoBoardSpec = DEFAULT_BOARD) -> EyeToHandRun:
-    """Plan views around the scenario's nominal camera pose, visit them with ``move_to``,
-    detect the board and solve eye-to-hand. Raises HandEyeError with too few usable poses."""
+                    spec: CharucoBoardSpec = DEFAULT_BOARD,
+                    model: PlanningModel | None = None) -> EyeToHandRun:
+    """Plan collision-free views around the scenario's nominal camera pose (``model``: the
+    planning model of the scenario, board held; default built from its directives), visit them
+    with ``move_to`` (e.g. :class:`calibration.motion.PlannedMover`), detect the board and
+    solve eye-to-hand. Raises HandEyeError with too few usable poses."""
     camera = scenario.cameras[config.collection.camera]
     intrinsics = CameraIntrinsics.from_camera_config(camera)
     X_WC_nominal = configured_camera_pose(plant, camera)
-    targets = plan_board_views(plant, X_WC_nominal, config.mount.X_PB, config.n_poses,
+    model = model or PlanningModel(scenario.directives)
+    targets = plan_board_views(model, X_WC_nominal, config.mount.X_PB, config.n_poses,
                                np.random.default_rng(config.seed), spec, config.views)
     samples = collect_hand_eye_samples(station, plant, targets, move_to, intrinsics, spec,
                                        config.detection, config.collection)

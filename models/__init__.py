@@ -1,5 +1,6 @@
-"""Torch models of the Multi-FinGAN stack: differentiable Barrett kinematics (here) and shape
-completion (``models.shape_completion``: ``ShapeCompleter``); Multi-FinGAN itself comes later."""
+"""Torch models of the stack: the differentiable Barrett kinematics (``models.kinematics``,
+exported here) and shape completion (``models.shape_completion``: the ``ShapeCompleter`` seam
+and the voxel network ``VoxelShapeCompleter``). Multi-FinGAN's networks are not built yet."""
 
 from models.errors import HandModelError, KinematicsInputError, ModelsError
 from models.kinematics import (

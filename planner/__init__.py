@@ -1,8 +1,9 @@
-"""Grasp analysis and the simulated-annealing baseline (motion planning comes with issue 6).
+"""Grasp analysis, the simulated-annealing baseline and (in ``planner.motion``) motion planning.
 
 Signed-distance grids of objects, the hand's geometry from its SDF, close-hand, contacts,
-Ferrari-Canny epsilon, interpenetration volume, batch evaluation, the GraspIt!-style annealer
-and the grasp file format.
+Ferrari-Canny epsilon, interpenetration volume, batch evaluation, the GraspIt!-style annealer,
+the grasp file format and the ranking rule. ``planner.motion`` (imported on its own: it needs
+pydrake and OMPL) plans the Panda's collision-free, Franka-limited motions.
 """
 
 from planner.annealing import AnnealingConfig, AnnealingResult, plan_grasps_sa

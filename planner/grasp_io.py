@@ -1,8 +1,9 @@
 """The one grasp file format of the project (JSON), documented in docs/grasp_schema.md.
 
-A grasp is DESIGN.md's representation: class c in 0..6 (or null when unknown), the hand pose
-X_OH (frame H = ``bh_palm``, +z the approach direction) in the object frame O, and the joints
-q = [spread, prox1, prox2, prox3, dist1, dist2, dist3] [rad]; plus optional scores.
+A grasp is the project's representation (``docs/architecture.md``): class c in 0..6 (or null
+when unknown), the hand pose X_OH (frame H = ``bh_palm``, +z the approach direction) in the
+object frame O, and the joints q = [spread, prox1, prox2, prox3, dist1, dist2, dist3] [rad];
+plus optional scores.
 """
 
 from __future__ import annotations

@@ -45,7 +45,8 @@ class FingerChain:
 
 
 class PlannerHand:
-    """Batched hand geometry for B grasps (X_OH: B x 4 x 4, q: B x 7 in DESIGN.md order)."""
+    """Batched hand geometry for B grasps (X_OH: B x 4 x 4, q: B x 7 in the grasp order
+    ``[spread, prox1..3, dist1..3]``)."""
 
     def __init__(self, sdf_path: str | Path | None = None,
                  config: HandQueryConfig = HandQueryConfig()) -> None:

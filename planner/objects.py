@@ -1,4 +1,4 @@
-"""Objects for grasp analysis: by object-set name (``station.objects`` manifest) or mesh path."""
+"""Objects for grasp analysis: by object-set name (``objects`` manifest) or mesh path."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ from pathlib import Path
 
 import trimesh
 
+from objects import DEFAULT_OUTPUT_ROOT, find_object, repair_mesh
 from planner.evaluate import ObjectInfo
 from planner.sdf_grid import MeshError, ObjectSdf, SdfGridConfig
-from station.objects import DEFAULT_OUTPUT_ROOT, find_object, repair_mesh
 
 _log = logging.getLogger(__name__)
 MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb")
@@ -30,7 +30,7 @@ def load_object(spec: str, root: str | Path = DEFAULT_OUTPUT_ROOT, repair: bool 
                 grid: SdfGridConfig = SdfGridConfig()) -> LoadedObject:
     """Load ``spec``: a mesh file path, else an object-set name looked up under ``root``.
 
-    Raises ``station.objects.UnknownObjectError`` (listing valid names) for unknown names,
+    Raises ``objects.UnknownObjectError`` (listing valid names) for unknown names,
     ``ManifestError`` when no object sets were made, ``MeshError`` for unreadable or
     non-watertight meshes (with ``repair=True`` the set's repair is tried first).
     """

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cell.barrett import HAND_BASE_LINK
 from planner.errors import GraspInputError
 from planner.hand import PlannerHand
 
@@ -35,7 +36,7 @@ class VirtualContactConfig:
     palm_points: tuple[tuple[float, float], ...] = ((0.45, 0.27), (0.45, -0.27), (-0.45, 0.27),
                                                     (-0.45, -0.27))
     pad_fractions: tuple[float, ...] = (0.3, 0.8)
-    palm_link: str = "bh_base_link"
+    palm_link: str = HAND_BASE_LINK
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,11 @@
-"""The cell in Drake: model paths and generators, object sets, the port contract; the scenario
-(``station.scenario``), the simulated twin (``station.builder.MakeStation``), its runner, hand
-primitives and arm helpers (``station.runner``, ``station.hand_primitives``,
-``station.arm_motion``, ``station.sequences``), perception (``station.perception``) and the
-RealSense capture (``station.realsense``); later the hardware interface.
+"""The cell's Drake diagram: the typed scenario (``station.scenario``), the station builder
+(``station.builder.MakeStation``) with its simulated drivers (Panda joint impedance, BH8-282
+TorqueSwitch, D435 cameras), the port contract (``station.ports``), the runner of the simulated
+twin (``station.runner``, a ``StationRunner``), command streaming at 1 kHz
+(``station.streaming``), the hand primitives and the RealSense capture (``station.realsense``).
+
+Layers (``docs/architecture.md``): the station imports only the cell's facts and models
+(``cell``, ``objects``); perception, planner, models, calibration and the trial build on it.
 
 Importing this package does not import pydrake; submodules that need it import it themselves
 (so ``Scenario``, ``MakeStation`` etc. are imported from their submodules).
@@ -10,15 +13,6 @@ Importing this package does not import pydrake; submodules that need it import i
 
 from station.drivers_config import BarrettHandDriver, PandaDriver
 from station.errors import StationError
-from station.paths import (
-    DIRECTIVES_DIR,
-    REPO_ROOT,
-    SDF_DIR,
-    SDF_PACKAGE,
-    add_project_packages,
-    load_directives,
-    package_uri,
-)
 from station.ports import (
     CAMERA_PORTS,
     HAND_JOINTS,
@@ -36,13 +30,9 @@ from station.ports import (
 
 __all__ = [
     "CAMERA_PORTS",
-    "DIRECTIVES_DIR",
     "HAND_JOINTS",
     "HAND_MOTORS",
     "PANDA_JOINTS",
-    "REPO_ROOT",
-    "SDF_DIR",
-    "SDF_PACKAGE",
     "SIM_PREFIX",
     "STATION_PORTS",
     "BarrettHandDriver",
@@ -51,10 +41,7 @@ __all__ = [
     "PandaDriver",
     "PortSpec",
     "StationError",
-    "add_project_packages",
     "hand_command",
-    "load_directives",
-    "package_uri",
     "parse_hand_state",
     "station_port_names",
 ]

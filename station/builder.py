@@ -18,13 +18,14 @@ from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.framework import DiagramBuilder, InputPort, LeafSystem
 from pydrake.visualization import ApplyVisualizationConfig
 
+from cell.names import BOARD_MODEL, BOARD_SDF
+from cell.paths import add_project_packages, package_uri
 from station.cameras import add_camera
 from station.contact import apply_contact_properties
 from station.drivers_config import BarrettHandDriver, PandaDriver
 from station.errors import StationError
 from station.hand_sim import BarrettHandSim
 from station.panda_sim import set_panda_gains, wire_panda_driver
-from station.paths import add_project_packages, package_uri
 from station.ports import station_port_names
 from station.scenario import Scenario, ScenarioError
 from station.scene_object import add_object, check_object_placement
@@ -75,8 +76,8 @@ def _populate_plant(scenario: Scenario, builder):
     add_project_packages(parser)
     ProcessModelDirectives(ModelDirectives(directives=scenario.directives), parser)
     if scenario.board.add:
-        (board,) = parser.AddModels(url=package_uri("charuco_board/charuco_board.sdf"))
-        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("charuco_board", board),
+        (board,) = parser.AddModels(url=package_uri(BOARD_SDF))
+        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(BOARD_MODEL, board),
                          scenario.board.X_WB.GetDeterministicValue())
     object_body = None
     object_instance = None
@@ -89,8 +90,8 @@ def MakeStation(scenario: Scenario | None = None, meshcat=None, hardware: bool =
     """Build the station diagram for ``scenario`` (default: ``Scenario()``).
 
     ``meshcat``: a ``pydrake.geometry.Meshcat`` to visualize in (``scenario.visualization``).
-    ``hardware=True`` raises :class:`HardwareNotBuiltError` (the hardware interface comes with
-    the hardware issue). Raises ScenarioError, UnknownObjectError, ObjectPlacementError.
+    ``hardware=True`` raises :class:`HardwareNotBuiltError` (the hardware interface is not
+    built yet). Raises ScenarioError, UnknownObjectError, ObjectPlacementError.
     """
     if hardware:
         raise HardwareNotBuiltError(

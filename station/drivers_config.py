@@ -6,6 +6,8 @@ Plain dataclasses without pydrake imports so that the hardware side can share th
 
 from dataclasses import dataclass, field
 
+from cell.barrett import DISTAL_COUPLING, HAND_MODEL
+
 __all__ = ["BarrettHandDriver", "PandaDriver"]
 
 
@@ -29,7 +31,7 @@ class PandaDriver:
     gravity_compensation: bool = True
     command_period: float = 0.001
     """[s] of the command's discrete derivative (libfranka's 1 kHz)."""
-    hand_model_name: str = "bh282"
+    hand_model_name: str = HAND_MODEL
     lcm_bus: str = "default"
     command_channel: str = "PANDA_COMMAND"
     status_channel: str = "PANDA_STATUS"
@@ -57,7 +59,7 @@ class BarrettHandDriver:
     """[rad/s] distal speed after breakaway."""
     spread_speed: float = 1.5
     """[rad/s]."""
-    distal_coupling: float = 0.84 / 2.44
+    distal_coupling: float = DISTAL_COUPLING
     """Distal / proximal angle ratio before breakaway (public ROS descriptions)."""
     kp: list[float] = field(default_factory=lambda: [5.0, 20.0, 10.0])
     """PD stiffness [N m/rad] of spread, proximal, distal joints."""

@@ -22,8 +22,8 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from cell.barrett import DISTAL_MAX, PROXIMAL_MAX, SPREAD_MAX
 from station.drivers_config import BarrettHandDriver
-from station.model_authoring.barrett import DISTAL_MAX, PROXIMAL_MAX, SPREAD_MAX
 from station.ports import HAND_COMMAND_SIZE, HAND_JOINTS, HAND_STATE_SIZE, HandMode
 
 __all__ = ["BarrettHandSim", "REFERENCE_OF_JOINT"]

@@ -1,5 +1,6 @@
 """The station's port names and vector layouts: one list that the simulated twin and the hardware
-interface both export (DESIGN.md, "One scenario, one station builder, identical ports").
+interface both export (``docs/architecture.md``, "The port contract"). Joint and motor
+names are the cell's (``cell.panda``, ``cell.barrett``), re-exported here.
 
 No pydrake import here: apps and the hardware side can read the contract without Drake.
 
@@ -13,6 +14,9 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
+
+from cell.barrett import HAND_JOINTS, HAND_MOTORS
+from cell.panda import PANDA_JOINTS
 
 __all__ = [
     "CAMERA_PORTS",
@@ -32,19 +36,7 @@ __all__ = [
 ]
 
 SIM_PREFIX = "sim."
-
-PANDA_JOINTS: tuple[str, ...] = tuple(f"panda_joint{i}" for i in range(1, 8))
-
-HAND_JOINTS: tuple[str, ...] = (
-    "bh_j11_joint", "bh_j21_joint",                 # spread F1, F2 (one motor)
-    "bh_j12_joint", "bh_j22_joint", "bh_j32_joint",  # proximal F1..F3
-    "bh_j13_joint", "bh_j23_joint", "bh_j33_joint",  # distal F1..F3
-)
-"""Order of the 8 joint positions in ``hand.state``. ``q[[0, 2, 3, 4, 5, 6, 7]]`` is the grasp
-vector ``[spread, prox1, prox2, prox3, dist1, dist2, dist3]`` of DESIGN.md."""
-
-HAND_MOTORS: tuple[str, ...] = ("spread", "finger1", "finger2", "finger3")
-"""The BH8-282's four motors (pucks 14, 11, 12, 13)."""
+"""Prefix of the ports that exist only in simulation."""
 
 
 class HandMode(enum.IntEnum):
@@ -95,7 +87,7 @@ class HandState:
 
     @property
     def grasp_q(self) -> tuple[float, ...]:
-        """``[spread, prox1, prox2, prox3, dist1, dist2, dist3]`` [rad] (DESIGN.md order)."""
+        """``[spread, prox1, prox2, prox3, dist1, dist2, dist3]`` [rad] (the grasp order)."""
         return (self.q[0],) + tuple(self.q[2:])
 
 

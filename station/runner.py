@@ -12,6 +12,7 @@ import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 
+from cell.panda import PANDA_MODEL
 from station.builder import MakeStation, station_plant
 from station.ports import HAND_COMMAND_SIZE, HandMode, HandState, hand_command, parse_hand_state
 from station.scenario import Scenario
@@ -39,7 +40,7 @@ class StationSimulation:
         builder = DiagramBuilder()
         self.station = builder.AddNamedSystem("station", MakeStation(scenario, meshcat=meshcat))
         self.plant = station_plant(self.station)
-        panda = self.plant.GetModelInstanceByName("panda")
+        panda = self.plant.GetModelInstanceByName(PANDA_MODEL)
         q0 = self.plant.GetDefaultPositions(panda)
         self._arm = builder.AddNamedSystem("panda_command", _VectorCommandSource(7, q0))
         stop = np.array(hand_command(HandMode.STOP))
@@ -63,7 +64,7 @@ class StationSimulation:
     def set_arm_positions(self, q) -> None:
         """Teleport the arm to ``q`` [rad] (simulation set-up only) and command it to hold."""
         q = np.asarray(q, dtype=float).copy()
-        panda = self.plant.GetModelInstanceByName("panda")
+        panda = self.plant.GetModelInstanceByName(PANDA_MODEL)
         plant_context = self.plant.GetMyMutableContextFromRoot(self.context)
         self.plant.SetPositions(plant_context, panda, q)
         self.plant.SetVelocities(plant_context, panda, np.zeros(7))

@@ -24,9 +24,11 @@ from pydrake.systems.analysis import SimulatorConfig
 from pydrake.systems.sensors import CameraConfig
 from pydrake.visualization import VisualizationConfig
 
+from cell.barrett import HAND_MODEL
+from cell.panda import PANDA_MODEL
+from cell.paths import REPO_ROOT, package_uri
 from station.drivers_config import BarrettHandDriver, PandaDriver
 from station.errors import StationError
-from station.paths import REPO_ROOT, package_uri
 
 __all__ = [
     "SCENARIOS_DIR",
@@ -64,7 +66,7 @@ class RandomPlacement:
 @dataclass
 class ObjectConfig:
     """The object on the table. ``primitives`` are built from their analytic spec (no files
-    needed); ``ycb`` and ``egad`` are read from ``root`` (see station/objects/README.md)."""
+    needed); ``ycb`` and ``egad`` are read from ``root`` (see objects/README.md)."""
 
     set: str = "primitives"
     name: str = "cylinder_r3_h15"
@@ -76,7 +78,7 @@ class ObjectConfig:
     table_z: float = 0.0
     """Height [m] of the table top in world (the Panda base stands on it)."""
     density: float = 800.0
-    """[kg/m^3] of primitives (station.objects.DEFAULT_DENSITY)."""
+    """[kg/m^3] of primitives (objects.DEFAULT_DENSITY)."""
 
     def resolved_root(self) -> Path:
         root = Path(self.root)
@@ -85,7 +87,7 @@ class ObjectConfig:
 
 @dataclass
 class BoardConfig:
-    """The ChArUco board (``sdf/charuco_board``, spec ``calibration.board.DEFAULT_BOARD``)."""
+    """The ChArUco board (``sdf/charuco_board``, spec ``cell.board.DEFAULT_BOARD``)."""
 
     add: bool = True
     X_WB: Transform = field(default_factory=lambda: Transform(
@@ -159,7 +161,7 @@ class Scenario:
     simulator_config: SimulatorConfig = field(default_factory=SimulatorConfig)
     contact: ContactConfig = field(default_factory=ContactConfig)
     model_drivers: dict[str, PandaDriver | BarrettHandDriver] = field(
-        default_factory=lambda: {"panda": PandaDriver(), "bh282": BarrettHandDriver()})
+        default_factory=lambda: {PANDA_MODEL: PandaDriver(), HAND_MODEL: BarrettHandDriver()})
     """Driver per model instance name (YAML tags ``!PandaDriver``, ``!BarrettHandDriver``)."""
     cameras: dict[str, CameraConfig] = field(
         default_factory=lambda: {"camera0": d435_camera_config("camera0")})

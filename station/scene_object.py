@@ -7,10 +7,10 @@ from __future__ import annotations
 import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw
 
+from objects import find_object, primitive_spec
+from objects.primitives import analytic_properties
+from objects.sdf_writer import primitive_sdf
 from station.errors import StationError
-from station.objects import find_object, primitive_spec
-from station.objects.primitives import analytic_properties
-from station.objects.sdf_writer import primitive_sdf
 from station.scenario import ObjectConfig
 
 __all__ = ["ObjectPlacementError", "add_object", "check_object_placement", "object_extents"]

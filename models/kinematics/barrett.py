@@ -59,7 +59,7 @@ def _block_tables(surface: tb.SurfaceTables, num_links: int) -> dict[str, np.nda
 
 
 class BarrettKinematics(nn.Module):
-    """q (B×7 [rad], DESIGN.md order) and X_OH (translation B×3 [m], rotation B×3 axis-angle
+    """q (B×7 [rad], the grasp order) and X_OH (translation B×3 [m], rotation B×3 axis-angle
     [rad] or B×3×3) -> every link's pose, tip frames, surface samples and approach axis in O."""
 
     def __init__(self, spec: HandModelSpec, config: HandKinematicsConfig) -> None:

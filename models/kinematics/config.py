@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import torch
 
+from cell.barrett import GRASP_JOINTS, HAND_BASE_LINK, HAND_FRAME
+
 FINGER_PARTS = ("knuckle", "proximal", "distal")
 
 
@@ -15,9 +17,10 @@ class HandKinematicsConfig:
 
     point_spacing [m]: largest side of the surface cell one sample point represents.
     q_joints: the SDF joints driven by q = [spread, prox1, prox2, prox3, dist1, dist2, dist3]
-        (DESIGN.md order). Every other non-fixed joint must ``drake:mimic`` one of them; the
-        mimic elements of the q joints themselves are ignored by ``forward`` (the distal joints
-        are independent inputs) and used only by ``coupled_joints``.
+        (the grasp order, ``cell.barrett.GRASP_JOINTS``). Every other non-fixed joint must
+        ``drake:mimic`` one of them; the mimic elements of the q joints themselves are ignored
+        by ``forward`` (the distal joints are independent inputs) and used only by
+        ``coupled_joints``.
     hand_frame: the frame H whose pose X_OH is the input; must be attached to the root link.
     tip_frames: frames reported as fingertips, finger 1..3.
     finger_links: (knuckle, proximal, distal) link names of finger 1..3.
@@ -32,13 +35,12 @@ class HandKinematicsConfig:
     """
 
     point_spacing: float = 0.004
-    q_joints: tuple[str, ...] = ("bh_j11_joint", "bh_j12_joint", "bh_j22_joint", "bh_j32_joint",
-                                 "bh_j13_joint", "bh_j23_joint", "bh_j33_joint")
-    hand_frame: str = "bh_palm"
+    q_joints: tuple[str, ...] = GRASP_JOINTS
+    hand_frame: str = HAND_FRAME
     tip_frames: tuple[str, ...] = ("bh_finger_1_tip", "bh_finger_2_tip", "bh_finger_3_tip")
     finger_links: tuple[tuple[str, str, str], ...] = tuple(
         (f"bh_finger_{k}1_link", f"bh_finger_{k}2_link", f"bh_finger_{k}3_link") for k in (1, 2, 3))
-    palm_link: str = "bh_base_link"
+    palm_link: str = HAND_BASE_LINK
     palm_face_normal: tuple[float, float, float] = (0.0, 0.0, 1.0)
     pad_links: tuple[str, ...] = tuple(
         f"bh_finger_{k}{s}_link" for k in (1, 2, 3) for s in (2, 3))

@@ -25,7 +25,11 @@ from models.shape_completion.errors import (
                                                ShapeCompletionError,
 )
 from models.shape_completion.evaluation import METHODS, ViewScore, score_view, summarize
-from models.shape_completion.inference import CompletionResult, ShapeCompleter
+from models.shape_completion.inference import (
+    CompletionResult,
+    ShapeCompleter,
+    VoxelShapeCompleter,
+)
 from models.shape_completion.meshing import grid_to_mesh
 from models.shape_completion.metrics import chamfer_distance, mesh_iou
 from models.shape_completion.network import CompletionNet
@@ -52,6 +56,7 @@ __all__ = [
     "METHODS",
     "PartialView",
     "ShapeCompleter",
+    "VoxelShapeCompleter",
     "ShapeCompletionError",
     "TrainConfig",
     "ViewConfig",

@@ -12,7 +12,7 @@ import trimesh
 from models.shape_completion.baselines import convex_hull_completion, mirror_completion
 from models.shape_completion.config import ViewConfig
 from models.shape_completion.dataset import sample_view
-from models.shape_completion.inference import ShapeCompleter
+from models.shape_completion.inference import VoxelShapeCompleter
 from models.shape_completion.metrics import chamfer_distance, mesh_iou
 
 _log = logging.getLogger(__name__)
@@ -33,7 +33,7 @@ class ViewScore:
     watertight: bool
 
 
-def score_view(completer: ShapeCompleter, name: str, mesh: trimesh.Trimesh,
+def score_view(completer: VoxelShapeCompleter, name: str, mesh: trimesh.Trimesh,
                rng: np.random.Generator, view: ViewConfig = ViewConfig()) -> ViewScore | None:
     """Complete one random view of ``mesh`` with every method; ``None`` if nothing visible."""
     sample = sample_view(mesh, rng, view, completer.config.grid)

@@ -6,6 +6,7 @@ import logging
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 import torch
@@ -49,8 +50,19 @@ class CompletionResult:
     """Seconds per phase: ``voxelize``, ``network``, ``mesh``, ``total``."""
 
 
-class ShapeCompleter:
-    """A loaded completion network plus its grid; ``complete(points_W, X_WC)`` per object."""
+@runtime_checkable
+class ShapeCompleter(Protocol):
+    """The shape-completion seam the trial uses: observed points in, a closed mesh out."""
+
+    def complete(self, points_W: np.ndarray, X_WC: np.ndarray) -> CompletionResult:
+        """Complete the object seen as ``points_W`` (N x 3 [m], world) by the camera at
+        ``X_WC`` (4 x 4); a result with ``success=False`` and a ``status`` when it cannot."""
+        ...
+
+
+class VoxelShapeCompleter:
+    """The 40^3 voxel network (a :class:`ShapeCompleter`): a loaded completion network plus
+    its grid; ``complete(points_W, X_WC)`` per object."""
 
     def __init__(self, net: CompletionNet, config: CompletionConfig = CompletionConfig(),
                  record: dict | None = None) -> None:
@@ -61,7 +73,7 @@ class ShapeCompleter:
 
     @classmethod
     def from_checkpoint(cls, path: Path = DEFAULT_CHECKPOINT, threshold: float = 0.5,
-                        merge_observed: bool = True) -> ShapeCompleter:
+                        merge_observed: bool = True) -> VoxelShapeCompleter:
         net, grid, record = load_checkpoint(path)
         return cls(net, CompletionConfig(grid=grid, threshold=threshold,
                                          merge_observed=merge_observed), record)

@@ -31,6 +31,7 @@ from planner.motion.plan import (
     PlanResult,
     plan_grasp_motion,
     plan_joint_motion,
+    plan_line_motion,
 )
 from planner.motion.timing import TimedTrajectory, TimingConfig, TimingResult, time_joint_path
 
@@ -58,6 +59,7 @@ __all__ = [
     "hand_q8",
     "plan_grasp_motion",
     "plan_joint_motion",
+    "plan_line_motion",
     "plan_joint_path",
     "preshape",
     "solve_cartesian_line",

@@ -17,8 +17,9 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.solvers import Solve
 
+from cell.barrett import HAND_FRAME
 from planner.errors import MotionInputError
-from planner.motion.model import HAND_FRAME, ArmCollisionChecker, PlanningModel
+from planner.motion.model import ArmCollisionChecker, PlanningModel
 
 __all__ = ["CartesianResult", "IkConfig", "IkResult", "solve_cartesian_line", "solve_hand_ik"]
 

@@ -12,14 +12,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.errors import MotionInputError
-from station.model_authoring.panda import (
+from cell.panda import (
     PANDA_DDDQ_MAX,
     PANDA_DDQ_MAX,
     PANDA_DQ_MAX,
     PANDA_Q_MAX,
     PANDA_Q_MIN,
 )
+from planner.errors import MotionInputError
 
 _QUANTITIES = ("position", "velocity", "acceleration", "jerk")
 _UNITS = ("rad", "rad/s", "rad/s^2", "rad/s^3")
@@ -61,7 +61,7 @@ class FrankaLimits:
 
     @classmethod
     def panda(cls) -> FrankaLimits:
-        """The Panda's limits from Franka's interface specification (station.model_authoring)."""
+        """The Panda's limits from Franka's interface specification (cell.authoring)."""
         return cls(PANDA_Q_MIN, PANDA_Q_MAX, PANDA_DQ_MAX, PANDA_DDQ_MAX, PANDA_DDDQ_MAX)
 
     @property

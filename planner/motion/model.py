@@ -23,16 +23,23 @@ from pydrake.multibody.parsing import ModelDirectives, ProcessModelDirectives
 from pydrake.multibody.tree import SpatialInertia
 from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
 
+from cell.barrett import DISTAL_COUPLING, HAND_BASE_LINK, HAND_FRAME, HAND_JOINTS, HAND_MODEL
+from cell.names import ADAPTER_MODEL, BOARD_MODEL, BOARD_SDF, TABLE_MODEL
+from cell.panda import (
+    PANDA_BASE_FRAME,
+    PANDA_JOINTS,
+    PANDA_MODEL,
+    PANDA_Q_MAX,
+    PANDA_Q_MIN,
+    PANDA_READY_Q,
+)
+from cell.paths import add_project_packages, package_uri
 from planner.errors import MotionInputError
-from station.model_authoring.panda import PANDA_Q_MAX, PANDA_Q_MIN, PANDA_READY_Q
-from station.paths import add_project_packages, package_uri
-from station.ports import HAND_JOINTS, PANDA_JOINTS
 
 __all__ = ["DISTAL_COUPLING", "ArmCollisionChecker", "PlanningModel", "PlanningModelConfig",
            "hand_q8", "preshape"]
 
 LOGGER = logging.getLogger(__name__)
-HAND_FRAME = "bh_palm"
 OBJECT_MODEL = "estimated_object"
 
 
@@ -57,10 +64,6 @@ class PlanningModelConfig:
     """[s] of the planning plant (discrete, as the hand's couplers need; only kinematics used)."""
 
 
-DISTAL_COUPLING = 0.84 / 2.44
-"""Distal / proximal angle of a BH8-282 finger moved before breakaway (TorqueSwitch)."""
-
-
 def preshape(q_grasp, opening: float) -> np.ndarray:
     """The hand posture (grasp vector [rad]) the hand is moved to before the approach: the
     grasp's spread, each proximal joint opened by ``opening`` [rad] (not below 0) and the
@@ -73,7 +76,7 @@ def preshape(q_grasp, opening: float) -> np.ndarray:
 
 
 def hand_q8(q_grasp) -> np.ndarray:
-    """The 8 hand joint positions (order ``station.ports.HAND_JOINTS``) of the grasp vector
+    """The 8 hand joint positions (order ``cell.barrett.HAND_JOINTS``) of the grasp vector
     ``[spread, prox1, prox2, prox3, dist1, dist2, dist3]`` [rad]; both spread joints get the
     spread angle."""
     q = np.asarray(q_grasp, dtype=float).reshape(-1)
@@ -100,23 +103,24 @@ class PlanningModel:
         add_project_packages(parser)
         ProcessModelDirectives(ModelDirectives(directives=list(directives)), parser)
         if board_pose is not None:
-            (board,) = parser.AddModels(url=package_uri("charuco_board/charuco_board.sdf"))
-            plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("charuco_board", board),
+            (board,) = parser.AddModels(url=package_uri(BOARD_SDF))
+            plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(BOARD_MODEL, board),
                              board_pose)
         self.object_body = None
         self._tmp = None
         if object_mesh is not None:
             self.object_body = self._add_object(plant, object_mesh, X_WO or RigidTransform())
         plant.Finalize()
-        self.panda = plant.GetModelInstanceByName("panda")
+        self.panda = plant.GetModelInstanceByName(PANDA_MODEL)
         _filter_base_table(plant, builder.scene_graph(), self.panda)
         self.diagram = builder.Build()
         self.plant = plant
         self.scene_graph = self.diagram.scene_graph()
-        self.hand = plant.GetModelInstanceByName("bh282")
+        self.hand = plant.GetModelInstanceByName(HAND_MODEL)
         robots = [self.panda, self.hand]
-        if plant.HasModelInstanceNamed("adapter"):
-            robots.append(plant.GetModelInstanceByName("adapter"))
+        if plant.HasModelInstanceNamed(ADAPTER_MODEL):
+            robots.append(plant.GetModelInstanceByName(ADAPTER_MODEL))
+        robots += _carried_instances(plant, self.hand, robots)
         self.arm_index = np.array([plant.GetJointByName(n, self.panda).position_start()
                                    for n in PANDA_JOINTS])
         self.hand_index = np.array([plant.GetJointByName(n, self.hand).position_start()
@@ -140,12 +144,20 @@ class PlanningModel:
             for body in self.hand_bodies:
                 self.checker.SetPaddingBetween(body, self.object_body,
                                                config.hand_object_padding)
-        if plant.HasModelInstanceNamed("table"):
-            table = plant.GetModelInstanceByName("table")
+        if plant.HasModelInstanceNamed(TABLE_MODEL):
+            table = plant.GetModelInstanceByName(TABLE_MODEL)
             for body in self.hand_bodies:
                 for index in plant.GetBodyIndices(table):
                     self.checker.SetPaddingBetween(body, plant.get_body(index),
                                                    config.hand_table_padding)
+
+    @classmethod
+    def for_scenario(cls, scenario, object_mesh=None, X_WO: RigidTransform | None = None,
+                     config: PlanningModelConfig = PlanningModelConfig()) -> PlanningModel:
+        """The planning model of a ``station.scenario.Scenario``: its directives and, when the
+        scenario adds it, the ChArUco board at ``scenario.board.X_WB``."""
+        board = scenario.board.X_WB.GetDeterministicValue() if scenario.board.add else None
+        return cls(scenario.directives, board, object_mesh, X_WO, config)
 
     # Construction ------------------------------------------------------------------------
     def _add_object(self, plant, mesh, X_WO: RigidTransform):
@@ -201,16 +213,28 @@ class PlanningModel:
                                                         GeometrySet(object_geoms)))
 
 
+def _carried_instances(plant, hand, robots) -> list:
+    """Model instances welded to the hand that are not robots yet (e.g. the ChArUco board the
+    hand holds during calibration): they move with the arm, so they are robot bodies."""
+    palm = plant.GetBodyByName(HAND_BASE_LINK, hand)
+    carried = []
+    for body in plant.GetBodiesWeldedTo(palm):
+        instance = body.model_instance()
+        if instance not in robots and instance not in carried:
+            carried.append(instance)
+    return carried
+
+
 def _filter_base_table(plant, scene_graph, panda) -> None:
     """The base links stand on the table (link 1 only turns about the vertical axis; its
     capsule reaches below the padded table surface): exclude those pairs in the scene graph,
     so IK's distance constraint and the collision checker both ignore them."""
-    if not plant.HasModelInstanceNamed("table"):
+    if not plant.HasModelInstanceNamed(TABLE_MODEL):
         return
-    table = plant.GetModelInstanceByName("table")
+    table = plant.GetModelInstanceByName(TABLE_MODEL)
     table_geoms = [g for i in plant.GetBodyIndices(table)
                    for g in plant.GetCollisionGeometriesForBody(plant.get_body(i))]
-    base_geoms = [g for name in ("panda_link0", "panda_link1")
+    base_geoms = [g for name in (PANDA_BASE_FRAME, "panda_link1")
                   for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name, panda))]
     scene_graph.collision_filter_manager().Apply(
         CollisionFilterDeclaration().ExcludeBetween(GeometrySet(base_geoms),

@@ -37,9 +37,10 @@ from planner.motion.ik import IkConfig, solve_cartesian_line, solve_hand_ik
 from planner.motion.model import ArmCollisionChecker, PlanningModel, hand_q8, preshape
 from planner.motion.path_planner import PathPlannerConfig, plan_joint_path
 from planner.motion.timing import TimingConfig, time_joint_path
+from planner.motion.trajectory import TimedTrajectory
 
 __all__ = ["GraspCandidate", "MotionPlanConfig", "PHASES", "PlanResult", "PlannedPhase",
-           "plan_grasp_motion", "plan_joint_motion"]
+           "plan_grasp_motion", "plan_joint_motion", "plan_line_motion"]
 
 LOGGER = logging.getLogger(__name__)
 PHASES = ("pregrasp", "approach", "lift", "return", "rotate")
@@ -85,8 +86,7 @@ class PlannedPhase:
     """``pregrasp``, ``approach``, ``lift``, ``return``, ``rotate_plus``, ``rotate_back``,
     ``rotate_minus``, ``rotate_home``."""
     waypoints: np.ndarray
-    trajectory: object
-    """``planner.motion.timing.TimedTrajectory``."""
+    trajectory: TimedTrajectory
 
 
 @dataclass
@@ -278,6 +278,27 @@ def plan_joint_motion(model: PlanningModel, q_start, q_goal, q_hand=np.zeros(7),
         motion = _timed("move", path, "polyline", config, timer)
     except _PhaseFailed as failure:
         return PlanResult(False, failure.reason.removeprefix("path: "),
+                          timings={**timer.totals, "total": time.perf_counter() - start})
+    return PlanResult(True, "ok", motions=[motion],
+                      timings={**timer.totals, "total": time.perf_counter() - start})
+
+
+def plan_line_motion(model: PlanningModel, q_start, X_WH_end: RigidTransform,
+                     q_hand=np.zeros(7), hand_object_allowed: bool = True,
+                     config: MotionPlanConfig = MotionPlanConfig()) -> PlanResult:
+    """A single timed move of the hand along the straight line from its pose at ``q_start``
+    [rad] to ``X_WH_end`` (e.g. a lift), with the hand at ``q_hand`` (grasp vector); every
+    waypoint and edge collision-checked (hand-object pairs left out when
+    ``hand_object_allowed``). Nothing is commanded."""
+    start = time.perf_counter()
+    q_start = _check_start(model, q_start)
+    timer = _Timer()
+    try:
+        line = _line("line", model, q_start, X_WH_end, hand_q8(q_hand), config, timer,
+                     not hand_object_allowed)
+        motion = _timed("line", line, "smooth", config, timer)
+    except _PhaseFailed as failure:
+        return PlanResult(False, failure.reason,
                           timings={**timer.totals, "total": time.perf_counter() - start})
     return PlanResult(True, "ok", motions=[motion],
                       timings={**timer.totals, "total": time.perf_counter() - start})

@@ -229,6 +229,9 @@ def time_joint_path(waypoints, config: TimingConfig | None = None,
     checked = limits.scaled(config.check_fraction, config.check_fraction, config.check_fraction)
 
     def result(success: bool, status: str, trajectory=None, **kwargs) -> TimingResult:
+        check = kwargs.get("check")
+        if success and trajectory is not None and check is not None and check.success:
+            trajectory.checked_period = config.sample_period  # streamable at this period
         return TimingResult(success, status, trajectory, time.perf_counter() - start, **kwargs)
 
     outside = np.flatnonzero(np.any((W < limits.q_min) | (W > limits.q_max), axis=1))

@@ -97,6 +97,10 @@ class TimedTrajectory:
         self.q_start, self.q_end = q_start.copy(), q_end.copy()
         self.breaks = np.concatenate([[0.0], np.cumsum([law.duration for _, law in pieces])])
         self.duration = float(self.breaks[-1])
+        self.checked_period: float | None = None
+        """[s] the command period at which the samples passed the 1 kHz check of Franka's
+        limits (set by ``planner.motion.timing``); None: not checked, and
+        ``station.streaming.CommandStream`` refuses to stream it."""
 
     def value(self, t) -> np.ndarray:
         """Positions [rad] at times t [s] (scalar -> (7,), array (m,) -> (m, 7)), t clamped to

@@ -89,7 +89,7 @@ def test_board_missing_from_the_twin_is_a_typed_error(base_scenario):
 def test_app_hardware_exits_with_not_built_yet(caplog):
     import importlib.util
 
-    from station.paths import REPO_ROOT
+    from cell.paths import REPO_ROOT
 
     spec = importlib.util.spec_from_file_location(
         "calibrate_camera", REPO_ROOT / "apps" / "calibrate_camera.py")

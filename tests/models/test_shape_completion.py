@@ -20,8 +20,8 @@ from models.shape_completion import (
     CompletionInputError,
     CompletionNet,
     CompletionNetConfig,
-    ShapeCompleter,
     VoxelGridConfig,
+    VoxelShapeCompleter,
     grid_frame_from_view,
     grid_to_mesh,
     load_checkpoint,
@@ -110,8 +110,8 @@ def test_committed_checkpoint_is_small_and_recorded():
 
 _FRESH = """
 import json, numpy as np, trimesh
-from models.shape_completion import ShapeCompleter, sample_view
-completer = ShapeCompleter.from_checkpoint()
+from models.shape_completion import VoxelShapeCompleter, sample_view
+completer = VoxelShapeCompleter.from_checkpoint()
 mesh = trimesh.creation.capsule(height=0.08, radius=0.03)
 view = sample_view(mesh, np.random.default_rng(3))
 result = completer.complete(view.points_W, view.X_WC)
@@ -132,7 +132,7 @@ def test_fresh_process_inference_returns_watertight_world_mesh():
 def test_completed_mesh_feeds_the_planner_sdf():
     from planner.sdf_grid import ObjectSdf
 
-    completer = ShapeCompleter.from_checkpoint()
+    completer = VoxelShapeCompleter.from_checkpoint()
     from models.shape_completion import sample_view
     view = sample_view(trimesh.creation.box((0.05, 0.07, 0.10)), np.random.default_rng(4))
     result = completer.complete(view.points_W, view.X_WC)
@@ -141,7 +141,7 @@ def test_completed_mesh_feeds_the_planner_sdf():
 
 
 def test_too_few_points_is_a_result_not_an_error():
-    result = ShapeCompleter.from_checkpoint().complete(np.zeros((3, 3)), X_WC)
+    result = VoxelShapeCompleter.from_checkpoint().complete(np.zeros((3, 3)), X_WC)
     assert not result.success and result.status == "too_few_points"
 
 
@@ -152,10 +152,10 @@ def held_out_scores():
     Measured with the committed checkpoint (16 views): mean Chamfer network 5.21 mm, convex
     hull 6.41 mm, mirror 5.79 mm; IoU 0.573 / 0.517 / 0.588.
     """
-    from station.objects import EgadConfig
-    from station.objects.egad import generate_egad_mesh
+    from objects import EgadConfig
+    from objects.egad import generate_egad_mesh
 
-    completer = ShapeCompleter.from_checkpoint()
+    completer = VoxelShapeCompleter.from_checkpoint()
     rng = np.random.default_rng(11)
     scores = []
     for index in range(8):

@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 import trimesh
 
+from cell.paths import REPO_ROOT
+from objects import ObjectSetConfig, UnknownObjectError, materialize_objects
 from planner.grasp_io import Grasp, GraspSet, load_grasps, save_grasps
 from planner.objects import load_object
 from planner.sdf_grid import MeshError
-from station.objects import ObjectSetConfig, UnknownObjectError, materialize_objects
-from station.paths import REPO_ROOT
 
 APP = str(REPO_ROOT / "apps" / "evaluate_grasps.py")
 SIDE = np.column_stack([[0, 0, 1], [0, 1, 0], [-1, 0, 0]])

@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydrake.math import RigidTransform, RotationMatrix
 
+from cell.panda import PANDA_Q_MAX
 from planner.errors import GraspInputError, MotionInputError
 from planner.motion import (
     ArmCollisionChecker,
@@ -24,7 +25,6 @@ from planner.motion import (
     solve_hand_ik,
 )
 from planner.ranking import RankingConfig, rank_grasps
-from station.model_authoring.panda import PANDA_Q_MAX
 from station.scenario import Scenario
 
 CYLINDER_AT = np.array([0.55, 0.05, 0.075])

@@ -7,10 +7,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from cell.panda import PANDA_READY_Q
 from planner.errors import PlannerError
 from planner.motion.limits import CommandStreamError, FrankaLimits, check_command_stream
 from planner.motion.timing import TimingConfig, TimingInputError, time_joint_path
-from station.model_authoring.panda import PANDA_READY_Q
 
 LIMITS = FrankaLimits.panda()
 READY = np.array(PANDA_READY_Q)

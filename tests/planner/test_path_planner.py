@@ -191,8 +191,8 @@ def drake_checker():
     from pydrake.multibody.tree import SpatialInertia
     from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
 
-    from station.model_authoring.panda import PANDA_Q_MAX, PANDA_Q_MIN
-    from station.paths import load_directives
+    from cell.panda import PANDA_Q_MAX, PANDA_Q_MIN
+    from cell.paths import load_directives
     from station.ports import PANDA_JOINTS
 
     builder = RobotDiagramBuilder(time_step=0.001)  # discrete: the hand's drake:mimic couplers

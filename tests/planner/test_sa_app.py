@@ -7,8 +7,8 @@ import sys
 
 import trimesh
 
+from cell.paths import REPO_ROOT
 from planner.grasp_io import load_grasps
-from station.paths import REPO_ROOT
 
 APP = str(REPO_ROOT / "apps" / "plan_grasps_sa.py")
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
+from objects import UnknownObjectError
 from station.builder import HardwareNotBuiltError, MakeStation
-from station.objects import UnknownObjectError
 from station.ports import station_port_names
 from station.scenario import Scenario, ScenarioError, load_scenario, scenario_names
 from station.scene_object import ObjectPlacementError

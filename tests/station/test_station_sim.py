@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
+from cell.panda import PANDA_READY_Q
 from station.builder import MakeStation, station_plant
-from station.model_authoring.panda import PANDA_READY_Q
 from station.ports import HandMode, hand_command, parse_hand_state
 from station.runner import StationSimulation
 from station.scenario import Scenario, load_scenario, scenario_names

@@ -1,0 +1,79 @@
+"""Facts of the Barrett BH8-282 hand, defined once: model, frame and joint names, motor names,
+joint ranges, the distal coupling and the joint velocity / effort limits. The SDF generator
+(``cell.authoring.barrett``), the hand driver, the kinematics layer's checks and the motion
+planner import them from here. No pydrake import here.
+"""
+
+from __future__ import annotations
+
+import math
+
+__all__ = [
+    "DISTAL_COUPLING",
+    "DISTAL_EFFORT_MAX",
+    "DISTAL_MAX",
+    "DISTAL_VELOCITY_MAX",
+    "GRASP_JOINTS",
+    "HAND_BASE_LINK",
+    "HAND_FRAME",
+    "HAND_JOINTS",
+    "HAND_MODEL",
+    "HAND_MOTORS",
+    "PROXIMAL_EFFORT_MAX",
+    "PROXIMAL_MAX",
+    "PROXIMAL_VELOCITY_MAX",
+    "SPREAD_EFFORT_MAX",
+    "SPREAD_MAX",
+    "SPREAD_VELOCITY_MAX",
+]
+
+HAND_MODEL = "bh282"
+"""Model instance name of the hand in the cell's directives and the generated SDF."""
+
+HAND_BASE_LINK = "bh_base_link"
+"""The palm body."""
+
+HAND_FRAME = "bh_palm"
+"""The hand frame H of every grasp: palm centre at the height of the proximal joint axes, +z
+the approach direction out of the palm."""
+
+HAND_JOINTS: tuple[str, ...] = (
+    "bh_j11_joint", "bh_j21_joint",                 # spread F1, F2 (one motor)
+    "bh_j12_joint", "bh_j22_joint", "bh_j32_joint",  # proximal F1..F3
+    "bh_j13_joint", "bh_j23_joint", "bh_j33_joint",  # distal F1..F3
+)
+"""Order of the 8 hand joint positions (``hand.state``, the planner's hand vector).
+``q[[0, 2, 3, 4, 5, 6, 7]]`` is the grasp vector ``[spread, prox1, prox2, prox3, dist1, dist2,
+dist3]``."""
+
+GRASP_JOINTS: tuple[str, ...] = tuple(HAND_JOINTS[i] for i in (0, 2, 3, 4, 5, 6, 7))
+"""The joints of the 7-vector grasp posture ``[spread, prox1..3, dist1..3]`` (spread F2 follows
+spread F1)."""
+
+HAND_MOTORS: tuple[str, ...] = ("spread", "finger1", "finger2", "finger3")
+"""The four motors (pucks 14, 11, 12, 13)."""
+
+SPREAD_MAX = math.pi
+"""[rad] spread range 0..180 deg."""
+PROXIMAL_MAX = 2.44
+"""[rad] proximal range 0..140 deg."""
+DISTAL_MAX = 0.84
+"""[rad] distal range 0..48 deg."""
+DISTAL_COUPLING = DISTAL_MAX / PROXIMAL_MAX
+"""Distal / proximal angle of a finger moved before the TorqueSwitch's breakaway (~0.344, the
+ratio of the ranges, as in the public ROS descriptions)."""
+
+# Estimates: full range in about 1 s; 2 kg held at the fingertip of a 0.12 m finger gives
+# ~2.4 N m at the proximal joint.
+SPREAD_VELOCITY_MAX = 3.14
+"""[rad/s]."""
+PROXIMAL_VELOCITY_MAX = 2.44
+"""[rad/s]."""
+DISTAL_VELOCITY_MAX = 0.84
+"""[rad/s]."""
+SPREAD_EFFORT_MAX = 1.0
+"""[N m]."""
+PROXIMAL_EFFORT_MAX = 2.4
+"""[N m]."""
+DISTAL_EFFORT_MAX = 1.0
+"""[N m]."""

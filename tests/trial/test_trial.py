@@ -1,0 +1,194 @@
+"""Grasp trials on the simulated station: one seeded end-to-end trial, failures that command no
+motion, the command stream, the judge and the app's exits."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from pydrake.math import RigidTransform
+
+from cell.paths import REPO_ROOT
+from planner.motion import check_command_stream
+from station.scenario import load_scenario
+from station.streaming import CommandStream
+from trial.errors import GraspSourceError
+from trial.grasp_sources import make_grasp_source
+from trial.judge import SimJudge
+from trial.log import TrialLog
+from trial.run import TrialConfig
+from trial.series import SeriesConfig, run_series
+
+APP = REPO_ROOT / "apps" / "run_grasp_trial.py"
+
+
+@pytest.fixture(scope="module")
+def completer():
+    from models.shape_completion import VoxelShapeCompleter
+    return VoxelShapeCompleter.from_checkpoint()
+
+
+def test_seeded_end_to_end_trial_on_a_primitive_succeeds_and_is_logged(tmp_path, completer):
+    """Camera -> segmentation -> completion -> short SA -> evaluation -> plan -> execution
+    -> judge -> log, on the default scenario's cylinder."""
+    config = SeriesConfig("default", trials=1, seed=0,
+                          trial=TrialConfig(grasp_source="sa", sa_steps=2000))
+    with TrialLog(tmp_path / "trials.sqlite") as log:
+        (outcome,) = list(run_series(load_scenario("default"), config, log, completer))
+    result = outcome.result
+    assert result.success, (result.failed_stage, result.reason)
+    assert result.judge.status == "held" and result.judge.rise > 0.2
+    with TrialLog(tmp_path / "trials.sqlite") as log:
+        (row,) = log.trials()
+        t, Q = log.trajectory(row.id)
+    assert row.success and row.object_name == "cylinder_r3_h15" and row.grasp_source == "sa"
+    assert row.failed_stage is None and not row.oracle_perception
+    assert "cylinder_r3_h15" in row.extra["scenario_yaml"]  # stored for replay
+    assert row.num_candidates > 0 and row.chosen_grasp is not None
+    assert set(row.stage_times) >= {"perception", "completion", "grasp_source", "evaluation",
+                                    "planning", "execution", "judge"}
+    # The logged command stream is what the station received at 1 kHz: within Franka's limits,
+    # from the start configuration through every phase back to it.
+    assert np.allclose(np.diff(t), 1e-3)
+    check = check_command_stream(t - t[0], Q)
+    assert check.success, check.status
+    np.testing.assert_allclose(Q[-1], Q[0], atol=1e-6)  # back at the start (measured twice)
+    assert np.abs(Q - Q[0]).max() > 0.3
+
+
+def test_unreachable_object_fails_in_planning_and_commands_no_motion(tmp_path):
+    """Oracle perception (so the far object is 'seen'): every candidate fails IK, the arm
+    command stream is the start configuration throughout."""
+    scenario = load_scenario(data="""
+cameras: {}
+object: {name: box_5x5x5, X_WO: {translation: [1.0, 0.42, 0.025]}}""")
+    config = SeriesConfig("inline", trials=1, seed=1,
+                          trial=TrialConfig(sa_steps=300, oracle_perception=True))
+    with TrialLog(tmp_path / "trials.sqlite") as log:
+        (outcome,) = list(run_series(scenario, config, log))
+        (row,) = log.trials()
+        t, Q = log.trajectory(row.id)
+    result = outcome.result
+    assert not result.success and result.failed_stage == "planning"
+    assert result.reason.startswith("no_reachable_grasp") or result.reason == "no_candidates"
+    assert row.failed_stage == "planning" and row.oracle_perception
+    assert row.extra["arm_moved"] is False
+    assert np.all(Q == Q[0]) and len(t) > 1
+    assert result.execution is None
+
+
+class _FakeSim:
+    """Time, an arm command input and a measured position (follows the command exactly)."""
+
+    def __init__(self, q0):
+        self.time, self._q, self.function = 0.0, np.asarray(q0, dtype=float), None
+
+    def panda_q(self):
+        return self.function(self.time) if self.function else self._q
+
+    def command_arm(self, function):
+        self.function = function
+
+    def advance(self, duration):
+        self.time += duration
+
+    def object_pose(self):
+        return RigidTransform([0.5, 0.0, self.height])
+
+
+class _Trajectory:
+    def __init__(self, Q, checked_period=1e-3):
+        self.Q, self.q_end = np.asarray(Q), np.asarray(Q)[-1]
+        self.checked_period = checked_period
+
+    def sample(self, dt):
+        return np.arange(len(self.Q)) * dt, self.Q
+
+
+def test_command_stream_records_holds_and_segments_at_1khz():
+    q0 = np.zeros(7)
+    sim = _FakeSim(q0)
+    stream = CommandStream(sim)
+    sim.advance(0.005)  # 5 ms hold (e.g. a hand motion)
+    segment = np.outer(np.linspace(0.0, 0.01, 11), np.ones(7))
+    stream.play(_Trajectory(segment), settle_time=0.004)
+    t, Q = stream.arrays()
+    assert np.allclose(np.diff(t), 1e-3) and len(t) == 5 + 10 + 4 + 1
+    np.testing.assert_array_equal(Q[:6], np.zeros((6, 7)))
+    np.testing.assert_array_equal(Q[5:16], segment)
+    np.testing.assert_array_equal(Q[16:], np.tile(segment[-1], (4, 1)))
+    assert np.allclose(sim.panda_q(), segment[-1])
+
+
+def test_judge_needs_the_object_raised_and_near_the_palm():
+    sim = _FakeSim(np.zeros(7))
+    sim.height = 0.05
+    judge = SimJudge(sim)
+    sim.height = 0.40
+    assert judge.judge([0.5, 0.0, 0.45]).success
+    assert judge.judge([0.5, 0.6, 0.45]).status.startswith("not_near_hand")
+    sim.height = 0.03
+    verdict = judge.judge([0.5, 0.0, 0.45])
+    assert not verdict.success and verdict.status.startswith("dropped")
+
+
+def test_grasp_sources():
+    assert make_grasp_source("sa", seed=3, sa_steps=100).config.seed == 3
+    with pytest.raises(GraspSourceError, match="not built yet"):
+        make_grasp_source("multifingan")
+    with pytest.raises(GraspSourceError, match="valid: sa"):
+        make_grasp_source("graspit")
+
+
+@pytest.mark.parametrize("args, code, message", [
+    (["--hardware"], 3, "not built yet"),
+    (["--grasp-source", "multifingan"], 2, "not built yet"),
+    (["--object", "no_such_object"], 2, "unknown object"),
+    (["--scenario", "no_such_scenario"], 2, "unknown scenario"),
+])
+def test_app_bad_input_exits_with_a_clear_message(tmp_path, args, code, message):
+    run = subprocess.run([sys.executable, str(APP), "--log", str(tmp_path / "t.sqlite"), *args],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == code, run.stderr
+    assert message in run.stderr
+
+
+def test_replay_rebuilds_the_scenario_and_records_the_arm():
+    from pydrake.common.yaml import yaml_dump_typed
+
+    from cell.panda import PANDA_READY_Q
+    from station.scenario import Scenario
+    from trial.errors import ReplayError
+    from trial.replay import replay_html
+
+    t = np.arange(0.0, 0.5, 1e-3)
+    Q = np.tile(PANDA_READY_Q, (len(t), 1))
+    Q[:, 0] += 0.4 * t
+    html = replay_html(yaml_dump_typed(Scenario()), t, Q, fps=20)
+    assert html.lstrip().lower().startswith("<!doctype html") or "<html" in html[:2000].lower()
+    assert "set_animation" in html and len(html) > 100_000  # an animation with the geometry
+    with pytest.raises(ReplayError, match="no stored scenario"):
+        replay_html("", t, Q)
+
+
+def test_a_stage_that_raises_ends_the_trial_as_an_error(monkeypatch, tmp_path):
+    """'The computation failed' is a logged failure of its stage, distinct from 'no grasp'."""
+    import trial.run as run_module
+
+    class _Broken:
+        hand = None
+
+        def generate(self, obj, table_plane_O=None):
+            raise RuntimeError("solver crashed")
+
+    monkeypatch.setattr(run_module, "make_grasp_source", lambda *args, **kwargs: _Broken())
+    scenario = load_scenario("no_camera")
+    config = SeriesConfig("no_camera", trials=1, trial=TrialConfig(oracle_perception=True))
+    with TrialLog(tmp_path / "trials.sqlite") as log:
+        (outcome,) = list(run_series(scenario, config, log))
+        (row,) = log.trials()
+    assert not outcome.result.success
+    assert row.failed_stage == "grasp_source"
+    assert row.reason == "error: RuntimeError: solver crashed" and row.extra["error"] is True

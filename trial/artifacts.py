@@ -1,0 +1,64 @@
+"""Per-trial artifacts (``run_grasp_trial.py --artifacts DIR``): the RGB-D frame, the
+segmentation mask, the completed mesh, every candidate grasp with its scores, the plan, and the
+Meshcat recording when there is one. One folder per trial, named by its log id."""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+import numpy as np
+
+from planner.grasp_io import save_grasps
+
+__all__ = ["write_artifacts"]
+
+LOGGER = logging.getLogger(__name__)
+
+
+def _png(path: Path, image: np.ndarray) -> None:
+    import matplotlib.image
+
+    matplotlib.image.imsave(path, image)
+
+
+def _plan_json(plan) -> dict:
+    return {"success": plan.success, "status": plan.status, "phases": plan.phases,
+            "chosen_index": plan.chosen_index, "attempts": plan.attempts,
+            "timings": plan.timings,
+            "X_WH_grasp": None if plan.X_WH_grasp is None
+            else plan.X_WH_grasp.GetAsMatrix4().tolist(),
+            "X_WH_pregrasp": None if plan.X_WH_pregrasp is None
+            else plan.X_WH_pregrasp.GetAsMatrix4().tolist(),
+            "motions": [{"name": m.name, "duration": m.trajectory.duration,
+                         "waypoints": np.asarray(m.waypoints).tolist()} for m in plan.motions]}
+
+
+def write_artifacts(folder: str | Path, result, object_name: str, source: str,
+                    recording_html: str | None = None) -> Path:
+    """Write what ``result`` (a ``trial.run.TrialResult``) holds into ``folder``."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    capture = result.capture
+    if capture is not None:
+        _png(folder / "rgb.png", capture.rgb[..., :3])
+        np.save(folder / "depth.npy", capture.depth)
+        np.savez(folder / "camera.npz", K=capture.K, X_WC=capture.X_WC)
+    estimate = result.estimate
+    if estimate is not None and estimate.segmentation is not None:
+        mask = estimate.segmentation.pixel_mask
+        if mask is not None:
+            _png(folder / "mask.png", mask.astype(float))
+    if estimate is not None and estimate.mesh_O is not None:
+        estimate.mesh_O.export(folder / "completed_O.obj")
+        np.savetxt(folder / "X_WO_estimate.txt", estimate.X_WO.GetAsMatrix4())
+    if result.ranked is not None:
+        save_grasps(folder / "candidates.json",
+                    result.ranked.grasp_set(result.candidates, source, object_name))
+    if result.plan is not None:
+        (folder / "plan.json").write_text(json.dumps(_plan_json(result.plan), indent=1))
+    if recording_html is not None:
+        (folder / "recording.html").write_text(recording_html)
+    LOGGER.info("artifacts in %s", folder)
+    return folder

@@ -1,0 +1,100 @@
+"""The source-independent evaluation and ranking of candidate grasps: close the hand on the
+estimated mesh, score every candidate (epsilon, interpenetration), rank them with
+``planner.ranking`` and leave out those that reach below the table.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from perception.plane import Plane
+from planner.evaluate import EvaluationConfig, GraspEvaluation, ObjectInfo, evaluate_grasps
+from planner.grasp_io import Grasp, GraspSet
+from planner.hand import PlannerHand
+from planner.ranking import RankingConfig, rank_grasps
+from planner.sdf_grid import ObjectSdf
+from trial.grasp_sources.base import CandidateSet
+
+__all__ = ["RankedCandidates", "evaluate_candidates", "hand_heights", "object_info",
+           "table_plane_in_object"]
+
+LOGGER = logging.getLogger(__name__)
+
+
+@dataclass
+class RankedCandidates:
+    evaluation: GraspEvaluation
+    order: np.ndarray
+    """Candidate indices in trial order."""
+    q_grasp: np.ndarray
+    """(N, 7) [rad] after close-hand."""
+    epsilon: np.ndarray
+    interpenetration_cm3: np.ndarray
+    timings: dict[str, float]
+    table_height: np.ndarray
+    """(N,) [m] lowest hand point above the table at the grasp and pre-grasp poses."""
+
+    def grasp_set(self, candidates: CandidateSet, source: str, object_name: str) -> GraspSet:
+        """All candidates with their scores and rank, in the project's grasp format."""
+        rank = np.full(len(candidates.X_OH), -1)
+        rank[self.order] = np.arange(len(self.order))
+        grasps = [Grasp(candidates.X_OH[i], self.q_grasp[i], None,
+                        {"epsilon": float(self.epsilon[i]),
+                         "interpenetration_cm3": float(self.interpenetration_cm3[i]),
+                         "force_closure": bool(self.evaluation.force_closure[i]),
+                         "table_height": float(self.table_height[i])},
+                        extra={"q_pregrasp": candidates.q_pregrasp[i].tolist(),
+                               "rank": int(rank[i]) if rank[i] >= 0 else None})
+                  for i in range(len(candidates.X_OH))]
+        return GraspSet(grasps, {"name": object_name, "frame": "estimated object O"}, source,
+                        candidates.metadata)
+
+
+def table_plane_in_object(X_WO: np.ndarray, plane: Plane) -> np.ndarray:
+    """``(nx, ny, nz, offset)`` of the table ``plane`` (world) in the object frame O."""
+    n_W, offset_W = np.asarray(plane.normal, dtype=float), float(plane.offset)
+    R, p = X_WO[:3, :3], X_WO[:3, 3]
+    return np.concatenate([R.T @ n_W, [offset_W + n_W @ p]])
+
+
+def object_info(mesh_O) -> ObjectInfo:
+    """Signed-distance grid and mass data of the estimated mesh (frame O)."""
+    return ObjectInfo.from_sdf(ObjectSdf.from_mesh(mesh_O))
+
+
+def hand_heights(hand: PlannerHand, X_OH: np.ndarray, q: np.ndarray, X_WO: np.ndarray,
+                 plane: Plane, backoff: float = 0.0) -> np.ndarray:
+    """Lowest height [m] of each hand's surface samples above the table ``plane``
+    (world); ``backoff`` [m] moves the hand back along -z_H first
+    (the pre-grasp pose)."""
+    X = np.asarray(X_OH, dtype=float).copy()
+    X[:, :3, 3] -= backoff * X[:, :3, 2]
+    points_O = hand.surface_points(hand.link_poses(X, q))
+    points_W = points_O @ X_WO[:3, :3].T + X_WO[:3, 3]
+    heights = plane.height(points_W.reshape(-1, 3)).reshape(points_W.shape[:2])
+    return heights.min(axis=1)
+
+
+def evaluate_candidates(hand: PlannerHand, obj: ObjectInfo, candidates: CandidateSet,
+                        X_WO: np.ndarray, table_plane: Plane, backoff: float = 0.10,
+                        ranking: RankingConfig = RankingConfig(),
+                        config: EvaluationConfig = EvaluationConfig(close_hand=True)
+                        ) -> RankedCandidates:
+    """Close the hand on each candidate, score and rank them (``planner.ranking``); candidates
+    whose hand, at the source's posture, reaches below the table at the grasp or the pre-grasp
+    pose are left out of the order (they cannot be reached; the closed posture is not checked:
+    close-hand does not know the table, the real fingers stop on it)."""
+    evaluation = evaluate_grasps(hand, obj, candidates.X_OH, candidates.q_pregrasp, config)
+    order = rank_grasps(evaluation.interpenetration_cm3, evaluation.epsilon, ranking)
+    low = np.minimum(
+        hand_heights(hand, candidates.X_OH, candidates.q_pregrasp, X_WO, table_plane),
+        hand_heights(hand, candidates.X_OH, candidates.q_pregrasp, X_WO, table_plane, backoff))
+    above = low > ranking.table_clearance
+    LOGGER.info("%d of %d candidates reach below the table plane", int((~above).sum()),
+                len(above))
+    return RankedCandidates(evaluation, order[above[order]], np.asarray(evaluation.q),
+                            evaluation.epsilon, np.asarray(evaluation.interpenetration_cm3),
+                            dict(evaluation.timings), low)

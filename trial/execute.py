@@ -1,0 +1,90 @@
+"""Execution of a planned grasp on the station, through its ports only: pre-shape the hand,
+stream the arm's trajectories to ``panda.position`` at 1 kHz (``station.streaming``), close
+until stall, lift, return, rotate."""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from planner.motion.plan import PlannedPhase, PlanResult
+from station.hand_primitives import hand_close_until_stall, hand_move_to
+from station.protocols import StationRunner
+from station.streaming import CommandStream
+
+__all__ = ["ExecutionConfig", "ExecutionResult", "execute_plan"]
+
+LOGGER = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class ExecutionConfig:
+    period: float = 1e-3
+    """[s] between streamed commands (libfranka's 1 kHz)."""
+    settle_time: float = 0.3
+    """[s] held after each arm motion before the tracking check."""
+    tracking_tolerance: float = 0.05
+    """[rad] largest joint error after settling that counts as arrived (contact with the
+    object during approach and the payload afterwards pull the arm off its command)."""
+
+
+@dataclass
+class ExecutionResult:
+    success: bool
+    status: str
+    """``ok`` or ``<phase>: <reason>``."""
+    phases: dict[str, bool] = field(default_factory=dict)
+    sim_time: float = 0.0
+    wall_time: float = 0.0
+    tracking_error: dict[str, float] = field(default_factory=dict)
+    """[rad] per arm motion after settling."""
+
+
+def _arm(stream: CommandStream, motion: PlannedPhase, config: ExecutionConfig,
+         result: ExecutionResult) -> bool:
+    outcome = stream.follow(motion.trajectory, config.settle_time, config.tracking_tolerance)
+    result.tracking_error[motion.name] = outcome.tracking_error
+    if not outcome.success:
+        result.status = f"{motion.name}: {outcome.status}"
+    return outcome.success
+
+
+def _flags(values) -> str:
+    return "".join("1" if v else "0" for v in values)
+
+
+def execute_plan(sim: StationRunner, stream: CommandStream, plan: PlanResult, q_preshape,
+                 config: ExecutionConfig = ExecutionConfig()) -> ExecutionResult:
+    """Run ``plan`` (a successful plan) with the hand pre-shaped to
+    ``q_preshape`` (grasp vector [rad]; the fingers' motors go to the proximal angles); stops
+    at the first failing phase."""
+    start, wall = sim.time, time.perf_counter()
+    result = ExecutionResult(False, "")
+    motions = {m.name: m for m in plan.motions}
+    q = np.asarray(q_preshape, dtype=float)
+    steps = [("preshape", lambda: hand_move_to(sim, [q[0], q[1], q[2], q[3]]))]
+    steps += [(name, motions[name]) for name in ("pregrasp", "approach")]
+    steps += [("close", lambda: hand_close_until_stall(sim))]
+    steps += [(name, motions[name]) for name in ("lift", "return")]
+    steps += [(m.name, m) for m in plan.motions if m.name.startswith("rotate")]
+    for name, step in steps:
+        if callable(step):
+            outcome = step()
+            ok = outcome.success
+            if not ok:
+                st = outcome.state
+                result.status = (f"{name}: {outcome.status} (done {_flags(st.done)}, stalled "
+                                 f"{_flags(st.stalled)}, breakaway {_flags(st.breakaway)}, "
+                                 f"q {np.round(st.grasp_q, 2).tolist()})")
+        else:
+            ok = _arm(stream, step, config, result)
+        result.phases[name] = ok
+        if not ok:
+            break
+    else:
+        result.success, result.status = True, "ok"
+    result.sim_time, result.wall_time = sim.time - start, time.perf_counter() - wall
+    return result

@@ -1,0 +1,92 @@
+"""The grasp-source seam: what a source is (:class:`GraspSource`), what it returns
+(:class:`CandidateSet`) and the registry that maps a name to a factory.
+
+A source turns the estimated object (signed-distance grid and mesh data in its frame O) into
+candidate grasps: hand poses X_OH and pre-grasp hand postures (the posture that leaves a small
+gap, closed on the object by close-hand). Evaluation and ranking are the same for every source
+(``trial.evaluation``). Adding a source is one module that calls :func:`register_grasp_source`
+plus its import in ``trial/grasp_sources/__init__.py``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from planner.evaluate import ObjectInfo
+from planner.hand import PlannerHand
+from trial.errors import GraspSourceError
+
+__all__ = ["CandidateSet", "GraspSource", "GraspSourceOptions", "grasp_source_names",
+           "make_grasp_source", "register_grasp_source"]
+
+
+@dataclass
+class CandidateSet:
+    """A source's output: ``success`` and ``status`` (``ok`` or why nothing was found), hand
+    poses ``X_OH`` (N, 4, 4) in the object frame, pre-grasp postures ``q_pregrasp`` (N, 7)
+    [rad], wall ``timings`` [s] and free-form ``metadata`` (seed, schedule)."""
+
+    success: bool
+    status: str
+    X_OH: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 4)))
+    q_pregrasp: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))
+    timings: dict[str, float] = field(default_factory=dict)
+    metadata: dict = field(default_factory=dict)
+
+
+@runtime_checkable
+class GraspSource(Protocol):
+    """What the trial needs from a grasp source."""
+
+    name: str
+    hand: PlannerHand
+    """The hand model the candidates are for (shared with the evaluation)."""
+
+    def generate(self, obj: ObjectInfo, table_plane_O: np.ndarray | None = None
+                 ) -> CandidateSet:
+        """Candidates on ``obj``; ``table_plane_O``: ``(nx, ny, nz, offset)`` of the table in
+        O (``n . p + offset >= 0`` is above it), or None."""
+        ...
+
+
+@dataclass(frozen=True)
+class GraspSourceOptions:
+    """What a factory gets: the trial's seed, the ``sa`` source's iteration count (None: its
+    full schedule) and a hand model to share between trials (None: the source makes one)."""
+
+    seed: int = 0
+    sa_steps: int | None = None
+    hand: PlannerHand | None = None
+
+
+GraspSourceFactory = Callable[[GraspSourceOptions], GraspSource]
+_REGISTRY: dict[str, GraspSourceFactory] = {}
+_ANNOUNCED = {"multifingan": "Multi-FinGAN is not built yet"}
+"""Names users may already try, with the reason they are not available."""
+
+
+def register_grasp_source(name: str, factory: GraspSourceFactory) -> None:
+    """Make ``factory`` the source called ``name`` (a name is registered once)."""
+    if name in _REGISTRY and _REGISTRY[name] is not factory:
+        raise GraspSourceError(f"grasp source {name!r} is registered twice")
+    _REGISTRY[name] = factory
+
+
+def grasp_source_names() -> tuple[str, ...]:
+    """The registered sources, sorted."""
+    return tuple(sorted(_REGISTRY))
+
+
+def make_grasp_source(name: str, seed: int = 0, sa_steps: int | None = None,
+                      hand: PlannerHand | None = None) -> GraspSource:
+    """The grasp source called ``name`` (one of :func:`grasp_source_names`), seeded."""
+    valid = ", ".join(grasp_source_names())
+    if name not in _REGISTRY:
+        if name in _ANNOUNCED:
+            raise GraspSourceError(f"grasp source {name!r}: {_ANNOUNCED[name]}; valid: {valid}")
+        raise GraspSourceError(f"unknown grasp source {name!r}; valid: {valid}")
+    return _REGISTRY[name](GraspSourceOptions(seed, sa_steps, hand))

@@ -1,0 +1,61 @@
+"""The ``sa`` grasp source: the GraspIt!-style simulated-annealing baseline
+(``planner.annealing``) on the estimated object."""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from planner.annealing import AnnealingConfig, plan_grasps_sa
+from planner.evaluate import ObjectInfo
+from planner.hand import PlannerHand
+from trial.grasp_sources.base import CandidateSet, GraspSourceOptions, register_grasp_source
+
+__all__ = ["SaGraspSource"]
+
+LOGGER = logging.getLogger(__name__)
+
+
+class SaGraspSource:
+    """The simulated-annealing baseline on the estimated mesh (``planner.plan_grasps_sa``)."""
+
+    name = "sa"
+
+    def __init__(self, config: AnnealingConfig = AnnealingConfig(),
+                 hand: PlannerHand | None = None):
+        self.config = replace(config, evaluate=False)
+        self.hand = hand or PlannerHand()
+
+    @classmethod
+    def from_options(cls, options: GraspSourceOptions) -> SaGraspSource:
+        config = AnnealingConfig(seed=options.seed)
+        if options.sa_steps is not None:
+            config = replace(config, steps=config.k0 + int(options.sa_steps))
+        return cls(config, options.hand)
+
+    def generate(self, obj: ObjectInfo, table_plane_O=None) -> CandidateSet:
+        """Candidates on ``obj``; ``table_plane_O``: ``(nx, ny, nz, offset)`` of the table in O
+        (an obstacle for the annealer's legality test), or None."""
+        start = time.perf_counter()
+        total = self.config.steps - self.config.k0
+
+        def progress(step: int, best: float) -> None:
+            LOGGER.info("sa: %d/%d iterations, best energy %.4g, %.0f s", step - self.config.k0,
+                        total, best, time.perf_counter() - start)
+
+        plane = None if table_plane_O is None else tuple(float(v) for v in table_plane_O)
+        config = replace(self.config, progress_every=max(1, total // 5), table_plane=plane)
+        result = plan_grasps_sa(self.hand, obj, config, progress)
+        timings = {"anneal": time.perf_counter() - start}
+        meta = {"steps": self.config.steps, "k0": self.config.k0, "chains": self.config.chains,
+                "seed": self.config.seed, "status": result.status}
+        if not result.success or len(result.X_OH) == 0:
+            return CandidateSet(False, f"sa: {result.status}", timings=timings, metadata=meta)
+        return CandidateSet(True, "ok", np.asarray(result.X_OH), np.asarray(result.q_pregrasp),
+                            timings, meta)
+
+
+register_grasp_source(SaGraspSource.name, SaGraspSource.from_options)

@@ -1,0 +1,280 @@
+"""One grasp trial on the station, stage by stage:
+
+capture -> segment -> complete -> grasp source -> evaluate and rank -> plan -> execute -> judge
+
+Each stage is timed; the first one that fails ends the trial with its stage and reason. A stage
+that raises (a computation failed, as opposed to finding nothing) also ends it, with the
+reason ``error: <type>: <message>`` and ``extra["error"]`` set, so a series goes on. Only
+the judge (and ``oracle_perception``, a debugging mode logged as such) reads ``sim.*`` ports.
+The result carries a :class:`trial.log.TrialRecord` ready for the trial log.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from models.shape_completion.inference import ShapeCompleter
+from perception import Plane
+from planner.hand import PlannerHand
+from planner.motion.model import PlanningModel
+from planner.motion.plan import GraspCandidate, MotionPlanConfig, PlanResult, plan_grasp_motion
+from planner.ranking import RankingConfig
+from station.protocols import SimulatedStationRunner, StationRunner
+from station.scenario import Scenario
+from station.streaming import CommandStream
+from trial.evaluation import (
+    RankedCandidates,
+    evaluate_candidates,
+    object_info,
+    table_plane_in_object,
+)
+from trial.execute import ExecutionConfig, ExecutionResult, execute_plan
+from trial.grasp_sources import CandidateSet, make_grasp_source
+from trial.judge import Judge, JudgeConfig, JudgeResult, SimJudge
+from trial.log import TrialRecord
+from trial.perception_stage import (
+    Capture,
+    ObjectEstimate,
+    capture_frame,
+    estimate_object,
+    oracle_estimate,
+)
+
+__all__ = ["STAGES", "TrialConfig", "TrialContext", "TrialResult", "run_trial"]
+
+LOGGER = logging.getLogger(__name__)
+STAGES = ("perception", "completion", "grasp_source", "evaluation", "planning", "execution",
+          "judge")
+
+
+@dataclass
+class TrialConfig:
+    grasp_source: str = "sa"
+    sa_steps: int | None = 10_000
+    """Annealing iterations of the ``sa`` source (None: the baseline's full 40 000)."""
+    seed: int = 0
+    oracle_perception: bool = False
+    camera: str = "camera0"
+    settle_time: float = 0.5
+    """[s] simulated before the capture (the object settles on the table)."""
+    table_clearance: float = 0.005
+    """[m] the grasp source keeps the hand this far above the table plane (the planner pads
+    hand-table pairs by 3 mm)."""
+    plan: MotionPlanConfig = field(default_factory=MotionPlanConfig)
+    ranking: RankingConfig = field(default_factory=RankingConfig)
+    execution: ExecutionConfig = field(default_factory=ExecutionConfig)
+    judge: JudgeConfig = field(default_factory=JudgeConfig)
+
+
+@dataclass
+class TrialContext:
+    """What a trial needs besides the station: names for the log and the shared models."""
+
+    scenario: Scenario
+    scenario_name: str
+    scenario_hash: str
+    scenario_yaml: str
+    """The scenario as YAML (stored with the trial so that it can be rebuilt and replayed)."""
+    code_revision: str
+    object_set: str
+    object_name: str
+    split: str | None
+    completer: ShapeCompleter | None = None
+    """Not needed with oracle perception."""
+    hand: PlannerHand | None = None
+    """The planner's hand model, shared between trials."""
+
+
+@dataclass
+class TrialResult:
+    success: bool
+    failed_stage: str | None
+    reason: str | None
+    record: TrialRecord | None
+    """Set when the trial has ended (every trial, failed or not, has one)."""
+    estimate: ObjectEstimate | None = None
+    candidates: CandidateSet | None = None
+    ranked: RankedCandidates | None = None
+    plan: PlanResult | None = None
+    execution: ExecutionResult | None = None
+    judge: JudgeResult | None = None
+    capture: Capture | None = None
+
+
+class _Failed(Exception):
+    def __init__(self, stage: str, reason: str):
+        super().__init__(f"{stage}: {reason}")
+        self.stage, self.reason = stage, reason
+
+
+class _Trial:
+    def __init__(self, sim: StationRunner, context: TrialContext, config: TrialConfig):
+        self.sim, self.ctx, self.config = sim, context, config
+        self.times: dict[str, float] = {}
+        self.out = TrialResult(False, None, None, None)
+        self.extra: dict = {}
+        self.current = STAGES[0]
+
+    def _stage(self, name: str, function):
+        self.current = name
+        start = time.perf_counter()
+        try:
+            return function()
+        finally:
+            self.times[name] = self.times.get(name, 0.0) + time.perf_counter() - start
+
+    def perceive(self):
+        sim, config = self.sim, self.config
+        sim.advance(config.settle_time)
+        if config.oracle_perception:
+            estimate = self._stage("perception", lambda: oracle_estimate(
+                sim, self.ctx.scenario.object))
+        else:
+            capture = self._stage("perception", lambda: capture_frame(sim, config.camera))
+            self.out.capture = capture
+            estimate = estimate_object(capture, self.ctx.completer)
+            self.times["perception"] += estimate.timings.get("segmentation", 0.0)
+            self.times["completion"] = estimate.timings.get("completion", 0.0)
+        self.out.estimate = estimate
+        if not estimate.success:
+            stage = "completion" if estimate.status.startswith("completion") else "perception"
+            raise _Failed(stage, estimate.status)
+        return estimate
+
+    def grasps(self, estimate):
+        config = self.config
+        source = make_grasp_source(config.grasp_source, config.seed, config.sa_steps,
+                                   self.ctx.hand)
+        self.ctx.hand = source.hand
+
+        plane = None if estimate.segmentation is None else estimate.segmentation.plane
+        if plane is None:  # oracle perception: the scenario's table height
+            plane = Plane(np.array([0.0, 0.0, 1.0]), -self.ctx.scenario.object.table_z)
+        X_WO = estimate.X_WO.GetAsMatrix4()
+        table_O = table_plane_in_object(X_WO, plane)
+        table_O[3] -= config.table_clearance  # n . p + offset >= clearance
+
+        def generate():
+            info = object_info(estimate.mesh_O)
+            return info, source.generate(info, table_O)
+
+        info, candidates = self._stage("grasp_source", generate)
+        self.out.candidates = candidates
+        if not candidates.success:
+            raise _Failed("grasp_source", candidates.status)
+        ranked = self._stage("evaluation", lambda: evaluate_candidates(
+            source.hand, info, candidates, X_WO, plane, config.plan.pregrasp_distance,
+            config.ranking))
+        self.out.ranked = ranked
+        LOGGER.info("evaluation: %d candidates, %d with force closure, %d to try",
+                    len(ranked.epsilon), int((ranked.epsilon > 0).sum()), len(ranked.order))
+        if len(ranked.order) == 0:
+            raise _Failed("evaluation", f"all {len(candidates.X_OH)} candidates reach below "
+                                        "the table plane")
+        return candidates, ranked
+
+    def plan(self, estimate: ObjectEstimate, candidates: CandidateSet, ranked: RankedCandidates,
+             q_start: np.ndarray) -> tuple[PlanningModel, PlanResult]:
+        scenario = self.ctx.scenario
+
+        def run():
+            model = PlanningModel.for_scenario(scenario, estimate.mesh_O, estimate.X_WO)
+            cands = [GraspCandidate(candidates.X_OH[i], candidates.q_pregrasp[i],
+                                    ranked.q_grasp[i]) for i in range(len(candidates.X_OH))]
+            return model, plan_grasp_motion(model, q_start, estimate.X_WO, cands,
+                                            ranked.order, self.config.plan)
+
+        model, plan = self._stage("planning", run)
+        self.out.plan = plan
+        LOGGER.info("planning: %s after %d attempts in %.1f s%s", plan.status,
+                    len(plan.attempts), plan.timings.get("total", 0.0),
+                    f"; candidate {plan.chosen_index}, {plan.duration:.1f} s of arm motion"
+                    if plan.success else "")
+        self.extra["plan"] = {"status": plan.status, "phases": plan.phases,
+                              "attempts": plan.attempts, "timings": plan.timings,
+                              "arm_motion_duration": plan.duration if plan.success else None}
+        if not plan.success:
+            raise _Failed("planning", plan.status)
+        return model, plan
+
+    def execute(self, model: PlanningModel, plan: PlanResult, stream: CommandStream,
+                judge: Judge, q_pregrasp) -> None:
+        execution = self._stage("execution", lambda: execute_plan(
+            self.sim, stream, plan, q_pregrasp, self.config.execution))
+        self.out.execution = execution
+        LOGGER.info("execution: %s, %.1f s simulated in %.1f s", execution.status,
+                    execution.sim_time, execution.wall_time)
+        self.extra["execution"] = {"status": execution.status, "phases": execution.phases,
+                                   "sim_time": execution.sim_time,
+                                   "tracking_error": execution.tracking_error}
+        if not execution.success:
+            raise _Failed("execution", execution.status)
+        palm = model.hand_pose(self.sim.panda_q()).translation()
+        verdict = self._stage("judge", lambda: judge.judge(palm))
+        self.out.judge = verdict
+        self.extra["judge"] = verdict.__dict__
+        if not verdict.success:
+            raise _Failed("judge", verdict.status)
+
+
+def run_trial(sim: StationRunner, context: TrialContext, config: TrialConfig = TrialConfig(),
+              judge: Judge | None = None) -> TrialResult:
+    """Run one trial on ``sim`` (a fresh station runner). ``judge``: created before anything
+    moves; default the twin's :class:`SimJudge` (``sim`` must then be a simulation)."""
+    started = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    trial = _Trial(sim, context, config)
+    stream = CommandStream(sim, config.execution.period)
+    if judge is None:
+        if not isinstance(sim, SimulatedStationRunner):
+            raise TypeError("run_trial: give a judge for a station that is not simulated")
+        judge = SimJudge(sim, config.judge)
+    failed = reason = None
+    try:
+        estimate = trial.perceive()
+        candidates, ranked = trial.grasps(estimate)
+        model, plan = trial.plan(estimate, candidates, ranked, stream.position)
+        trial.execute(model, plan, stream, judge, plan.q_preshape)
+    except _Failed as failure:
+        failed, reason = failure.stage, failure.reason
+        LOGGER.info("trial failed at %s: %s", failed, reason)
+    except Exception as error:  # a computation failed: logged as such, the series goes on
+        failed, reason = trial.current, f"error: {type(error).__name__}: {error}"
+        trial.extra["error"] = True
+        LOGGER.exception("trial stopped by an error in stage %s", failed)
+    trial.out.success = failed is None
+    trial.out.failed_stage, trial.out.reason = failed, reason
+    trial.out.record = _record(trial, stream, started)
+    return trial.out
+
+
+def _record(trial: _Trial, stream: CommandStream, started: str) -> TrialRecord:
+    out, ctx, config = trial.out, trial.ctx, trial.config
+    chosen = epsilon = volume = None
+    index = out.plan.chosen_index if out.plan is not None else None
+    if index is not None:
+        X_OH = out.candidates.X_OH[index]
+        chosen = {"X_OH": X_OH.tolist(), "q": out.ranked.q_grasp[index].tolist(),
+                  "q_pregrasp": out.candidates.q_pregrasp[index].tolist(),
+                  "q_preshape": out.plan.q_preshape.tolist(),
+                  "X_WO_estimate": out.estimate.X_WO.GetAsMatrix4().tolist(),
+                  "rank": int(np.flatnonzero(out.ranked.order == index)[0])}
+        epsilon = float(out.ranked.epsilon[index])
+        volume = float(out.ranked.interpenetration_cm3[index]) * 1e-6
+    t, Q = stream.arrays()
+    moved = bool(np.any(np.abs(Q - Q[0]) > 0.0))
+    return TrialRecord(
+        object_name=ctx.object_name, object_set=ctx.object_set, split=ctx.split,
+        grasp_source=config.grasp_source, seed=config.seed, scenario_name=ctx.scenario_name,
+        scenario_hash=ctx.scenario_hash, code_revision=ctx.code_revision, success=out.success,
+        failed_stage=out.failed_stage, reason=out.reason, stage_times=dict(trial.times),
+        chosen_grasp=chosen, chosen_index=index, epsilon=epsilon, interpenetration=volume,
+        num_candidates=0 if out.candidates is None else len(out.candidates.X_OH),
+        oracle_perception=config.oracle_perception, hardware=False,
+        trajectory_t=t, trajectory_q=Q, extra={**trial.extra, "arm_moved": moved,
+                                               "sa_steps": config.sa_steps,
+                                               "scenario_yaml": ctx.scenario_yaml},
+        started_at=started)

@@ -1,0 +1,101 @@
+"""The close-lift-rotate part of the real-robot protocol with the hand already around the object
+(``apps/station_demo.py``, ``benchmarks/bench_station.py``): close until stall, lift along world
++z, rotate joint 7 by each of ``angles``. Every arm motion is planned by ``planner.motion``
+(collision-checked Cartesian line or joint edge, Toppra-timed, verified at 1 kHz against
+Franka's limits) from the last command and streamed by ``station.streaming``; a motion that
+does not plan is not sent and ends the sequence.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.math import RigidTransform
+
+from planner.motion import MotionPlanConfig, PlanningModel, plan_joint_motion, plan_line_motion
+from station.hand_primitives import hand_close_until_stall
+from station.protocols import StationRunner
+from station.streaming import CommandStream
+
+__all__ = ["SequenceConfig", "SequenceResult", "close_lift_rotate"]
+
+
+@dataclass(frozen=True)
+class SequenceConfig:
+    lift: float = 0.15
+    """[m] along world +z after closing."""
+    angles: tuple[float, ...] = (np.pi / 2, -np.pi / 2, -np.pi / 2, np.pi / 2)
+    """[rad] successive relative rotations of joint 7 (+90, back, -90, back)."""
+    settle_time: float = 0.3
+    """[s] held after each arm motion before the tracking check."""
+    tracking_tolerance: float = 0.05
+    """[rad] largest joint error after settling that counts as arrived (the payload pulls)."""
+    plan: MotionPlanConfig = field(default_factory=MotionPlanConfig)
+
+
+@dataclass
+class SequenceResult:
+    success: bool
+    status: str
+    """``ok`` or ``<phase>: <status>`` of the failed phase."""
+    phases: dict[str, bool] = field(default_factory=dict)
+    sim_time: float = 0.0
+    """[s] station time."""
+    wall_time: float = 0.0
+    """[s]."""
+
+
+class _Step:
+    def __init__(self, success: bool, status: str):
+        self.success, self.status = success, status
+
+
+def _stream(stream: CommandStream, plan, config: SequenceConfig) -> _Step:
+    if not plan.success:
+        return _Step(False, f"plan: {plan.status}")
+    (motion,) = plan.motions
+    outcome = stream.follow(motion.trajectory, config.settle_time, config.tracking_tolerance)
+    return _Step(outcome.success, outcome.status)
+
+
+def _lift(runner: StationRunner, model: PlanningModel, stream, config: SequenceConfig):
+    q = stream.position
+    q_hand = np.asarray(runner.hand_state().grasp_q)
+    X_WH = model.hand_pose(q)
+    X_end = RigidTransform(X_WH.rotation(), X_WH.translation() + [0.0, 0.0, config.lift])
+    return _stream(stream, plan_line_motion(model, q, X_end, q_hand, True, config.plan), config)
+
+
+def _rotate(runner: StationRunner, model: PlanningModel, stream, angle: float,
+            config: SequenceConfig):
+    q = stream.position
+    goal = q.copy()
+    goal[6] += angle
+    q_hand = np.asarray(runner.hand_state().grasp_q)
+    return _stream(stream, plan_joint_motion(model, q, goal, q_hand, config.plan), config)
+
+
+def close_lift_rotate(runner: StationRunner, model: PlanningModel,
+                      stream: CommandStream | None = None,
+                      config: SequenceConfig = SequenceConfig()) -> SequenceResult:
+    """Close until stall, lift by ``config.lift``, rotate joint 7 by each of ``config.angles``;
+    stops at the first failing phase. ``model``: the planning model of the cell (the held
+    object is not in it; hand-object pairs are not checked); ``stream`` default: a new one."""
+    start, wall = runner.time, time.perf_counter()
+    stream = stream or CommandStream(runner)
+    result = SequenceResult(True, "ok")
+    steps = [("close", lambda: hand_close_until_stall(runner)),
+             ("lift", lambda: _lift(runner, model, stream, config))]
+    steps += [(f"rotate_{k}", lambda a=a: _rotate(runner, model, stream, a, config))
+              for k, a in enumerate(config.angles)]
+    for name, step in steps:
+        outcome = step()
+        result.phases[name] = outcome.success
+        if not outcome.success:
+            result.success, result.status = False, f"{name}: {outcome.status}"
+            break
+    result.sim_time = runner.time - start
+    result.wall_time = time.perf_counter() - wall
+    return result

@@ -1,0 +1,150 @@
+"""A series of trials as ``apps/run_grasp_trial.py`` and ``benchmarks/bench_trial.py`` run them:
+per trial k (seed + k) choose the object, place it, build a fresh twin, run the trial, record
+it in Meshcat if asked, append it to the log and keep its artifacts."""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from trial.log import TrialLog
+from trial.run import TrialConfig, TrialResult, run_trial
+from trial.setup import (
+    ObjectChoice,
+    check_object,
+    choose_object,
+    place_object,
+    trial_context,
+)
+
+__all__ = ["SeriesConfig", "TrialOutcome", "run_series"]
+
+LOGGER = logging.getLogger(__name__)
+
+
+@dataclass
+class SeriesConfig:
+    scenario_name: str = "default"
+    object: str | None = None
+    """Object name, ``'random'`` (drawn per trial from ``object_set``/``split``) or None (the
+    scenario's object)."""
+    object_set: str = "primitives"
+    split: str | None = None
+    random_pose: bool | None = None
+    """Seeded random upright pose; None: when ``object`` is given."""
+    trials: int = 1
+    seed: int = 0
+    trial: TrialConfig = None
+    record: Path | None = None
+    """Meshcat HTML recording of trial 0 (trial k > 0: suffix ``_k``)."""
+    artifacts: Path | None = None
+    placement_draws: int = 20
+    """Random poses drawn until one does not collide with the board or the robot."""
+
+
+@dataclass
+class TrialOutcome:
+    trial_id: int
+    choice: ObjectChoice
+    result: TrialResult
+    wall_time: float
+    """[s] of the whole trial, set-up included."""
+
+
+def _record_path(base: Path | None, k: int) -> Path | None:
+    if base is None or k == 0:
+        return base
+    return base.with_name(f"{base.stem}_{k}{base.suffix}")
+
+
+def _choice(config: SeriesConfig, scenario, rng) -> ObjectChoice:
+    obj = scenario.object
+    if config.object is None:
+        if obj.set == "primitives":
+            return choose_object(obj.name, obj.set, None, obj.resolved_root(), rng)
+        return ObjectChoice(obj.set, obj.name, None)
+    return choose_object(config.object, config.object_set, config.split, obj.resolved_root(),
+                         rng)
+
+
+def _placed(base_scenario, choice, rng, meshcat, draws: int):
+    """Place the object (redrawing a random pose that collides with the board or robot) and
+    build the twin."""
+    from station.runner import StationSimulation
+    from station.scene_object import ObjectPlacementError
+
+    for attempt in range(draws if rng is not None else 1):
+        scenario = place_object(base_scenario, choice, rng)
+        try:
+            return scenario, StationSimulation(scenario, meshcat=meshcat)
+        except ObjectPlacementError as error:
+            if rng is None or attempt == draws - 1:
+                raise
+            LOGGER.info("redrawing the object pose: %s", error)
+    raise AssertionError("unreachable")
+
+
+class _Recorder:
+    """Meshcat recording of one trial, written to ``path`` and/or kept for the artifacts."""
+
+    def __init__(self, sim, meshcat, path: Path | None, keep: bool):
+        from pydrake.geometry import MeshcatVisualizer
+
+        self.meshcat, self.path = meshcat, path
+        self.active = meshcat is not None and (path is not None or keep)
+        self.visualizers = [s for s in sim.station.GetSystems()
+                            if isinstance(s, MeshcatVisualizer)] if self.active else []
+        for v in self.visualizers:
+            v.StartRecording()
+
+    def finish(self) -> str | None:
+        if not self.active:
+            return None
+        for v in self.visualizers:
+            v.StopRecording()
+            v.PublishRecording()
+        html = self.meshcat.StaticHtml()
+        if self.path is not None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.path.write_text(html)
+            LOGGER.info("recording written to %s", self.path)
+        return html
+
+
+def run_series(base_scenario, config: SeriesConfig, log: TrialLog, completer=None,
+               meshcat=None) -> Iterator[TrialOutcome]:
+    """Run ``config.trials`` trials, yielding each as it is logged."""
+    from trial.artifacts import write_artifacts
+
+    hand = None
+    for k in range(config.trials):
+        start = time.perf_counter()
+        seed = config.seed + k
+        rng = np.random.default_rng(seed)
+        choice = _choice(config, base_scenario, rng)
+        check_object(choice, base_scenario)
+        random_pose = config.random_pose
+        if random_pose is None:
+            random_pose = config.object is not None
+        if meshcat is not None:
+            meshcat.Delete()
+        scenario, sim = _placed(base_scenario, choice, rng if random_pose else None, meshcat,
+                                config.placement_draws)
+        recorder = _Recorder(sim, meshcat, _record_path(config.record, k),
+                             keep=config.artifacts is not None)
+        context = trial_context(scenario, config.scenario_name, choice, completer, hand)
+        trial_config = config.trial or TrialConfig()
+        trial_config = TrialConfig(**{**trial_config.__dict__, "seed": seed})
+        result = run_trial(sim, context, trial_config)
+        hand = context.hand
+        html = recorder.finish()
+        trial_id = log.append(result.record)
+        if config.artifacts is not None:
+            write_artifacts(config.artifacts / f"trial_{trial_id:05d}", result, choice.name,
+                            trial_config.grasp_source, html)
+        yield TrialOutcome(trial_id, choice, result, time.perf_counter() - start)

@@ -1,0 +1,98 @@
+"""Setting up trials: which object (a name, or drawn from a set and split), where it rests on the
+table (the scenario's pose, or a seeded random upright pose), and the identifiers the log keeps
+(scenario hash, code revision)."""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+
+import numpy as np
+from pydrake.common.schema import Transform
+from pydrake.common.yaml import yaml_dump_typed
+
+from objects import UnknownObjectError, find_object, load_manifest
+from objects.primitives import PRIMITIVES
+from objects.splits import assign_split
+from perception.twin import resting_pose
+from station.scenario import ObjectConfig, Scenario, ScenarioError
+from trial.log_io import code_revision, scenario_hash
+from trial.perception_stage import true_object_mesh
+from trial.run import TrialContext
+
+__all__ = ["ObjectChoice", "PlacementConfig", "choose_object", "place_object", "trial_context"]
+
+LOGGER = logging.getLogger(__name__)
+OBJECT_SETS = ("primitives", "ycb", "egad")
+SPLITS = ("train", "val", "test")
+
+
+@dataclasses.dataclass(frozen=True)
+class ObjectChoice:
+    set: str
+    name: str
+    split: str | None
+
+
+@dataclasses.dataclass(frozen=True)
+class PlacementConfig:
+    x: tuple[float, float] = (0.52, 0.62)
+    """[m] range of the object's x in world (in reach, in the camera's view, off the board)."""
+    y: tuple[float, float] = (-0.05, 0.12)
+    """[m]."""
+    clearance: float = 5.0e-4
+    """[m] gap between the lowest vertex and the table."""
+
+
+def _names(object_set: str, split: str | None, root) -> list[tuple[str, str]]:
+    if object_set == "primitives":
+        entries = [(spec.name, assign_split("primitives", spec.name)) for spec in PRIMITIVES]
+    else:
+        entries = [(r.name, r.split) for r in load_manifest(root) if r.set_name == object_set]
+    return [(n, s) for n, s in entries if split is None or s == split]
+
+
+def choose_object(name: str | None, object_set: str, split: str | None, root,
+                  rng: np.random.Generator) -> ObjectChoice:
+    """``name`` (``None`` or ``'random'``: drawn uniformly from ``object_set``/``split``)."""
+    if object_set not in OBJECT_SETS:
+        raise ScenarioError(f"unknown object set {object_set!r}; valid: {', '.join(OBJECT_SETS)}")
+    if split is not None and split not in SPLITS:
+        raise ScenarioError(f"unknown split {split!r}; valid: {', '.join(SPLITS)}")
+    entries = _names(object_set, split, root)
+    if not entries:
+        raise ScenarioError(f"no {object_set} objects in split {split!r} under {root} (run "
+                            "`make objects` for ycb and egad)")
+    if name in (None, "random"):
+        chosen, chosen_split = entries[int(rng.integers(len(entries)))]
+        return ObjectChoice(object_set, chosen, chosen_split)
+    for entry_name, entry_split in entries:
+        if entry_name == name:
+            return ObjectChoice(object_set, name, entry_split)
+    raise UnknownObjectError(name, [n for n, _ in entries])
+
+
+def place_object(scenario: Scenario, choice: ObjectChoice, rng: np.random.Generator | None,
+                 config: PlacementConfig = PlacementConfig()) -> Scenario:
+    """A copy of ``scenario`` holding the chosen object; with ``rng`` at a random upright pose
+    (uniform x, y and yaw) resting on the table, else at the scenario's pose."""
+    base = scenario.object or ObjectConfig()
+    obj = dataclasses.replace(base, set=choice.set, name=choice.name)
+    if rng is not None:
+        X_WO = resting_pose(np.asarray(true_object_mesh(obj).vertices), rng, config.x,
+                            config.y, clearance=config.clearance, table_z=obj.table_z)
+        obj = dataclasses.replace(obj, X_WO=Transform(X_WO), random_on_table=None)
+    return dataclasses.replace(scenario, object=obj).validate()
+
+
+def trial_context(scenario: Scenario, scenario_name: str, choice: ObjectChoice,
+                  completer=None, hand=None) -> TrialContext:
+    text = yaml_dump_typed(scenario)
+    return TrialContext(scenario, scenario_name, scenario_hash(text), text, code_revision(),
+                        choice.set, choice.name, choice.split, completer, hand)
+
+
+def check_object(choice: ObjectChoice, scenario: Scenario) -> None:
+    """Raise UnknownObjectError early for a mesh object that is not materialized."""
+    if choice.set != "primitives":
+        find_object(choice.name, scenario.object.resolved_root(), set_name=choice.set)
