@@ -7,6 +7,7 @@ import time
 from dataclasses import dataclass
 
 from station.ports import HandMode, HandState, hand_command
+from station.protocols import StationRunner
 
 __all__ = ["HandPrimitiveConfig", "HandResult", "hand_close_until_stall", "hand_move_to",
            "hand_open"]
@@ -34,7 +35,7 @@ class HandResult:
     """[s]."""
 
 
-def _run(sim, command, config: HandPrimitiveConfig) -> HandResult:
+def _run(sim: StationRunner, command, config: HandPrimitiveConfig) -> HandResult:
     start, wall = sim.time, time.perf_counter()
     sim.command_hand(command)
     sim.advance(config.check_period)  # let the driver see the new command
@@ -46,12 +47,13 @@ def _run(sim, command, config: HandPrimitiveConfig) -> HandResult:
                       sim.time - start, time.perf_counter() - wall)
 
 
-def hand_open(sim, config: HandPrimitiveConfig = HandPrimitiveConfig()) -> HandResult:
+def hand_open(sim: StationRunner,
+              config: HandPrimitiveConfig = HandPrimitiveConfig()) -> HandResult:
     """Open all fingers to 0 rad (spread held)."""
     return _run(sim, hand_command(HandMode.OPEN), config)
 
 
-def hand_close_until_stall(sim, spread: float | None = None,
+def hand_close_until_stall(sim: StationRunner, spread: float | None = None,
                            config: HandPrimitiveConfig = HandPrimitiveConfig()) -> HandResult:
     """Close all fingers until each stalls or reaches its limit (spread held, or moved to
     ``spread`` [rad] at the same time)."""
@@ -62,6 +64,7 @@ def hand_close_until_stall(sim, spread: float | None = None,
     return _run(sim, command, config)
 
 
-def hand_move_to(sim, targets, config: HandPrimitiveConfig = HandPrimitiveConfig()) -> HandResult:
+def hand_move_to(sim: StationRunner, targets,
+                 config: HandPrimitiveConfig = HandPrimitiveConfig()) -> HandResult:
     """Move ``[spread, finger1, finger2, finger3]`` [rad] (finger = proximal angle)."""
     return _run(sim, hand_command(HandMode.MOVE, targets), config)

@@ -13,7 +13,10 @@ import numpy as np
 import trimesh
 from pydrake.math import RigidTransform
 
+from models.shape_completion.inference import CompletionResult, ShapeCompleter
 from perception import SegmentationConfig, SegmentationResult, segment_object
+from station.protocols import SimulatedStationRunner, StationRunner
+from station.scenario import ObjectConfig
 
 __all__ = ["Capture", "ObjectEstimate", "capture_frame", "estimate_object", "oracle_estimate",
            "true_object_mesh"]
@@ -44,14 +47,13 @@ class ObjectEstimate:
     """Completed surface in the estimated object frame O [m]."""
     X_WO: RigidTransform | None = None
     segmentation: SegmentationResult | None = None
-    completion: object | None = None
-    """``models.shape_completion.CompletionResult``."""
+    completion: CompletionResult | None = None
     oracle: bool = False
     timings: dict[str, float] = field(default_factory=dict)
     """[s] ``segmentation``, ``completion``."""
 
 
-def capture_frame(sim, camera: str = "camera0") -> Capture:
+def capture_frame(sim: StationRunner, camera: str = "camera0") -> Capture:
     """Read one frame from the ``camera.*`` ports (rendered on demand in the twin)."""
     depth = np.array(sim.read(f"{camera}.depth_image_32f").data[:, :, 0])
     rgb = np.array(sim.read(f"{camera}.rgb_image").data)
@@ -68,10 +70,9 @@ def _framed(mesh_W: trimesh.Trimesh) -> tuple[trimesh.Trimesh, RigidTransform]:
     return mesh_O, RigidTransform(centre)
 
 
-def estimate_object(capture: Capture, completer,
+def estimate_object(capture: Capture, completer: ShapeCompleter,
                     config: SegmentationConfig | None = None) -> ObjectEstimate:
-    """Segment and complete the object seen in ``capture`` (``completer``: a
-    ``models.shape_completion.VoxelShapeCompleter``)."""
+    """Segment and complete the object seen in ``capture``."""
     if not capture.valid:
         return ObjectEstimate(False, "invalid_frame")
     start = time.perf_counter()
@@ -104,7 +105,7 @@ def true_object_mesh(object_config) -> trimesh.Trimesh:
     return trimesh.load(record.obj_path, force="mesh")
 
 
-def oracle_estimate(sim, object_config) -> ObjectEstimate:
+def oracle_estimate(sim: SimulatedStationRunner, object_config: ObjectConfig) -> ObjectEstimate:
     """Ground truth: the scenario object's mesh placed by ``sim.object_pose`` (debugging
     only: it reads a ``sim.`` port)."""
     mesh = true_object_mesh(object_config)

@@ -18,8 +18,9 @@ from planner.motion import MotionPlanConfig, PlanningModel, plan_joint_motion, p
 from station.hand_primitives import hand_close_until_stall
 from station.protocols import StationRunner
 from station.streaming import CommandStream
+from trial.execute import ExecutionResult
 
-__all__ = ["SequenceConfig", "SequenceResult", "close_lift_rotate"]
+__all__ = ["SequenceConfig", "close_lift_rotate"]
 
 
 @dataclass(frozen=True)
@@ -35,21 +36,11 @@ class SequenceConfig:
     plan: MotionPlanConfig = field(default_factory=MotionPlanConfig)
 
 
-@dataclass
-class SequenceResult:
+@dataclass(frozen=True)
+class _Step:
     success: bool
     status: str
-    """``ok`` or ``<phase>: <status>`` of the failed phase."""
-    phases: dict[str, bool] = field(default_factory=dict)
-    sim_time: float = 0.0
-    """[s] station time."""
-    wall_time: float = 0.0
-    """[s]."""
-
-
-class _Step:
-    def __init__(self, success: bool, status: str):
-        self.success, self.status = success, status
+    tracking_error: float | None = None
 
 
 def _stream(stream: CommandStream, plan, config: SequenceConfig) -> _Step:
@@ -57,7 +48,7 @@ def _stream(stream: CommandStream, plan, config: SequenceConfig) -> _Step:
         return _Step(False, f"plan: {plan.status}")
     (motion,) = plan.motions
     outcome = stream.follow(motion.trajectory, config.settle_time, config.tracking_tolerance)
-    return _Step(outcome.success, outcome.status)
+    return _Step(outcome.success, outcome.status, outcome.tracking_error)
 
 
 def _lift(runner: StationRunner, model: PlanningModel, stream, config: SequenceConfig):
@@ -79,13 +70,14 @@ def _rotate(runner: StationRunner, model: PlanningModel, stream, angle: float,
 
 def close_lift_rotate(runner: StationRunner, model: PlanningModel,
                       stream: CommandStream | None = None,
-                      config: SequenceConfig = SequenceConfig()) -> SequenceResult:
+                      config: SequenceConfig = SequenceConfig()) -> ExecutionResult:
     """Close until stall, lift by ``config.lift``, rotate joint 7 by each of ``config.angles``;
-    stops at the first failing phase. ``model``: the planning model of the cell (the held
+    stops at the first failing phase (the result's ``status`` is ``ok`` or ``<phase>:
+    <reason>``). ``model``: the planning model of the cell (the held
     object is not in it; hand-object pairs are not checked); ``stream`` default: a new one."""
     start, wall = runner.time, time.perf_counter()
     stream = stream or CommandStream(runner)
-    result = SequenceResult(True, "ok")
+    result = ExecutionResult(True, "ok")
     steps = [("close", lambda: hand_close_until_stall(runner)),
              ("lift", lambda: _lift(runner, model, stream, config))]
     steps += [(f"rotate_{k}", lambda a=a: _rotate(runner, model, stream, a, config))
@@ -93,6 +85,8 @@ def close_lift_rotate(runner: StationRunner, model: PlanningModel,
     for name, step in steps:
         outcome = step()
         result.phases[name] = outcome.success
+        if getattr(outcome, "tracking_error", None) is not None:
+            result.tracking_error[name] = outcome.tracking_error
         if not outcome.success:
             result.success, result.status = False, f"{name}: {outcome.status}"
             break

@@ -9,6 +9,7 @@ import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -21,6 +22,9 @@ from trial.setup import (
     place_object,
     trial_context,
 )
+
+if TYPE_CHECKING:
+    from station.runner import StationSimulation
 
 __all__ = ["SeriesConfig", "TrialOutcome", "run_series"]
 
@@ -92,7 +96,7 @@ def _placed(base_scenario, choice, rng, meshcat, draws: int):
 class _Recorder:
     """Meshcat recording of one trial, written to ``path`` and/or kept for the artifacts."""
 
-    def __init__(self, sim, meshcat, path: Path | None, keep: bool):
+    def __init__(self, sim: StationSimulation, meshcat, path: Path | None, keep: bool):
         from pydrake.geometry import MeshcatVisualizer
 
         self.meshcat, self.path = meshcat, path

@@ -97,3 +97,32 @@ def test_app_hardware_exits_with_not_built_yet(caplog):
     spec.loader.exec_module(app)
     assert app.main(["--hardware"]) == 2
     assert "not built yet" in caplog.text
+
+
+def test_planned_mover_reaches_views_within_franka_limits(base_scenario):
+    """Calibration moves the arm the way the trial does: planned with the held board as part
+    of the robot, timed, checked at 1 kHz, streamed; a target in collision sends nothing."""
+    from calibration import PlannedMover, plan_board_views
+    from planner.motion import PlanningModel, check_command_stream
+
+    scenario = held_board_scenario(base_scenario)
+    sim = StationSimulation(scenario)
+    model = PlanningModel.for_scenario(scenario)
+    X_WC = configured_camera_pose(sim.plant, scenario.cameras["camera0"])
+    targets = plan_board_views(model, X_WC, EyeToHandConfig().mount.X_PB, 2,
+                               np.random.default_rng(1))
+    assert len(targets) == 2
+    mover = PlannedMover(sim, model)
+    for q in targets:
+        moved = mover(q)
+        assert moved.success, moved.status
+        assert np.abs(sim.panda_q() - q).max() < 0.02
+    t, Q = mover.stream.arrays()
+    assert check_command_stream(t, Q).success
+    assert np.abs(Q[-1] - targets[-1]).max() < 1e-9
+
+    into_table = targets[-1].copy()
+    into_table[1] = 1.7  # shoulder forward: the hand and board go through the table
+    refused = mover(into_table)
+    assert not refused.success and refused.status.startswith("plan: "), refused.status
+    assert np.array_equal(mover.stream.arrays()[1][-1], Q[-1])  # still holding, nothing sent

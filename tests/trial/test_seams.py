@@ -1,0 +1,64 @@
+"""The typed seams: today's implementations satisfy their protocols, and a grasp source is
+added by registering it (one module plus its registration)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from models.shape_completion import ShapeCompleter, VoxelShapeCompleter
+from planner.motion import TimingConfig, time_joint_path
+from station.protocols import SampledTrajectory, SimulatedStationRunner, StationRunner
+from station.runner import StationSimulation
+from station.scenario import load_scenario
+from trial.errors import GraspSourceError
+from trial.grasp_sources import (
+    CandidateSet,
+    GraspSource,
+    SaGraspSource,
+    grasp_source_names,
+    make_grasp_source,
+    register_grasp_source,
+)
+from trial.grasp_sources import base as registry
+from trial.judge import Judge, SimJudge
+
+
+def test_station_simulation_is_a_station_runner_and_its_judge_a_judge():
+    sim = StationSimulation(load_scenario("no_camera"))
+    assert isinstance(sim, StationRunner) and isinstance(sim, SimulatedStationRunner)
+    assert isinstance(SimJudge(sim), Judge)
+
+
+def test_planned_trajectories_are_streamable_and_completer_is_a_shape_completer():
+    q = np.array([0.0, -0.78, 0.0, -2.36, 0.0, 1.57, 0.78])
+    result = time_joint_path(np.array([q, q + 0.1]), TimingConfig())
+    assert result.success and isinstance(result.trajectory, SampledTrajectory)
+    assert result.trajectory.checked_period == TimingConfig().sample_period
+    assert issubclass(VoxelShapeCompleter, ShapeCompleter)
+
+
+class _Fixed:
+    """A source that returns one given candidate (what a new source module would hold)."""
+
+    name = "fixed"
+
+    def __init__(self, options):
+        self.hand, self.seed = options.hand, options.seed
+
+    def generate(self, obj, table_plane_O=None) -> CandidateSet:
+        return CandidateSet(True, "ok", np.eye(4)[None], np.zeros((1, 7)))
+
+
+def test_a_registered_source_is_made_by_name(monkeypatch):
+    monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
+    assert isinstance(make_grasp_source("sa", seed=1), SaGraspSource)
+    register_grasp_source("fixed", _Fixed)
+    assert grasp_source_names() == ("fixed", "sa")
+    source = make_grasp_source("fixed", seed=7)
+    assert isinstance(source, GraspSource) and source.seed == 7
+    assert source.generate(None).success
+    with pytest.raises(GraspSourceError, match="registered twice"):
+        register_grasp_source("fixed", lambda options: None)
+    with pytest.raises(GraspSourceError, match="valid: fixed, sa"):
+        make_grasp_source("graspit")
