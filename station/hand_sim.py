@@ -22,16 +22,15 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from cell.barrett import DISTAL_MAX, PROXIMAL_MAX, SPREAD_MAX
+from cell.barrett import DISTAL_MAX, GRASP_JOINTS, PROXIMAL_MAX, SPREAD_MAX
 from station.drivers_config import BarrettHandDriver
 from station.ports import HAND_COMMAND_SIZE, HAND_JOINTS, HAND_STATE_SIZE, HandMode
 
 __all__ = ["BarrettHandSim", "REFERENCE_OF_JOINT"]
 
 # Reference index (0 spread, 1..3 proximal F1..F3, 4..6 distal F1..F3) of each hand joint.
-REFERENCE_OF_JOINT = {"bh_j11_joint": 0, "bh_j21_joint": 0, "bh_j12_joint": 1,
-                      "bh_j22_joint": 2, "bh_j32_joint": 3, "bh_j13_joint": 4,
-                      "bh_j23_joint": 5, "bh_j33_joint": 6}
+# Spread F2 (HAND_JOINTS[1]) follows the spread reference.
+REFERENCE_OF_JOINT = {name: i for i, name in enumerate(GRASP_JOINTS)} | {HAND_JOINTS[1]: 0}
 _LOWER = np.zeros(7)
 _UPPER = np.array([SPREAD_MAX] + [PROXIMAL_MAX] * 3 + [DISTAL_MAX] * 3)
 # Discrete state layout.

@@ -25,6 +25,8 @@ import numpy as np
 from cell.authoring import sdf_xml as sx
 from cell.panda import (
     PANDA_DQ_MAX,
+    PANDA_FLANGE_FRAME,
+    PANDA_JOINTS,
     PANDA_MODEL,
     PANDA_Q_MAX,
     PANDA_Q_MIN,
@@ -158,9 +160,9 @@ def panda_sdf() -> str:
     for j in range(7):
         limits = sx.JointLimits(PANDA_Q_MIN[j], PANDA_Q_MAX[j], PANDA_DQ_MAX[j], PANDA_TAU_MAX[j],
                                 damping=0.0)
-        body.append(sx.revolute_joint(f"panda_joint{j + 1}", f"panda_link{j}",
+        body.append(sx.revolute_joint(PANDA_JOINTS[j], f"panda_link{j}",
                                       f"panda_link{j + 1}", (0, 0, 1), limits))
-    body.append(sx.fixed_joint("panda_joint8", "panda_link7", "panda_link8"))
+    body.append(sx.fixed_joint("panda_joint8", "panda_link7", PANDA_FLANGE_FRAME))
     for a, b in PANDA_FILTERED_PAIRS:
         members = (f"panda_link{a}", f"panda_link{b}")
         body.append(sx.filter_group_xml(f"panda_pair_{a}_{b}", members))

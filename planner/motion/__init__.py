@@ -1,7 +1,8 @@
-"""Motion planning of the Panda for a grasp trial: the planning model and its collision checker
-(``model``), IK and Cartesian lines (``ik``), RRT-Connect paths (``path_planner``), Toppra
-timing within Franka's limits and the 1 kHz limit check (``timing``, ``limits``), and the
-whole trial's arm motion (``plan``).
+"""Motion planning of the Panda, for every arm motion of the stack (trial, calibration, demo):
+the planning model and its collision checker (``model``), IK and Cartesian lines (``ik``),
+RRT-Connect paths (``path_planner``), Toppra timing within Franka's limits and the 1 kHz limit
+check (``timing``, ``limits``, trajectories in ``trajectory``), the whole trial's arm motion and
+single joint or line moves (``plan``), and the twin's set-up IK (``setup``).
 
 Importing this package imports pydrake and ompl.
 """
@@ -33,7 +34,8 @@ from planner.motion.plan import (
     plan_joint_motion,
     plan_line_motion,
 )
-from planner.motion.timing import TimedTrajectory, TimingConfig, TimingResult, time_joint_path
+from planner.motion.timing import TimingConfig, TimingResult, time_joint_path
+from planner.motion.trajectory import TimedTrajectory
 
 __all__ = [
     "DISTAL_COUPLING",
