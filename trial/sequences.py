@@ -20,7 +20,7 @@ from station.protocols import StationRunner
 from station.streaming import CommandStream
 from trial.execute import ExecutionResult
 
-__all__ = ["SequenceConfig", "close_lift_rotate"]
+__all__ = ["SequenceConfig", "StepResult", "close_lift_rotate", "lift_hand", "rotate_joint7"]
 
 
 @dataclass(frozen=True)
@@ -37,21 +37,28 @@ class SequenceConfig:
 
 
 @dataclass(frozen=True)
-class _Step:
+class StepResult:
+    """One arm motion: ``status`` ``arrived``, ``plan: <why>`` (nothing sent) or
+    ``tracking_error (...)``; ``tracking_error`` [rad] after settling (None: not streamed)."""
+
     success: bool
     status: str
     tracking_error: float | None = None
 
 
-def _stream(stream: CommandStream, plan, config: SequenceConfig) -> _Step:
+def _stream(stream: CommandStream, plan, config: SequenceConfig) -> StepResult:
     if not plan.success:
-        return _Step(False, f"plan: {plan.status}")
+        return StepResult(False, f"plan: {plan.status}")
     (motion,) = plan.motions
     outcome = stream.follow(motion.trajectory, config.settle_time, config.tracking_tolerance)
-    return _Step(outcome.success, outcome.status, outcome.tracking_error)
+    return StepResult(outcome.success, outcome.status, outcome.tracking_error)
 
 
-def _lift(runner: StationRunner, model: PlanningModel, stream, config: SequenceConfig):
+def lift_hand(runner: StationRunner, model: PlanningModel, stream: CommandStream,
+              config: SequenceConfig) -> StepResult:
+    """Plan, check and stream a straight lift of the hand by ``config.lift`` [m] along world
+    +z from the last command, with the hand's current posture (hand-object pairs not
+    checked)."""
     q = stream.position
     q_hand = np.asarray(runner.hand_state().grasp_q)
     X_WH = model.hand_pose(q)
@@ -59,8 +66,9 @@ def _lift(runner: StationRunner, model: PlanningModel, stream, config: SequenceC
     return _stream(stream, plan_line_motion(model, q, X_end, q_hand, True, config.plan), config)
 
 
-def _rotate(runner: StationRunner, model: PlanningModel, stream, angle: float,
-            config: SequenceConfig):
+def rotate_joint7(runner: StationRunner, model: PlanningModel, stream: CommandStream,
+                  angle: float, config: SequenceConfig) -> StepResult:
+    """Plan, check and stream a rotation of joint 7 by ``angle`` [rad] from the last command."""
     q = stream.position
     goal = q.copy()
     goal[6] += angle
@@ -79,8 +87,8 @@ def close_lift_rotate(runner: StationRunner, model: PlanningModel,
     stream = stream or CommandStream(runner)
     result = ExecutionResult(True, "ok")
     steps = [("close", lambda: hand_close_until_stall(runner)),
-             ("lift", lambda: _lift(runner, model, stream, config))]
-    steps += [(f"rotate_{k}", lambda a=a: _rotate(runner, model, stream, a, config))
+             ("lift", lambda: lift_hand(runner, model, stream, config))]
+    steps += [(f"rotate_{k}", lambda a=a: rotate_joint7(runner, model, stream, a, config))
               for k, a in enumerate(config.angles)]
     for name, step in steps:
         outcome = step()

@@ -15,7 +15,7 @@ from station.runner import StationSimulation
 from station.scenario import load_scenario
 from station.scene_object import object_extents
 from station.streaming import CommandStream, UncheckedMotionError
-from trial.sequences import SequenceConfig, _lift, close_lift_rotate
+from trial.sequences import SequenceConfig, close_lift_rotate, lift_hand
 
 XY = (0.55, 0.05)
 PALM_CLEARANCE = 0.012  # [m] palm face above the top (open knuckles and links reach 10 mm below)
@@ -54,7 +54,7 @@ def test_object_stays_in_hand_through_lift_and_rotations(name):
 
     stream = CommandStream(sim)
     config = SequenceConfig(lift=LIFT)
-    lift = _lift(sim, model, stream, config)
+    lift = lift_hand(sim, model, stream, config)
     assert lift.success, lift.status
     assert sim.object_pose().translation()[2] - z0 == pytest.approx(LIFT, abs=0.02)
     result = close_lift_rotate(sim, model, stream, SequenceConfig(lift=0.0))
@@ -78,7 +78,7 @@ def test_open_hand_does_not_lift_the_object():
     sim, model = _posed_around("cylinder_r3_h15")
     z0 = sim.object_pose().translation()[2]
     assert hand_open(sim).success
-    assert _lift(sim, model, CommandStream(sim), SequenceConfig(lift=LIFT)).success
+    assert lift_hand(sim, model, CommandStream(sim), SequenceConfig(lift=LIFT)).success
     sim.advance(0.3)
     assert sim.object_pose().translation()[2] == pytest.approx(z0, abs=0.01)
 
