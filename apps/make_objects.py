@@ -6,11 +6,17 @@ Example::
 
 Writes ``<out>/<set>/<name>/`` (OBJ, convex collision pieces, SDF) and the manifests
 ``<out>/<set>/manifest.csv`` and ``<out>/manifest.csv``. See ``objects/README.md``.
+
+``--list`` prints ``set,name,family,split`` of every object the options select, as CSV on
+stdout, without building anything (a few seconds)::
+
+    python apps/make_objects.py --list | grep ,test$
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import logging
 import sys
 from dataclasses import replace
@@ -24,7 +30,11 @@ from objects import (
     EgadConfig,
     ObjectsError,
     ObjectSetConfig,
+    assign_split,
+    egad_name,
     materialize_objects,
+    object_family,
+    planned_names,
 )
 
 _log = logging.getLogger("make_objects")
@@ -49,6 +59,8 @@ def _parse_args(argv: list[str] | None) -> argparse.Namespace:
         default="coacd",
         help="collision geometry method",
     )
+    parser.add_argument("--list", action="store_true",
+                        help="print set,name,family,split as CSV and build nothing")
     parser.add_argument("--verbose", action="store_true", help="debug logging")
     return parser.parse_args(argv)
 
@@ -83,6 +95,8 @@ def main(argv: list[str] | None = None) -> int:
     except (ObjectsError, ValueError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
+    if args.list:
+        return _list(config)
     _log.info("materializing %s into %s (seed %d)", ",".join(config.sets), config.root, config.seed)
     bars: dict[str, tqdm] = {}
 
@@ -109,6 +123,17 @@ def main(argv: list[str] | None = None) -> int:
         print(f"FAILED {key}: {message}", file=sys.stderr)
     print(f"manifest: {result.manifest_path}")
     return 0 if result.success else 1
+
+
+def _list(config: ObjectSetConfig) -> int:
+    writer = csv.writer(sys.stdout, lineterminator="\n")
+    writer.writerow(("set", "name", "family", "split"))
+    for set_name in config.sets:
+        for key in planned_names(set_name, config):
+            name = egad_name(config.seed, int(key)) if set_name == "egad" else key
+            writer.writerow((set_name, name, object_family(set_name, name),
+                             assign_split(set_name, name)))
+    return 0
 
 
 if __name__ == "__main__":

@@ -44,10 +44,12 @@ from objects.primitives import (
     primitive_spec,
 )
 from objects.splits import (
-    FIXED_SPLITS,
+    PRIMITIVE_SPLITS,
     SPLIT_FRACTIONS,
     SPLIT_NAMES,
+    YCB_FAMILIES,
     assign_split,
+    object_family,
     split_names,
 )
 from objects.ycb import YCB_LICENSE, ycb_mesh_path, ycb_names
@@ -55,7 +57,7 @@ from objects.ycb import YCB_LICENSE, ycb_mesh_path, ycb_names
 __all__ = [
     "DEFAULT_DENSITY",
     "DEFAULT_OUTPUT_ROOT",
-    "FIXED_SPLITS",
+    "PRIMITIVE_SPLITS",
     "MANIFEST_COLUMNS",
     "PRIMITIVES",
     "SET_NAMES",
@@ -77,7 +79,9 @@ __all__ = [
     "PrimitiveSpec",
     "UnknownObjectError",
     "analytic_properties",
+    "YCB_FAMILIES",
     "assign_split",
+    "object_family",
     "curvature_entropy",
     "egad_name",
     "egad_rng",

@@ -18,6 +18,7 @@ import numpy as np
 
 from objects.config import DEFAULT_OUTPUT_ROOT, SET_NAMES
 from objects.errors import ManifestError, UnknownObjectError
+from objects.splits import object_family
 
 __all__ = [
     "MANIFEST_COLUMNS",
@@ -86,6 +87,11 @@ class ObjectRecord:
     """Visual OBJ mesh (centred at the centre of mass), relative to the root."""
     root: Path = field(default=DEFAULT_OUTPUT_ROOT, compare=False)
     """Root folder the relative paths are resolved against (not a CSV column)."""
+
+    @property
+    def family(self) -> str:
+        """The object's family (:func:`objects.splits.object_family`; not a CSV column)."""
+        return object_family(self.set_name, self.name)
 
     @property
     def extents(self) -> np.ndarray:

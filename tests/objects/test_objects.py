@@ -178,6 +178,9 @@ def test_egad_and_primitive_rows(materialized):
             assert "<box>" in record.sdf_path.read_text() or record.name[:3] != "box"
 
 
+EGAD_PINS = ["train", "test", "test", "train", "test", "train"]
+
+
 def test_splits_are_deterministic_disjoint_and_documented():
     names = [f"egad_s0_{i:04d}" for i in range(400)]
     groups = split_names("egad", names)
@@ -188,14 +191,61 @@ def test_splits_are_deterministic_disjoint_and_documented():
     fractions = [len(groups[s]) / len(names) for s in SPLIT_NAMES]
     np.testing.assert_allclose(fractions, [0.70, 0.15, 0.15], atol=0.06)
     # Regression pins: the rule must never change silently.
-    assert assign_split("ycb", "002_master_chef_can") == "test"
-    assert assign_split("ycb", "058_golf_ball") == "val"
-    assert assign_split("ycb", "011_banana") == "train"
-    assert [assign_split("primitives", n) for n in ("box_5x5x5", "box_6x6x12", "box_4x8x16")] == [
-        "train",
-        "val",
-        "test",
-    ]
+    assert assign_split("ycb", "002_master_chef_can") == "train"
+    assert assign_split("ycb", "058_golf_ball") == "train"
+    assert assign_split("ycb", "011_banana") == "val"
+    assert assign_split("ycb", "065-a_cups") == "test"
+    # EGAD-like: the family is the object, so the splits are the per-name ones they were.
+    assert [assign_split("egad", f"egad_s0_{i:04d}") for i in range(6)] == EGAD_PINS
+    assert [assign_split("primitives", n) for n in ("box_5x5x5", "sphere_r4", "cylinder_r3_h15")
+            ] == ["train", "val", "test"]
+
+
+def test_no_family_straddles_splits():
+    """Near-copies (one family) are always in one split: a held-out object never has a
+    near-copy in train."""
+    from objects import PRIMITIVES, YCB_FAMILIES, object_family, ycb_names
+
+    for set_name, names in (("ycb", ycb_names()), ("primitives", [s.name for s in PRIMITIVES]),
+                            ("egad", [f"egad_s0_{i:04d}" for i in range(100)])):
+        families: dict[str, set[str]] = {}
+        for name in names:
+            families.setdefault(object_family(set_name, name), set()).add(
+                assign_split(set_name, name))
+        assert all(len(splits) == 1 for splits in families.values()), (set_name, families)
+    assert object_family("ycb", "065-c_cups") == object_family("ycb", "065-j_cups") == "065"
+    assert {object_family("ycb", n) for n in ("050_medium_clamp", "052_extra_large_clamp")} == {
+        "clamps"}
+    assert object_family("primitives", "cylinder_r3_h10") == "cylinder"
+    assert object_family("egad", "egad_s0_0007") == "egad_s0_0007"
+    assert set(YCB_FAMILIES["clamps"]) == {"050", "051", "052"}
+    # The pairs that straddled the old per-name splits are now together.
+    for a, b in (("063-a_marbles", "063-b_marbles"), ("065-a_cups", "065-b_cups"),
+                 ("070-a_colored_wood_blocks", "070-b_colored_wood_blocks"),
+                 ("050_medium_clamp", "051_large_clamp"), ("cylinder_r3_h15", "cylinder_r3_h10")):
+        set_name = "primitives" if a.startswith("cyl") else "ycb"
+        assert assign_split(set_name, a) == assign_split(set_name, b)
+
+
+def test_list_prints_the_splits_without_building(tmp_path):
+    import csv
+    import io
+    import subprocess
+    import sys
+
+    from cell.paths import REPO_ROOT
+
+    run = subprocess.run([sys.executable, str(REPO_ROOT / "apps" / "make_objects.py"), "--list",
+                          "--out", str(tmp_path / "objects")], capture_output=True, text=True,
+                         timeout=120)
+    assert run.returncode == 0, run.stderr
+    rows = list(csv.DictReader(io.StringIO(run.stdout)))
+    assert set(rows[0]) == {"set", "name", "family", "split"}
+    assert {r["set"] for r in rows} == {"ycb", "egad", "primitives"}
+    assert len(rows) == 78 + 100 + 9
+    row = next(r for r in rows if r["name"] == "065-d_cups")
+    assert (row["family"], row["split"]) == ("065", assign_split("ycb", "065-d_cups"))
+    assert not (tmp_path / "objects").exists()  # nothing built
 
 
 def test_unknown_object_lists_valid_names(materialized):
