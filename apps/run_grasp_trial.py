@@ -83,11 +83,16 @@ def _meshcat(args):
 def _line(outcome) -> str:
     trial_id, choice, result, wall = (outcome.trial_id, outcome.choice, outcome.result,
                                       outcome.wall_time)
+    record = result.record
     verdict = "SUCCESS" if result.success else f"FAIL at {result.failed_stage}: {result.reason}"
-    eps = result.record.epsilon
-    extra = f" eps {eps:.3f}" if eps is not None else ""
-    return (f"trial {trial_id}: {choice.set}/{choice.name} {verdict}{extra} "
-            f"({result.record.num_candidates} candidates, {wall:.0f} s)")
+    mode = " [oracle perception]" if record.oracle_perception else ""
+    grasp = ""
+    if record.epsilon is not None:
+        closure = "force closure" if record.force_closure else "no force closure"
+        volume = (record.interpenetration or 0.0) * 1e6
+        grasp = f"; grasp eps {record.epsilon:.3f}, {closure}, interpenetration {volume:.2f} cm^3"
+    return (f"trial {trial_id}: {choice.set}/{choice.name}{mode} {verdict}{grasp} "
+            f"(mu {record.mu:.2f}, {record.num_candidates} candidates, {wall:.0f} s)")
 
 
 def main(argv=None) -> int:

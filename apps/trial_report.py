@@ -28,8 +28,10 @@ from trial.stats import (
     write_success_csv,
 )
 
-BY = {"source": ("grasp_source",), "object": ("object_name",),
-      "source,object": ("grasp_source", "object_name")}
+BY = {"source": ("mode",), "object": ("setup", "object_name"),
+      "source,object": ("mode", "object_name")}
+"""Groupings; ``mode`` = source/perception/station and ``setup`` = perception/station, so
+camera and oracle-perception trials (and simulated and hardware ones) are never pooled."""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -71,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{len(rows)} trials in {args.log}\n")
     print(format_success_table(table))
     print("\nfailing stages:")
-    print(format_failures(failure_counts(rows)))
+    print(format_failures(failure_counts(rows, by="mode"), by="mode"))
     out = write_success_csv(args.csv or args.log.parent / "trials_report.csv", table,
                             by=BY[args.by])
     print(f"\nwrote {out}")

@@ -19,6 +19,7 @@ __all__ = [
     "HAND_JOINTS",
     "HAND_MODEL",
     "HAND_MOTORS",
+    "PAD_FRICTION",
     "PROXIMAL_EFFORT_MAX",
     "PROXIMAL_MAX",
     "PROXIMAL_VELOCITY_MAX",
@@ -62,6 +63,13 @@ DISTAL_MAX = 0.84
 DISTAL_COUPLING = DISTAL_MAX / PROXIMAL_MAX
 """Distal / proximal angle of a finger moved before the TorqueSwitch's breakaway (~0.344, the
 ratio of the ranges, as in the public ROS descriptions)."""
+
+PAD_FRICTION = 0.5
+"""Coulomb friction [-] of the hand's links and pads on the grasped objects: the one value the
+simulated twin's contacts, the grasp evaluation (epsilon), the ranking and the annealer use
+unless a scenario says otherwise. Chosen between GraspIt!'s static coefficients for plastic-wood
+(0.4) and rubber-plastic (1.0): the BH8-282's pads are thin hard rubber on household plastic,
+wood and metal, so the soft-rubber figure is optimistic and the plastic figure pessimistic."""
 
 # Estimates: full range in about 1 s; 2 kg held at the fingertip of a 0.12 m finger gives
 # ~2.4 N m at the proximal joint.

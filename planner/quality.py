@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+from cell.barrett import PAD_FRICTION
 from planner.errors import GraspInputError
 
 _log = logging.getLogger(__name__)
@@ -24,7 +25,8 @@ _log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class QualityConfig:
-    """mu: Coulomb friction coefficient [-] (0.4: GraspIt!'s Barrett on wood/plastic).
+    """mu: Coulomb friction coefficient [-] (default the cell's ``PAD_FRICTION``; a trial uses
+    its scenario's ``contact.mu_grasp``).
     n_edges: edges of each linearised friction cone. rank_tol: singular-value threshold [-]
     (relative to the largest) below which the wrench set does not span 6-D.
     interior_tol: the origin must be this far [-] inside every facet to count as force closure.
@@ -32,7 +34,7 @@ class QualityConfig:
     merging, about twice as fast as the default with epsilon unchanged to ~1e-10.
     """
 
-    mu: float = 0.4
+    mu: float = PAD_FRICTION
     n_edges: int = 8
     rank_tol: float = 1e-9
     interior_tol: float = 1e-12

@@ -24,7 +24,7 @@ from pydrake.systems.analysis import SimulatorConfig
 from pydrake.systems.sensors import CameraConfig
 from pydrake.visualization import VisualizationConfig
 
-from cell.barrett import HAND_MODEL
+from cell.barrett import HAND_MODEL, PAD_FRICTION
 from cell.panda import PANDA_MODEL
 from cell.paths import REPO_ROOT, package_uri
 from station.drivers_config import BarrettHandDriver, PandaDriver
@@ -103,9 +103,10 @@ class ContactConfig:
     none). Used by ``contact_model`` ``hydroelastic_with_fallback`` (compliant hand links and
     object) or ``point`` (the hydroelastic values are ignored)."""
 
-    mu_grasp: float = 1.0
-    """Coulomb friction (static = dynamic) of the hand links and the object: rubber-like pads on
-    household objects (0.8-1.2); contact pairs combine mu as 2 mu1 mu2 / (mu1 + mu2)."""
+    mu_grasp: float = PAD_FRICTION
+    """Coulomb friction (static = dynamic) of the hand links and the object
+    (``cell.barrett.PAD_FRICTION``); contact pairs combine mu as 2 mu1 mu2 / (mu1 + mu2), so a
+    hand-object pair has this value. The trial evaluates, ranks and anneals grasps with it."""
     mu_environment: float = 0.5
     """Friction of every other geometry (table, arm, board)."""
     hydroelastic_modulus_hand: float = 5.0e6

@@ -10,7 +10,9 @@ Tables (schema version :data:`SCHEMA_VERSION`, kept in ``PRAGMA user_version``):
 ``trials``
     ``id`` (autoincrement), ``started_at``/``logged_at`` (ISO-8601 UTC), the scalar fields of
     :class:`TrialRecord` (booleans as 0/1), and ``stage_times``, ``chosen_grasp``, ``extra`` as
-    JSON text.
+    JSON text. Version 2 added ``force_closure`` (of the executed grasp) and ``mu`` (the
+    hand-object friction the grasps were evaluated with); a version-1 file is migrated in place
+    on opening (those columns NULL for its trials).
 ``trajectories``
     ``trial_id`` (-> ``trials.id``), ``codec``, ``samples``, ``dof``, ``t_start``/``t_end`` [s],
     ``t_order``/``q_order`` and the blobs ``t_data``/``q_data`` (see
@@ -42,7 +44,11 @@ __all__ = ["SCHEMA_VERSION", "TrialLog", "TrialLogError", "TrialRecord", "TrialR
 
 _log = logging.getLogger(__name__)
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+_MIGRATIONS = {1: ("ALTER TABLE trials ADD COLUMN force_closure INTEGER "
+                   "CHECK (force_closure IN (0, 1))",
+                   "ALTER TABLE trials ADD COLUMN mu REAL")}
+"""Statements taking a file from the key's version to the next."""
 
 _SCHEMA = (
     """CREATE TABLE trials (
@@ -57,7 +63,8 @@ _SCHEMA = (
         num_candidates INTEGER NOT NULL,
         oracle_perception INTEGER NOT NULL CHECK (oracle_perception IN (0, 1)),
         hardware INTEGER NOT NULL CHECK (hardware IN (0, 1)),
-        extra TEXT NOT NULL)""",
+        extra TEXT NOT NULL,
+        force_closure INTEGER CHECK (force_closure IN (0, 1)), mu REAL)""",
     """CREATE TABLE trajectories (
         trial_id INTEGER PRIMARY KEY REFERENCES trials (id) ON DELETE CASCADE,
         codec TEXT NOT NULL, samples INTEGER NOT NULL, dof INTEGER NOT NULL,
@@ -89,6 +96,8 @@ class _TrialFields:
     num_candidates: int
     oracle_perception: bool
     hardware: bool
+    force_closure: bool | None = field(default=None, kw_only=True)  # of the executed grasp
+    mu: float | None = field(default=None, kw_only=True)  # hand-object friction [-] evaluated
 
 
 @dataclass
@@ -121,7 +130,7 @@ class TrialRow(_TrialFields):
 
 _FIELDS = tuple(_TrialFields.__dataclass_fields__)
 _JSON_FIELDS = ("stage_times", "chosen_grasp", "extra")
-_BOOL_FIELDS = ("success", "oracle_perception", "hardware")
+_BOOL_FIELDS = ("success", "oracle_perception", "hardware", "force_closure")
 _COLUMNS = (*_FIELDS, "extra", "started_at", "logged_at")
 FILTERABLE = tuple(f for f in (*_FIELDS, "id") if f not in _JSON_FIELDS)
 _SELECT = ("SELECT trials.*, COALESCE(tr.samples, 0) AS trajectory_samples, "
@@ -166,6 +175,9 @@ class TrialLog:
         version = self._conn.execute("PRAGMA user_version").fetchone()[0]
         if version == SCHEMA_VERSION:
             return
+        if version in _MIGRATIONS:
+            self._migrate()
+            return
         if version != 0:
             raise TrialLogError(f"{self.path} has trial-log schema version {version}; this code "
                                 f"reads version {SCHEMA_VERSION}: use a matching code revision "
@@ -180,6 +192,16 @@ class TrialLog:
             for statement in _SCHEMA:
                 self._conn.execute(statement)
             self._conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+
+    def _migrate(self) -> None:
+        with self._transaction():
+            version = self._conn.execute("PRAGMA user_version").fetchone()[0]
+            while version in _MIGRATIONS:  # another process may have migrated meanwhile
+                for statement in _MIGRATIONS[version]:
+                    self._conn.execute(statement)
+                version += 1
+                self._conn.execute(f"PRAGMA user_version = {version}")
+        _log.info("%s: trial-log schema migrated to version %d", self.path, version)
 
     def _transaction(self):
         return _Transaction(self._conn)
@@ -246,7 +268,7 @@ class TrialLog:
             for name in _JSON_FIELDS:
                 values[name] = from_json(values[name])
             for name in _BOOL_FIELDS:
-                values[name] = bool(values[name])
+                values[name] = None if values[name] is None else bool(values[name])
             rows.append(TrialRow(**values))
         return rows
 
@@ -293,7 +315,7 @@ def _row_values(record: TrialRecord) -> list:
         if name in _JSON_FIELDS:
             value = to_json(value, name)
         elif name in _BOOL_FIELDS:
-            value = int(bool(value))
+            value = None if value is None else int(bool(value))
         elif isinstance(value, np.generic):
             value = value.item()
         if isinstance(value, float) and np.isnan(value):

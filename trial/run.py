@@ -19,9 +19,11 @@ import numpy as np
 
 from models.shape_completion.inference import ShapeCompleter
 from perception import Plane
+from planner.evaluate import EvaluationConfig
 from planner.hand import PlannerHand
 from planner.motion.model import PlanningModel
 from planner.motion.plan import GraspCandidate, MotionPlanConfig, PlanResult, plan_grasp_motion
+from planner.quality import QualityConfig
 from planner.ranking import RankingConfig
 from station.protocols import SimulatedStationRunner, StationRunner
 from station.scenario import Scenario
@@ -147,8 +149,9 @@ class _Trial:
 
     def grasps(self, estimate):
         config = self.config
+        mu = self.ctx.scenario.contact.mu_grasp
         source = make_grasp_source(config.grasp_source, config.seed, config.sa_steps,
-                                   self.ctx.hand)
+                                   self.ctx.hand, mu)
         self.ctx.hand = source.hand
 
         plane = None if estimate.segmentation is None else estimate.segmentation.plane
@@ -166,12 +169,14 @@ class _Trial:
         self.out.candidates = candidates
         if not candidates.success:
             raise _Failed("grasp_source", candidates.status)
+        evaluation = EvaluationConfig(close_hand=True, quality=QualityConfig(mu=mu))
         ranked = self._stage("evaluation", lambda: evaluate_candidates(
             source.hand, info, candidates, X_WO, plane, config.plan.pregrasp_distance,
-            config.ranking))
+            config.ranking, evaluation))
         self.out.ranked = ranked
-        LOGGER.info("evaluation: %d candidates, %d with force closure, %d to try",
-                    len(ranked.epsilon), int((ranked.epsilon > 0).sum()), len(ranked.order))
+        LOGGER.info("evaluation (mu %.2f): %d candidates, %d with force closure, %d to try", mu,
+                    len(ranked.epsilon), int(ranked.evaluation.force_closure.sum()),
+                    len(ranked.order))
         if len(ranked.order) == 0:
             raise _Failed("evaluation", f"all {len(candidates.X_OH)} candidates reach below "
                                         "the table plane")
@@ -253,7 +258,7 @@ def run_trial(sim: StationRunner, context: TrialContext, config: TrialConfig = T
 
 def _record(trial: _Trial, stream: CommandStream, started: str) -> TrialRecord:
     out, ctx, config = trial.out, trial.ctx, trial.config
-    chosen = epsilon = volume = None
+    chosen = epsilon = volume = closure = None
     index = out.plan.chosen_index if out.plan is not None else None
     if index is not None:
         X_OH = out.candidates.X_OH[index]
@@ -264,6 +269,7 @@ def _record(trial: _Trial, stream: CommandStream, started: str) -> TrialRecord:
                   "rank": int(np.flatnonzero(out.ranked.order == index)[0])}
         epsilon = float(out.ranked.epsilon[index])
         volume = float(out.ranked.interpenetration_cm3[index]) * 1e-6
+        closure = bool(out.ranked.evaluation.force_closure[index])
     t, Q = stream.arrays()
     moved = bool(np.any(np.abs(Q - Q[0]) > 0.0))
     return TrialRecord(
@@ -272,6 +278,7 @@ def _record(trial: _Trial, stream: CommandStream, started: str) -> TrialRecord:
         scenario_hash=ctx.scenario_hash, code_revision=ctx.code_revision, success=out.success,
         failed_stage=out.failed_stage, reason=out.reason, stage_times=dict(trial.times),
         chosen_grasp=chosen, chosen_index=index, epsilon=epsilon, interpenetration=volume,
+        force_closure=closure, mu=ctx.scenario.contact.mu_grasp,
         num_candidates=0 if out.candidates is None else len(out.candidates.X_OH),
         oracle_perception=config.oracle_perception, hardware=False,
         trajectory_t=t, trajectory_q=Q, extra={**trial.extra, "arm_moved": moved,

@@ -77,7 +77,38 @@ class SuccessRow:
         return any(v == ALL for v in self.group.values())
 
 
+def _field(row: Any, name: str) -> Any:
+    return row[name] if isinstance(row, Mapping) else getattr(row, name)
+
+
+def perception_mode(row: Any) -> str:
+    """``oracle`` for trials with the twin's true mesh and pose, else ``camera``."""
+    return "oracle" if _field(row, "oracle_perception") else "camera"
+
+
+def station_mode(row: Any) -> str:
+    """``hardware`` or ``sim``."""
+    return "hardware" if _field(row, "hardware") else "sim"
+
+
+DERIVED: dict[str, Any] = {
+    "perception": perception_mode,
+    "station": station_mode,
+    "setup": lambda row: f"{perception_mode(row)}/{station_mode(row)}",
+    "mode": lambda row: f"{_field(row, 'grasp_source')}/{perception_mode(row)}/"
+                        f"{station_mode(row)}",
+}
+"""Fields computed from a row: ``mode`` (source/perception/station) keeps trials that must not
+be pooled (camera vs oracle perception, simulation vs hardware) in separate groups."""
+
+
 def _get(row: Any, name: str) -> Any:
+    if name in DERIVED:
+        try:
+            return DERIVED[name](row)
+        except (KeyError, AttributeError) as err:
+            raise TrialStatsError(f"Trial rows lack the fields of {name!r} (grasp_source, "
+                                  "oracle_perception, hardware)") from err
     if isinstance(row, Mapping):
         if name not in row:
             raise TrialStatsError(f"Trial rows have no field {name!r}; group by existing fields")

@@ -203,3 +203,12 @@ def test_random_collision_free_moves_stay_free_and_within_franka_limits(model, s
                                                       0.02).distances(),
                      default=np.inf) for q in Q[::20]]
     assert min(clearance) > -1e-3
+
+
+def test_force_closure_candidates_are_tried_first():
+    vol = [0.0, 0.0, 0.3, 0.6]
+    eps = [0.0, 0.0, 0.02, 0.01]  # the two lowest volumes have no force closure
+    assert rank_grasps(vol, eps).tolist() == [2, 3, 0, 1]
+    assert rank_grasps(vol, eps, RankingConfig(force_closure_first=False)).tolist() == [
+        0, 1, 2, 3]
+    assert rank_grasps(vol, [0.0] * 4).tolist() == [0, 1, 2, 3]  # none: the paper's order

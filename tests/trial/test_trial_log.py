@@ -53,6 +53,7 @@ def _record(seed: int = 0, source: str = "sa", obj: str = "cylinder_r4_h15",
         chosen_grasp={"X_OH": np.eye(4), "q": [0.1] * 7, "scores": {"epsilon": 0.07}},
         chosen_index=3, epsilon=np.float64(0.0712), interpenetration=1.5e-7,
         num_candidates=np.int64(20), oracle_perception=True, hardware=False,
+        force_closure=True, mu=0.5,
         trajectory_t=t, trajectory_q=q, extra={"phases": ["approach", "lift"]})
     fields.update(changes)
     return TrialRecord(**fields)
@@ -68,7 +69,8 @@ def test_round_trip_of_all_fields_and_exact_trajectory(tmp_path):
     for name in ("object_name", "object_set", "split", "grasp_source", "seed", "scenario_name",
                  "scenario_hash", "code_revision", "success", "failed_stage", "reason",
                  "stage_times", "chosen_index", "epsilon", "interpenetration",
-                 "num_candidates", "oracle_perception", "hardware", "extra"):
+                 "num_candidates", "oracle_perception", "hardware", "force_closure", "mu",
+                 "extra"):
         assert getattr(row, name) == getattr(record, name), name
     assert row.chosen_grasp["X_OH"] == np.eye(4).tolist()
     assert row.started_at and row.logged_at >= row.started_at
@@ -134,7 +136,7 @@ def test_wal_mode_schema_version_and_foreign_files(tmp_path):
     assert conn.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
     conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION + 1}")
     conn.close()
-    with pytest.raises(TrialLogError, match="schema version 2"):
+    with pytest.raises(TrialLogError, match=f"schema version {SCHEMA_VERSION + 1}"):
         TrialLog(path)
     other = tmp_path / "other.sqlite"
     with sqlite3.connect(other) as conn:
@@ -285,17 +287,26 @@ def test_report_app_writes_csv_and_checks_limits(tmp_path, monkeypatch, capsys):
         for i, (source, obj, ok) in enumerate([("sa", "box", True), ("sa", "box", False),
                                                 ("sa", "mug", True), ("mfg", "box", False)]):
             log.append(_record(i, source, obj, success=ok))
+        log.append(_record(4, "sa", "box", success=False, oracle_perception=False))
     app = _load_app()
     assert app.main(["--log", str(path)]) == 0
     with (tmp_path / "trials_report.csv").open() as f:
         table = list(csv.DictReader(f))
-    assert [(r["grasp_source"], r["object_name"], r["n"], r["successes"]) for r in table] == [
-        ("mfg", ALL, "1", "0"), ("mfg", "box", "1", "0"), ("sa", ALL, "3", "2"),
-        ("sa", "box", "2", "1"), ("sa", "mug", "1", "1")]
-    assert float(table[3]["wilson_low"]) == pytest.approx(wilson_interval(1, 2)[0], abs=1e-12)
-    assert "planning 1" in capsys.readouterr().out
+    # Camera and oracle-perception trials of one source are separate groups, never pooled.
+    assert [(r["mode"], r["object_name"], r["n"], r["successes"]) for r in table] == [
+        ("mfg/oracle/sim", ALL, "1", "0"), ("mfg/oracle/sim", "box", "1", "0"),
+        ("sa/camera/sim", ALL, "1", "0"), ("sa/camera/sim", "box", "1", "0"),
+        ("sa/oracle/sim", ALL, "3", "2"), ("sa/oracle/sim", "box", "2", "1"),
+        ("sa/oracle/sim", "mug", "1", "1")]
+    assert float(table[5]["wilson_low"]) == pytest.approx(wilson_interval(1, 2)[0], abs=1e-12)
+    out = capsys.readouterr().out
+    assert "mode sa/oracle/sim: planning 1" in out and "mode sa/camera/sim: planning 1" in out
     assert app.main(["--log", str(path), "--by", "source", "--csv", str(tmp_path / "s.csv")]) == 0
-    assert (tmp_path / "s.csv").read_text().splitlines()[0].startswith("grasp_source,n,")
+    assert (tmp_path / "s.csv").read_text().splitlines()[0].startswith("mode,n,")
+    assert app.main(["--log", str(path), "--by", "object", "--csv", str(tmp_path / "o.csv")]) == 0
+    with (tmp_path / "o.csv").open() as f:
+        by_object = {(r["setup"], r["object_name"]): r["n"] for r in csv.DictReader(f)}
+    assert by_object[("camera/sim", "box")] == "1" and by_object[("oracle/sim", "box")] == "3"
 
     calls = []
     fake = types.ModuleType("planner.motion.limits")
@@ -313,3 +324,42 @@ def test_report_app_missing_log_exits_2(tmp_path):
                          capture_output=True, text=True, cwd=REPO_ROOT, timeout=60)
     assert run.returncode == 2
     assert "no trial log" in run.stderr and not (tmp_path / "none.sqlite").exists()
+
+
+_V1_TRIALS = """CREATE TABLE trials (
+    id INTEGER PRIMARY KEY AUTOINCREMENT, started_at TEXT NOT NULL, logged_at TEXT NOT NULL,
+    object_name TEXT NOT NULL, object_set TEXT NOT NULL, split TEXT,
+    grasp_source TEXT NOT NULL, seed INTEGER NOT NULL, scenario_name TEXT NOT NULL,
+    scenario_hash TEXT NOT NULL, code_revision TEXT NOT NULL,
+    success INTEGER NOT NULL CHECK (success IN (0, 1)), failed_stage TEXT, reason TEXT,
+    stage_times TEXT NOT NULL, chosen_grasp TEXT, chosen_index INTEGER, epsilon REAL,
+    interpenetration REAL, num_candidates INTEGER NOT NULL,
+    oracle_perception INTEGER NOT NULL CHECK (oracle_perception IN (0, 1)),
+    hardware INTEGER NOT NULL CHECK (hardware IN (0, 1)), extra TEXT NOT NULL)"""
+
+
+def test_a_version_1_log_is_migrated_and_keeps_its_trials(tmp_path):
+    path = tmp_path / "v1.sqlite"
+    conn = sqlite3.connect(path)
+    conn.execute(_V1_TRIALS)
+    conn.execute("""CREATE TABLE trajectories (
+        trial_id INTEGER PRIMARY KEY REFERENCES trials (id) ON DELETE CASCADE,
+        codec TEXT NOT NULL, samples INTEGER NOT NULL, dof INTEGER NOT NULL, t_start REAL,
+        t_end REAL, t_order INTEGER NOT NULL, q_order INTEGER NOT NULL, t_data BLOB NOT NULL,
+        q_data BLOB NOT NULL)""")
+    conn.execute("INSERT INTO trials (started_at, logged_at, object_name, object_set, "
+                 "grasp_source, seed, scenario_name, scenario_hash, code_revision, success, "
+                 "stage_times, num_candidates, oracle_perception, hardware, extra) VALUES "
+                 "('t', 't', 'box', 'primitives', 'sa', 0, 's', 'h', 'r', 1, '{}', 5, 0, 0, "
+                 "'{}')")
+    conn.execute("PRAGMA user_version = 1")
+    conn.commit()
+    conn.close()
+    with TrialLog(path) as log:
+        (old,) = log.trials()
+        assert old.object_name == "box" and old.mu is None and old.force_closure is None
+        log.append(_record(force_closure=False, mu=0.7))
+        new = log.trials()[-1]
+        assert new.force_closure is False and new.mu == 0.7
+        assert [r.id for r in log.trials(force_closure=False)] == [new.id]
+    assert sqlite3.connect(path).execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION

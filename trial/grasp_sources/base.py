@@ -16,6 +16,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from cell.barrett import PAD_FRICTION
 from planner.evaluate import ObjectInfo
 from planner.hand import PlannerHand
 from trial.errors import GraspSourceError
@@ -56,11 +57,13 @@ class GraspSource(Protocol):
 @dataclass(frozen=True)
 class GraspSourceOptions:
     """What a factory gets: the trial's seed, the ``sa`` source's iteration count (None: its
-    full schedule) and a hand model to share between trials (None: the source makes one)."""
+    full schedule), a hand model to share between trials (None: the source makes one) and the
+    hand-object friction ``mu`` [-] the candidates are judged with (the scenario's)."""
 
     seed: int = 0
     sa_steps: int | None = None
     hand: PlannerHand | None = None
+    mu: float = PAD_FRICTION
 
 
 GraspSourceFactory = Callable[[GraspSourceOptions], GraspSource]
@@ -82,11 +85,12 @@ def grasp_source_names() -> tuple[str, ...]:
 
 
 def make_grasp_source(name: str, seed: int = 0, sa_steps: int | None = None,
-                      hand: PlannerHand | None = None) -> GraspSource:
-    """The grasp source called ``name`` (one of :func:`grasp_source_names`), seeded."""
+                      hand: PlannerHand | None = None, mu: float = PAD_FRICTION) -> GraspSource:
+    """The grasp source called ``name`` (one of :func:`grasp_source_names`), seeded, for
+    hand-object friction ``mu`` [-]."""
     valid = ", ".join(grasp_source_names())
     if name not in _REGISTRY:
         if name in _ANNOUNCED:
             raise GraspSourceError(f"grasp source {name!r}: {_ANNOUNCED[name]}; valid: {valid}")
         raise GraspSourceError(f"unknown grasp source {name!r}; valid: {valid}")
-    return _REGISTRY[name](GraspSourceOptions(seed, sa_steps, hand))
+    return _REGISTRY[name](GraspSourceOptions(seed, sa_steps, hand, mu))
