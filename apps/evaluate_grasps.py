@@ -1,7 +1,7 @@
 """Evaluate grasps on an object: contacts, epsilon, hull volume, interpenetration, force closure.
 
     .venv/bin/python apps/evaluate_grasps.py --object 003_cracker_box --grasps in.json \
-        --out out.json [--close-hand] [--mu 0.4]
+        --out out.json [--close-hand] [--mu 0.5]
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cell.barrett import PAD_FRICTION
 from objects import DEFAULT_OUTPUT_ROOT
 from objects.errors import ObjectsError
 from planner.errors import PlannerError
@@ -31,7 +32,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--grasps", required=True, type=Path, help="input grasp JSON")
     p.add_argument("--out", required=True, type=Path, help="output grasp JSON with scores")
     p.add_argument("--close-hand", action="store_true", help="close the fingers first")
-    p.add_argument("--mu", type=float, default=0.4, help="friction coefficient (default 0.4)")
+    p.add_argument("--mu", type=float, default=PAD_FRICTION,
+                   help=f"friction coefficient (default {PAD_FRICTION}, the cell's)")
     p.add_argument("--objects-root", type=Path, default=DEFAULT_OUTPUT_ROOT)
     p.add_argument("--repair", action="store_true", help="repair a non-watertight mesh")
     args = p.parse_args(argv)

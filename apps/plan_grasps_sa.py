@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cell.barrett import PAD_FRICTION
 from objects import DEFAULT_OUTPUT_ROOT
 from objects.errors import ObjectsError
 from planner.annealing import AnnealingConfig, plan_grasps_sa
@@ -35,13 +36,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", required=True, type=Path, help="grasp JSON to write")
     p.add_argument("--objects-root", type=Path, default=DEFAULT_OUTPUT_ROOT)
     p.add_argument("--repair", action="store_true", help="repair a non-watertight mesh")
+    p.add_argument("--mu", type=float, default=PAD_FRICTION,
+                   help=f"hand-object friction of the energy and evaluation (default "
+                        f"{PAD_FRICTION}, the cell's)")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     start = time.perf_counter()
     try:
         obj = load_object(args.object, args.objects_root, repair=args.repair)
         config = AnnealingConfig(steps=args.steps, k0=args.k0, chains=args.chains,
-                                 seed=args.seed)
+                                 seed=args.seed).with_friction(args.mu)
         hand = PlannerHand()
         result = plan_grasps_sa(hand, obj.info, config, progress=_progress(config))
     except (PlannerError, ObjectsError) as err:

@@ -30,7 +30,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -97,6 +97,13 @@ class AnnealingConfig:
         if self.chains < 1 or self.keep < 1:
             raise GraspInputError(f"chains and keep must be >= 1, got {self.chains}, "
                                   f"{self.keep}.")
+
+    def with_friction(self, mu: float) -> AnnealingConfig:
+        """This config with hand-object friction ``mu`` [-] in both the annealing energy and
+        the evaluation of the kept grasps (one friction model)."""
+        energy = replace(self.energy, quality=replace(self.energy.quality, mu=mu))
+        evaluation = replace(self.evaluation, quality=replace(self.evaluation.quality, mu=mu))
+        return replace(self, energy=energy, evaluation=evaluation)
 
 
 @dataclass(frozen=True)

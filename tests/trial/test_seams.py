@@ -62,3 +62,13 @@ def test_a_registered_source_is_made_by_name(monkeypatch):
         register_grasp_source("fixed", lambda options: None)
     with pytest.raises(GraspSourceError, match="valid: fixed, sa"):
         make_grasp_source("graspit")
+
+
+def test_the_scenario_friction_reaches_annealing_and_evaluation():
+    source = make_grasp_source("sa", seed=0, sa_steps=10, mu=0.7)
+    assert source.config.energy.quality.mu == 0.7
+    assert source.config.evaluation.quality.mu == 0.7
+    from cell.barrett import PAD_FRICTION
+    from planner.quality import QualityConfig
+
+    assert QualityConfig().mu == PAD_FRICTION == load_scenario().contact.mu_grasp

@@ -47,6 +47,8 @@ def test_seeded_end_to_end_trial_on_a_primitive_succeeds_and_is_logged(tmp_path,
     assert row.failed_stage is None and not row.oracle_perception
     assert "cylinder_r3_h15" in row.extra["scenario_yaml"]  # stored for replay
     assert row.num_candidates > 0 and row.chosen_grasp is not None
+    assert row.mu == load_scenario("default").contact.mu_grasp  # one friction model, logged
+    assert row.force_closure == bool(row.epsilon > 0)
     assert set(row.stage_times) >= {"perception", "completion", "grasp_source", "evaluation",
                                     "planning", "execution", "judge"}
     # The logged command stream is what the station received at 1 kHz: within Franka's limits,

@@ -31,9 +31,7 @@ class SaGraspSource:
 
     @classmethod
     def from_options(cls, options: GraspSourceOptions) -> SaGraspSource:
-        config = AnnealingConfig(seed=options.seed)
-        quality = replace(config.energy.quality, mu=options.mu)
-        config = replace(config, energy=replace(config.energy, quality=quality))
+        config = AnnealingConfig(seed=options.seed).with_friction(options.mu)
         if options.sa_steps is not None:
             config = replace(config, steps=config.k0 + int(options.sa_steps))
         return cls(config, options.hand)
