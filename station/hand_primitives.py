@@ -54,14 +54,14 @@ def hand_open(sim: StationRunner,
 
 
 def hand_close_until_stall(sim: StationRunner, spread: float | None = None,
-                           config: HandPrimitiveConfig = HandPrimitiveConfig()) -> HandResult:
-    """Close all fingers until each stalls or reaches its limit (spread held, or moved to
-    ``spread`` [rad] at the same time)."""
-    if spread is None:
-        command = hand_command(HandMode.CLOSE)
-    else:
-        command = hand_command([HandMode.MOVE] + [HandMode.CLOSE] * 3, [spread, 0.0, 0.0, 0.0])
-    return _run(sim, command, config)
+                           config: HandPrimitiveConfig = HandPrimitiveConfig(),
+                           fingers: tuple[int, ...] = (1, 2, 3)) -> HandResult:
+    """Close ``fingers`` (1..3; default all) until each stalls or reaches its limit, the others
+    held (spread held, or moved to ``spread`` [rad] at the same time)."""
+    modes = [HandMode.CLOSE if spread is None else HandMode.MOVE]  # CLOSE holds the spread
+    modes += [HandMode.CLOSE if k in fingers else HandMode.STOP for k in (1, 2, 3)]
+    targets = [0.0 if spread is None else spread, 0.0, 0.0, 0.0]
+    return _run(sim, hand_command(modes, targets), config)
 
 
 def hand_move_to(sim: StationRunner, targets,

@@ -77,6 +77,14 @@ class SimulatedStationRunner(StationRunner, Protocol):
         """``sim.object_pose`` (``RigidTransform``)."""
         ...
 
+    def frame_pose(self, frame_name: str) -> Any:
+        """X_WF (``RigidTransform``) of a plant frame."""
+        ...
+
+    def bodies_in_contact_with(self, body_name: str) -> set[str]:
+        """``"<model instance>::<body>"`` of the bodies touching ``body_name``."""
+        ...
+
 
 @runtime_checkable
 class SampledTrajectory(Protocol):

@@ -109,3 +109,37 @@ class StationSimulation:
     def object_pose(self):
         """``sim.object_pose`` (ground truth; tests and judges only)."""
         return self.read("sim.object_pose")
+
+    def frame_pose(self, frame_name: str):
+        """X_WF of a plant frame (a body's frame has the body's name) by name (ground truth;
+        tests and judges only)."""
+        plant_context = self.plant.GetMyContextFromRoot(self.context)
+        return self.plant.GetFrameByName(frame_name).CalcPoseInWorld(plant_context)
+
+    def bodies_in_contact_with(self, body_name: str) -> set[str]:
+        """``"<model instance>::<body>"`` of every body touching ``body_name`` now, from
+        ``sim.contact_results`` (point pairs and hydroelastic surfaces; tests and judges
+        only)."""
+        body = self.plant.GetBodyByName(body_name).index()
+        results = self.read("sim.contact_results")
+        pairs = [(results.point_pair_contact_info(i).bodyA_index(),
+                  results.point_pair_contact_info(i).bodyB_index())
+                 for i in range(results.num_point_pair_contacts())]
+        if results.num_hydroelastic_contacts():
+            scene_graph = self.station.GetSubsystemByName("scene_graph")
+            inspector = scene_graph.get_query_output_port().Eval(
+                scene_graph.GetMyContextFromRoot(self.context)).inspector()
+
+            def body_of(geometry):
+                return self.plant.GetBodyFromFrameId(inspector.GetFrameId(geometry)).index()
+
+            for i in range(results.num_hydroelastic_contacts()):
+                surface = results.hydroelastic_contact_info(i).contact_surface()
+                pairs.append((body_of(surface.id_M()), body_of(surface.id_N())))
+        touching = set()
+        for a, b in pairs:
+            if body in (a, b):
+                other = self.plant.get_body(b if a == body else a)
+                instance = self.plant.GetModelInstanceName(other.model_instance())
+                touching.add(f"{instance}::{other.name()}")
+        return touching

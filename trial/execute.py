@@ -14,6 +14,7 @@ from planner.motion.plan import PlannedPhase, PlanResult
 from station.hand_primitives import hand_close_until_stall, hand_move_to
 from station.protocols import StationRunner
 from station.streaming import CommandStream
+from trial.judge import GRIP_PHASE, JUDGED_PHASES, Judge
 
 __all__ = ["ExecutionConfig", "ExecutionResult", "execute_plan"]
 
@@ -57,10 +58,12 @@ def _flags(values) -> str:
 
 
 def execute_plan(sim: StationRunner, stream: CommandStream, plan: PlanResult, q_preshape,
-                 config: ExecutionConfig = ExecutionConfig()) -> ExecutionResult:
+                 config: ExecutionConfig = ExecutionConfig(),
+                 judge: Judge | None = None) -> ExecutionResult:
     """Run ``plan`` (a successful plan) with the hand pre-shaped to
     ``q_preshape`` (grasp vector [rad]; the fingers' motors go to the proximal angles); stops
-    at the first failing phase."""
+    at the first failing phase. ``judge`` observes the object after closing and at the end of
+    each judged phase (the motion goes on through every phase whatever it sees)."""
     start, wall = sim.time, time.perf_counter()
     result = ExecutionResult(False, "")
     motions = {m.name: m for m in plan.motions}
@@ -84,6 +87,8 @@ def execute_plan(sim: StationRunner, stream: CommandStream, plan: PlanResult, q_
         result.phases[name] = ok
         if not ok:
             break
+        if judge is not None and name in (GRIP_PHASE, *JUDGED_PHASES):
+            judge.observe(name)
     else:
         result.success, result.status = True, "ok"
     result.sim_time, result.wall_time = sim.time - start, time.perf_counter() - wall

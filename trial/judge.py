@@ -1,69 +1,167 @@
-"""Success judge of a grasp trial (the paper's criterion): after lifting, returning to the start
-pose and rotating the hand by +-90 degrees about joint 7, the object is still held above the
-table.
+"""Success judge of a grasp trial, following the paper's protocol: grasp, lift, return to the
+start pose, rotate the hand +90 and -90 degrees about joint 7, without dropping the object.
 
-:class:`Judge` is the seam; :class:`SimJudge` is the twin's. In simulation the judge is the only
-trial code that reads ``sim.object_pose`` (ground truth). A hardware judge (the hand's joint
-state and the operator's verdict) is not built yet.
+The execution asks the judge to :meth:`Judge.observe` the object after closing the hand (the
+grip every slip is measured from) and at the end of each judged phase (:data:`JUDGED_PHASES`);
+:meth:`Judge.result` gives the outcome: held through every phase, or the first phase that
+failed. At the end of a phase the object counts as held when
+
+- at least ``min_hand_links`` links of the hand touch it (simulated contact results),
+- its centre is within ``max_palm_distance`` of the palm frame,
+- it sits in the hand as it did after closing: it moved at most ``max_slip_translation`` and
+  turned at most ``max_slip_rotation`` relative to the hand,
+- it is still above where it started by ``min_rise`` (not lying on the table in the fingers).
+
+:class:`Judge` is the seam; :class:`SimJudge` is the twin's (the only trial code that reads
+``sim.*`` ground truth). A hardware judge (the hand's joint state and the operator's verdict)
+is not built yet.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from cell.barrett import HAND_FRAME, HAND_MODEL
 from station.protocols import SimulatedStationRunner
 
-__all__ = ["Judge", "JudgeConfig", "JudgeResult", "SimJudge"]
+__all__ = ["GRIP_PHASE", "JUDGED_PHASES", "Judge", "JudgeConfig", "JudgeResult",
+           "PhaseVerdict", "SimJudge"]
+
+GRIP_PHASE = "close"
+"""The phase after which the grip (the object's pose in the hand) is recorded."""
+JUDGED_PHASES = ("lift", "return", "rotate_plus", "rotate_minus")
+"""The phases at whose end the object must be held, in protocol order."""
 
 
 @dataclass(frozen=True)
 class JudgeConfig:
+    min_hand_links: int = 2
+    """Hand links (palm included) that must touch the object."""
+    max_palm_distance: float = 0.15
+    """[m] object centre to palm frame origin."""
+    max_slip_translation: float = 0.03
+    """[m] largest move of the object's centre relative to the hand since the grip."""
+    max_slip_rotation: float = 0.35
+    """[rad] (20 deg) largest turn of the object relative to the hand since the grip."""
     min_rise: float = 0.05
-    """[m] the object's centre must be at least this much above where it started."""
-    max_palm_distance: float = 0.25
-    """[m] and at most this far from the palm frame (held, not lying on the robot)."""
+    """[m] the object's centre must stay at least this much above where it started."""
+
+
+@dataclass(frozen=True)
+class PhaseVerdict:
+    phase: str
+    held: bool
+    status: str
+    """``held``, ``dropped (<why>)`` or ``slipped (<how much>)``."""
+    hand_links: int
+    """Hand links touching the object."""
+    palm_distance: float
+    """[m] object centre to palm frame origin."""
+    rise: float
+    """[m] object centre height above its start."""
+    slip_translation: float | None = None
+    """[m] move of the object relative to the hand since the grip (None: no grip recorded)."""
+    slip_rotation: float | None = None
+    """[rad] turn of the object relative to the hand since the grip."""
 
 
 @dataclass
 class JudgeResult:
     success: bool
     status: str
-    """``held``, ``dropped (...)``, ``not_near_hand (...)``, or ``not_judged: <why>``."""
-    rise: float | None = None
-    """[m] object centre height above its start."""
-    palm_distance: float | None = None
-    """[m] object centre to palm frame origin."""
+    """``held``, ``<phase>: dropped (...)`` / ``<phase>: slipped (...)`` of the first failed
+    phase, or ``not_judged: <why>``."""
+    failed_phase: str | None = None
+    phases: dict[str, PhaseVerdict] = field(default_factory=dict)
+    """Every observed phase, the grip included."""
+
+    def to_json(self) -> dict:
+        """A JSON-able dict (for the trial log)."""
+        return {"success": self.success, "status": self.status,
+                "failed_phase": self.failed_phase,
+                "phases": {k: v.__dict__ for k, v in self.phases.items()}}
 
 
 @runtime_checkable
 class Judge(Protocol):
-    """Created before the trial moves anything (it may record the start); asked once at the
-    end of the execution."""
+    """Created before the trial moves anything (it may record the start)."""
 
-    def judge(self, palm_position_W) -> JudgeResult:
-        """``palm_position_W``: the hand frame origin [m] from the arm's measured joints."""
+    def observe(self, phase: str) -> PhaseVerdict:
+        """Look at the object now, at the end of ``phase``."""
+        ...
+
+    def result(self) -> JudgeResult:
+        """The outcome over the observed phases."""
         ...
 
 
+def _rotation_angle(R: np.ndarray) -> float:
+    return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
+
+
 class SimJudge:
-    """Reads the object's true pose at the start of the trial and at the end."""
+    """Reads the object's true pose and contacts in the twin. ``object_body``: the object's
+    body name (``scenario.object.name``); ``phases``: the phases that must be held (default
+    the protocol's)."""
 
-    def __init__(self, sim: SimulatedStationRunner, config: JudgeConfig = JudgeConfig()):
-        self.sim, self.config = sim, config
+    def __init__(self, sim: SimulatedStationRunner, object_body: str,
+                 config: JudgeConfig = JudgeConfig(), phases: tuple[str, ...] = JUDGED_PHASES):
+        self.sim, self.object_body, self.config, self.required = sim, object_body, config, phases
         self.start = np.array(sim.object_pose().translation())
+        self.grip: np.ndarray | None = None
+        self.phases: dict[str, PhaseVerdict] = {}
 
-    def judge(self, palm_position_W) -> JudgeResult:
-        """``palm_position_W``: the hand frame origin [m] from the arm's measured joints."""
-        p = np.array(self.sim.object_pose().translation())
-        rise = float(p[2] - self.start[2])
-        distance = float(np.linalg.norm(p - np.asarray(palm_position_W)))
-        if rise < self.config.min_rise:
-            return JudgeResult(False, f"dropped (object rose {rise:.3f} m < "
-                                      f"{self.config.min_rise} m)", rise, distance)
-        if distance > self.config.max_palm_distance:
-            return JudgeResult(False, f"not_near_hand ({distance:.3f} m from the palm)", rise,
-                               distance)
-        return JudgeResult(True, "held", rise, distance)
+    def observe(self, phase: str) -> PhaseVerdict:
+        X_WO = self.sim.object_pose().GetAsMatrix4()
+        X_WH = self.sim.frame_pose(HAND_FRAME).GetAsMatrix4()
+        X_HO = np.linalg.inv(X_WH) @ X_WO
+        touching = self.sim.bodies_in_contact_with(self.object_body)
+        links = sum(name.startswith(f"{HAND_MODEL}::") for name in touching)
+        distance = float(np.linalg.norm(X_WO[:3, 3] - X_WH[:3, 3]))
+        rise = float(X_WO[2, 3] - self.start[2])
+        if phase == GRIP_PHASE:
+            self.grip = X_HO
+        slip_t = slip_r = None
+        if self.grip is not None:
+            slip_t = float(np.linalg.norm(X_HO[:3, 3] - self.grip[:3, 3]))
+            slip_r = _rotation_angle(self.grip[:3, :3].T @ X_HO[:3, :3])
+        # The grip is where the object starts to be lifted from: no rise is asked of it.
+        rise_asked = rise if phase != GRIP_PHASE else np.inf
+        verdict = PhaseVerdict(phase, *self._status(links, distance, rise_asked, slip_t, slip_r),
+                               links, distance, rise, slip_t, slip_r)
+        self.phases[phase] = verdict
+        return verdict
+
+    def _status(self, links, distance, rise, slip_t, slip_r) -> tuple[bool, str]:
+        c = self.config
+        if links < c.min_hand_links:
+            return False, f"dropped ({links} hand links touch it, < {c.min_hand_links})"
+        if distance > c.max_palm_distance:
+            return False, f"dropped ({distance:.3f} m from the palm > {c.max_palm_distance} m)"
+        if rise < c.min_rise:
+            return False, f"dropped (rose {rise:.3f} m < {c.min_rise} m)"
+        if slip_t is not None and slip_t > c.max_slip_translation:
+            return False, f"slipped ({slip_t:.3f} m in the hand > {c.max_slip_translation} m)"
+        if slip_r is not None and slip_r > c.max_slip_rotation:
+            return False, (f"slipped ({np.degrees(slip_r):.1f} deg in the hand > "
+                           f"{np.degrees(c.max_slip_rotation):.0f} deg)")
+        return True, "held"
+
+    def result(self) -> JudgeResult:
+        out = JudgeResult(False, "", phases=dict(self.phases))
+        if GRIP_PHASE not in self.phases:
+            out.status = "not_judged: the hand did not close on the object"
+            return out
+        for phase in self.required:
+            verdict = self.phases.get(phase)
+            if verdict is None:
+                out.status, out.failed_phase = f"not_judged: {phase} was not reached", phase
+                return out
+            if not verdict.held:
+                out.status, out.failed_phase = f"{phase}: {verdict.status}", phase
+                return out
+        out.success, out.status = True, "held"
+        return out

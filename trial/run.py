@@ -206,10 +206,10 @@ class _Trial:
             raise _Failed("planning", plan.status)
         return model, plan
 
-    def execute(self, model: PlanningModel, plan: PlanResult, stream: CommandStream,
-                judge: Judge, q_pregrasp) -> None:
+    def execute(self, plan: PlanResult, stream: CommandStream, judge: Judge,
+                q_pregrasp) -> None:
         execution = self._stage("execution", lambda: execute_plan(
-            self.sim, stream, plan, q_pregrasp, self.config.execution))
+            self.sim, stream, plan, q_pregrasp, self.config.execution, judge))
         self.out.execution = execution
         LOGGER.info("execution: %s, %.1f s simulated in %.1f s", execution.status,
                     execution.sim_time, execution.wall_time)
@@ -218,10 +218,9 @@ class _Trial:
                                    "tracking_error": execution.tracking_error}
         if not execution.success:
             raise _Failed("execution", execution.status)
-        palm = model.hand_pose(self.sim.panda_q()).translation()
-        verdict = self._stage("judge", lambda: judge.judge(palm))
+        verdict = self._stage("judge", judge.result)
         self.out.judge = verdict
-        self.extra["judge"] = verdict.__dict__
+        self.extra["judge"] = verdict.to_json()
         if not verdict.success:
             raise _Failed("judge", verdict.status)
 
@@ -236,13 +235,13 @@ def run_trial(sim: StationRunner, context: TrialContext, config: TrialConfig = T
     if judge is None:
         if not isinstance(sim, SimulatedStationRunner):
             raise TypeError("run_trial: give a judge for a station that is not simulated")
-        judge = SimJudge(sim, config.judge)
+        judge = SimJudge(sim, context.scenario.object.name, config.judge)
     failed = reason = None
     try:
         estimate = trial.perceive()
         candidates, ranked = trial.grasps(estimate)
-        model, plan = trial.plan(estimate, candidates, ranked, stream.position)
-        trial.execute(model, plan, stream, judge, plan.q_preshape)
+        _, plan = trial.plan(estimate, candidates, ranked, stream.position)
+        trial.execute(plan, stream, judge, plan.q_preshape)
     except _Failed as failure:
         failed, reason = failure.stage, failure.reason
         LOGGER.info("trial failed at %s: %s", failed, reason)

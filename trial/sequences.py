@@ -19,6 +19,7 @@ from station.hand_primitives import hand_close_until_stall
 from station.protocols import StationRunner
 from station.streaming import CommandStream
 from trial.execute import ExecutionResult
+from trial.judge import GRIP_PHASE, Judge
 
 __all__ = ["SequenceConfig", "StepResult", "close_lift_rotate", "lift_hand", "rotate_joint7"]
 
@@ -29,6 +30,9 @@ class SequenceConfig:
     """[m] along world +z after closing."""
     angles: tuple[float, ...] = (np.pi / 2, -np.pi / 2, -np.pi / 2, np.pi / 2)
     """[rad] successive relative rotations of joint 7 (+90, back, -90, back)."""
+    rotation_names: tuple[str, ...] = ("rotate_plus", "rotate_back", "rotate_minus",
+                                       "rotate_home")
+    """Phase name of each rotation (the trial's names)."""
     settle_time: float = 0.3
     """[s] held after each arm motion before the tracking check."""
     tracking_tolerance: float = 0.05
@@ -78,18 +82,20 @@ def rotate_joint7(runner: StationRunner, model: PlanningModel, stream: CommandSt
 
 def close_lift_rotate(runner: StationRunner, model: PlanningModel,
                       stream: CommandStream | None = None,
-                      config: SequenceConfig = SequenceConfig()) -> ExecutionResult:
+                      config: SequenceConfig = SequenceConfig(),
+                      judge: Judge | None = None) -> ExecutionResult:
     """Close until stall, lift by ``config.lift``, rotate joint 7 by each of ``config.angles``;
     stops at the first failing phase (the result's ``status`` is ``ok`` or ``<phase>:
     <reason>``). ``model``: the planning model of the cell (the held
-    object is not in it; hand-object pairs are not checked); ``stream`` default: a new one."""
+    object is not in it; hand-object pairs are not checked); ``stream`` default: a new one;
+    ``judge`` observes the object after closing and after every arm phase."""
     start, wall = runner.time, time.perf_counter()
     stream = stream or CommandStream(runner)
     result = ExecutionResult(True, "ok")
     steps = [("close", lambda: hand_close_until_stall(runner)),
              ("lift", lambda: lift_hand(runner, model, stream, config))]
-    steps += [(f"rotate_{k}", lambda a=a: rotate_joint7(runner, model, stream, a, config))
-              for k, a in enumerate(config.angles)]
+    steps += [(name, lambda a=a: rotate_joint7(runner, model, stream, a, config))
+              for name, a in zip(config.rotation_names, config.angles, strict=True)]
     for name, step in steps:
         outcome = step()
         result.phases[name] = outcome.success
@@ -98,6 +104,8 @@ def close_lift_rotate(runner: StationRunner, model: PlanningModel,
         if not outcome.success:
             result.success, result.status = False, f"{name}: {outcome.status}"
             break
+        if judge is not None:
+            judge.observe(name if name != "close" else GRIP_PHASE)
     result.sim_time = runner.time - start
     result.wall_time = time.perf_counter() - wall
     return result

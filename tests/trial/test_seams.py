@@ -27,7 +27,7 @@ from trial.judge import Judge, SimJudge
 def test_station_simulation_is_a_station_runner_and_its_judge_a_judge():
     sim = StationSimulation(load_scenario("no_camera"))
     assert isinstance(sim, StationRunner) and isinstance(sim, SimulatedStationRunner)
-    assert isinstance(SimJudge(sim), Judge)
+    assert isinstance(SimJudge(sim, sim.plant.GetBodyByName("cylinder_r3_h15").name()), Judge)
 
 
 def test_planned_trajectories_are_streamable_and_completer_is_a_shape_completer():

@@ -15,22 +15,25 @@ from station.runner import StationSimulation
 from station.scenario import load_scenario
 from station.scene_object import object_extents
 from station.streaming import CommandStream, UncheckedMotionError
-from trial.sequences import SequenceConfig, close_lift_rotate, lift_hand
+from trial.judge import SimJudge
+from trial.sequences import SequenceConfig, close_lift_rotate, lift_hand, rotate_joint7
 
 XY = (0.55, 0.05)
 PALM_CLEARANCE = 0.012  # [m] palm face above the top (open knuckles and links reach 10 mm below)
 LIFT = 0.15
 
 
-def _posed_around(name: str):
+def _posed_around(name: str, clearance: float = PALM_CLEARANCE, density: float | None = None):
     scenario = load_scenario("no_camera")
     scenario.object.name = name
+    if density is not None:
+        scenario.object.density = density
     height = object_extents(scenario.object)[2]
     scenario.object.X_WO.translation = [*XY, height / 2]
     sim = StationSimulation(scenario)
     model = PlanningModel.for_scenario(scenario)
     # Hand frame +z (approach) pointing down, palm just above the object's top face.
-    ik = pose_hand_over_object(sim, scenario, PALM_CLEARANCE, model)
+    ik = pose_hand_over_object(sim, scenario, clearance, model)
     assert ik.success, ik.status
     sim.advance(0.05)
     return sim, model
@@ -54,11 +57,17 @@ def test_object_stays_in_hand_through_lift_and_rotations(name):
 
     stream = CommandStream(sim)
     config = SequenceConfig(lift=LIFT)
+    judge = SimJudge(sim, name, phases=("lift", "rotate_plus", "rotate_minus"))
+    judge.observe("close")
     lift = lift_hand(sim, model, stream, config)
     assert lift.success, lift.status
     assert sim.object_pose().translation()[2] - z0 == pytest.approx(LIFT, abs=0.02)
-    result = close_lift_rotate(sim, model, stream, SequenceConfig(lift=0.0))
+    judge.observe("lift")
+    result = close_lift_rotate(sim, model, stream, SequenceConfig(lift=0.0), judge)
     assert result.success, result.status  # closing again keeps the stall; rotations
+    verdict = judge.result()  # a wrap: held through every phase
+    assert verdict.success and verdict.status == "held", verdict.status
+    assert all(judge.phases[p].hand_links >= 3 for p in ("lift", "rotate_plus", "rotate_minus"))
     assert np.linalg.norm(_offset_in_hand(sim) - grip) < 0.02  # slipped < 2 cm
     assert sim.object_pose().translation()[2] - z0 > LIFT - 0.03
     t, Q = stream.arrays()  # every command sent passes Franka's limits at 1 kHz
@@ -97,3 +106,42 @@ def test_stream_refuses_a_trajectory_not_checked_at_its_period():
         CommandStream(sim).play(motion.trajectory, 0.0)
     t, Q = stream.arrays()
     assert np.all(Q == Q[0])  # nothing was sent
+
+
+def test_judge_fails_a_two_finger_pinch_that_pivots_in_the_fingers():
+    """Fingers 1 and 3 pinch a 1.3 kg box near its top: epsilon 0 (two point contacts cannot
+    resist a torque about the line through them); lifting, the box swings about that line but
+    stays between the fingertips above the table, which a judge looking only at the height and
+    the distance to the palm at the end calls a success. The protocol's judge sees it turn in
+    the hand and fails the lift."""
+    from planner.evaluate import EvaluationConfig, ObjectInfo, evaluate_grasps
+    from planner.hand import PlannerHand
+    from planner.sdf_grid import ObjectSdf
+    from trial.perception_stage import true_object_mesh
+
+    sim, model = _posed_around("box_6x6x12", clearance=0.02, density=3000.0)
+    judge = SimJudge(sim, "box_6x6x12")
+    closed = hand_close_until_stall(sim, fingers=(1, 3))
+    assert closed.success and closed.state.grasp_q[2] == pytest.approx(0.0, abs=0.01)
+    judge.observe("close")
+    X_OH = (sim.object_pose().inverse() @ sim.frame_pose(HAND_FRAME)).GetAsMatrix4()
+    scenario = load_scenario("no_camera")
+    scenario.object.name = "box_6x6x12"
+    info = ObjectInfo.from_sdf(ObjectSdf.from_mesh(true_object_mesh(scenario.object)))
+    grip = evaluate_grasps(PlannerHand(), info, X_OH[None], np.array([closed.state.grasp_q]),
+                           EvaluationConfig(close_hand=False))
+    assert grip.epsilon[0] == 0.0 and not grip.force_closure[0]
+
+    stream, config = CommandStream(sim), SequenceConfig(lift=LIFT)
+    assert lift_hand(sim, model, stream, config).success
+    for phase in ("lift", "return"):  # no return move in this short protocol
+        judge.observe(phase)
+    for phase, angle in (("rotate_plus", np.pi / 2), ("rotate_back", -np.pi / 2),
+                         ("rotate_minus", -np.pi / 2)):
+        assert rotate_joint7(sim, model, stream, angle, config).success
+        judge.observe(phase)
+    result = judge.result()
+    assert not result.success and result.failed_phase == "lift", result.status
+    assert "slipped" in result.status and judge.phases["lift"].slip_rotation > 1.0
+    end = judge.phases["rotate_minus"]  # what an end-only judge would have seen: success
+    assert end.rise > 0.05 and end.palm_distance < 0.25 and end.hand_links >= 2

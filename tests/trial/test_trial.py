@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 import pytest
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 
 from cell.paths import REPO_ROOT
 from planner.motion import check_command_stream
@@ -16,7 +16,7 @@ from station.scenario import load_scenario
 from station.streaming import CommandStream
 from trial.errors import GraspSourceError
 from trial.grasp_sources import make_grasp_source
-from trial.judge import SimJudge
+from trial.judge import JUDGED_PHASES, SimJudge
 from trial.log import TrialLog
 from trial.run import TrialConfig
 from trial.series import SeriesConfig, run_series
@@ -39,7 +39,9 @@ def test_seeded_end_to_end_trial_on_a_primitive_succeeds_and_is_logged(tmp_path,
         (outcome,) = list(run_series(load_scenario("default"), config, log, completer))
     result = outcome.result
     assert result.success, (result.failed_stage, result.reason)
-    assert result.judge.status == "held" and result.judge.rise > 0.2
+    assert result.judge.status == "held" and result.judge.failed_phase is None
+    assert all(result.judge.phases[p].held for p in JUDGED_PHASES)
+    assert result.judge.phases["lift"].rise > 0.1
     with TrialLog(tmp_path / "trials.sqlite") as log:
         (row,) = log.trials()
         t, Q = log.trajectory(row.id)
@@ -124,16 +126,72 @@ def test_command_stream_records_holds_and_segments_at_1khz():
     assert np.allclose(sim.panda_q(), segment[-1])
 
 
-def test_judge_needs_the_object_raised_and_near_the_palm():
-    sim = _FakeSim(np.zeros(7))
-    sim.height = 0.05
-    judge = SimJudge(sim)
-    sim.height = 0.40
-    assert judge.judge([0.5, 0.0, 0.45]).success
-    assert judge.judge([0.5, 0.6, 0.45]).status.startswith("not_near_hand")
-    sim.height = 0.03
-    verdict = judge.judge([0.5, 0.0, 0.45])
-    assert not verdict.success and verdict.status.startswith("dropped")
+class _JudgedSim:
+    """Object and palm poses and the hand links touching the object, set by the test."""
+
+    def __init__(self):
+        self.X_WO, self.X_WH = RigidTransform([0.5, 0.0, 0.05]), RigidTransform([0.5, 0.0, 0.12])
+        self.touching = {"bh282::bh_finger_13_link", "bh282::bh_finger_33_link", "table::top"}
+
+    def object_pose(self):
+        return self.X_WO
+
+    def frame_pose(self, name):
+        assert name == "bh_palm"
+        return self.X_WH
+
+    def bodies_in_contact_with(self, name):
+        assert name == "box"
+        return self.touching
+
+
+def _lift(sim, dz):
+    sim.X_WO = RigidTransform(sim.X_WO.rotation(), sim.X_WO.translation() + [0, 0, dz])
+    sim.X_WH = RigidTransform(sim.X_WH.rotation(), sim.X_WH.translation() + [0, 0, dz])
+
+
+def test_judge_follows_every_phase_of_the_protocol():
+    sim = _JudgedSim()
+    judge = SimJudge(sim, "box")
+    assert judge.result().status.startswith("not_judged")  # never closed
+    judge.observe("close")
+    _lift(sim, 0.15)
+    sim.touching = sim.touching - {"table::top"}
+    assert judge.observe("lift").held
+    assert judge.result().status == "not_judged: return was not reached"
+    for phase in ("return", "rotate_plus"):
+        assert judge.observe(phase).held
+    # -90 deg: the object turned 30 deg in the hand (pivoting in a pinch): slipped.
+    sim.X_WO = RigidTransform(RotationMatrix.MakeZRotation(np.radians(30)) @ sim.X_WO.rotation(),
+                              sim.X_WO.translation())
+    verdict = judge.observe("rotate_minus")
+    assert not verdict.held and verdict.status.startswith("slipped (30.0 deg")
+    assert verdict.slip_rotation == pytest.approx(np.radians(30))
+    assert verdict.slip_translation < 1e-9
+    result = judge.result()
+    assert not result.success and result.failed_phase == "rotate_minus"
+    assert result.status.startswith("rotate_minus: slipped")
+    assert result.to_json()["phases"]["lift"]["held"] is True
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda s: setattr(s, "touching", {"bh282::bh_finger_13_link"}), "1 hand links"),
+    (lambda s: setattr(s, "X_WO", RigidTransform([0.5, 0.2, 0.2])), "from the palm"),
+    (lambda s: _lift(s, -0.13), "rose"),
+    (lambda s: setattr(s, "X_WO", RigidTransform([0.5, 0.04, 0.2])), "slipped (0.040 m"),
+])
+def test_judge_fails_the_first_phase_that_does_not_hold(change, message):
+    sim = _JudgedSim()
+    judge = SimJudge(sim, "box")
+    judge.observe("close")
+    _lift(sim, 0.15)
+    assert judge.observe("lift").held
+    change(sim)
+    assert not judge.observe("return").held
+    for phase in ("rotate_plus", "rotate_minus"):
+        judge.observe(phase)
+    result = judge.result()
+    assert result.failed_phase == "return" and message in result.status, result.status
 
 
 def test_grasp_sources():
