@@ -31,7 +31,6 @@ from perception.twin import (
     label_precision_recall,
     object_vertices,
     render_twin_frame,
-    renderable_copy,
     resting_pose_yaml,
 )
 from station.scenario import load_scenario
@@ -48,8 +47,8 @@ def _objects(egad_count: int, folder: Path):
         made = materialize_objects(ObjectSetConfig(
             root=folder / "source", sets=("egad",), limit=egad_count, workers=1,
             egad=EgadConfig(count=egad_count), collision=CollisionConfig(method="convex_hull")))
-        root = renderable_copy(made.records, folder / "egad")
-        rows += [("egad", r.name, object_vertices(r), root, False) for r in made.records]
+        rows += [("egad", r.name, object_vertices(r), folder / "source", False)
+                 for r in made.records]
     return rows
 
 

@@ -219,6 +219,9 @@ class SegmentationConfig:
     """World-frame box the table plane is fitted in and the object must lie in."""
     table_margin: float = 0.003
     """[m] points less than this above the fitted table plane are table."""
+    max_outside_points: int = 20000
+    """Points outside the workspace that the explanation of a ``no_object`` clusters at most
+    (a random subset, seeded by ``seed``)."""
     board: FootprintRegion | None = field(default_factory=_default_board)
     """Region of the ChArUco board (5 mm thick, lying on the table) to remove; None: none.
     Default: :func:`board_footprint` of the scenario's default board pose."""

@@ -51,6 +51,9 @@ class SegmentationResult:
     plane: Plane | None = None
     """The fitted table plane in world."""
     valid_pixels: int = 0
+    detail: str = ""
+    """Why it failed, in words (e.g. where the points went for ``no_object``); empty on
+    success."""
     timings: dict[str, float] = field(default_factory=dict)
     """Seconds per phase: ``points``, ``plane``, ``filter``, ``cluster``, ``crop``, ``total``."""
 
@@ -85,8 +88,34 @@ def _keep(points_W: np.ndarray, index: np.ndarray, plane: Plane,
 
 
 def _fail(status: str, clock: _Clock, **fields) -> SegmentationResult:
-    _log.info("segmentation failed: %s", status)
+    _log.info("segmentation failed: %s %s", status, fields.get("detail", ""))
     return SegmentationResult(False, status, timings=clock.done(), **fields)
+
+
+def _box_text(box) -> str:
+    return (f"x {box.x[0]:.2f}..{box.x[1]:.2f}, y {box.y[0]:.2f}..{box.y[1]:.2f}, "
+            f"z {box.z[0]:.2f}..{box.z[1]:.2f} m")
+
+
+def _no_object_detail(points_W: np.ndarray, in_box: np.ndarray, kept: np.ndarray,
+                      plane: Plane, config: SegmentationConfig) -> str:
+    """Where the points went: how many are left above the table inside the workspace box, and
+    the largest cluster above the table outside the box, if there is one."""
+    text = (f"{len(kept)} points above the table inside the workspace box "
+            f"({_box_text(config.workspace)}), no cluster of >= {config.cluster.min_points}")
+    outside = np.flatnonzero(~in_box)
+    outside = outside[plane.height(points_W[outside]) > config.table_margin]
+    if len(outside) > config.max_outside_points:
+        rng = np.random.default_rng(config.seed)
+        outside = rng.choice(outside, config.max_outside_points, replace=False)
+    clusters = euclidean_clusters(points_W[outside], config.cluster) if len(outside) else []
+    if clusters:
+        info = describe_cluster(points_W[outside][clusters[0]])
+        centre = ", ".join(f"{v:.2f}" for v in info.centroid_W)
+        text += (f"; the largest cluster above the table outside it has {info.size} points at "
+                 f"({centre}) m: move the object into the box or widen "
+                 "SegmentationConfig.workspace")
+    return text
 
 
 def segment_object(depth, K, X_WC, rgb=None,
@@ -106,19 +135,27 @@ def segment_object(depth, K, X_WC, rgb=None,
     cloud = depth_to_points_W(depth, K, X_WC, config.depth_range)
     clock.lap("points")
     if len(cloud.points_W) == 0:
-        return _fail("invalid_depth", clock)
+        low, high = config.depth_range
+        return _fail("invalid_depth", clock,
+                     detail=f"no pixel has a depth in {low}..{high} m")
     in_box = config.workspace.contains(cloud.points_W)
     fit = fit_table_plane(cloud.points_W[in_box], config.ransac,
                           np.random.default_rng(config.seed))
     clock.lap("plane")
     if fit.plane is None:
-        return _fail("no_table", clock, valid_pixels=len(cloud.points_W))
+        detail = (f"{int(in_box.sum())} of {len(cloud.points_W)} points inside the workspace "
+                  f"box ({_box_text(config.workspace)}); no plane within "
+                  f"{np.degrees(config.ransac.max_tilt):.0f} deg of level holds "
+                  f"{config.ransac.min_inlier_fraction:.0%} of them")
+        return _fail("no_table", clock, valid_pixels=len(cloud.points_W), detail=detail)
     index = _keep(cloud.points_W, np.flatnonzero(in_box), fit.plane, config)
     clock.lap("filter")
     clusters = [index[c] for c in euclidean_clusters(cloud.points_W[index], config.cluster)]
     clock.lap("cluster")
     if not clusters:
-        return _fail("no_object", clock, plane=fit.plane, valid_pixels=len(cloud.points_W))
+        detail = _no_object_detail(cloud.points_W, in_box, index, fit.plane, config)
+        return _fail("no_object", clock, plane=fit.plane, valid_pixels=len(cloud.points_W),
+                     detail=detail)
     mask = cloud.mask(clusters[0])
     crop = crop_object(colour, depth, valid_depth(depth, config.depth_range), mask, config.crop)
     clock.lap("crop")

@@ -79,7 +79,8 @@ def estimate_object(capture: Capture, completer: ShapeCompleter,
     seg = segment_object(capture.depth, capture.K, capture.X_WC, capture.rgb[..., :3], config)
     timings = {"segmentation": time.perf_counter() - start}
     if not seg.success:
-        return ObjectEstimate(False, f"segmentation: {seg.status}", segmentation=seg,
+        detail = f" ({seg.detail})" if seg.detail else ""
+        return ObjectEstimate(False, f"segmentation: {seg.status}{detail}", segmentation=seg,
                               timings=timings)
     start = time.perf_counter()
     completion = completer.complete(seg.points_W, capture.X_WC)

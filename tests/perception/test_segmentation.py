@@ -265,3 +265,23 @@ def test_default_board_region_matches_the_scenario_board():
     np.testing.assert_allclose(X_WB, np.array(DEFAULT_X_WB), atol=1e-12)
     region = board_footprint(X_WB)
     assert region.x[0] < 0.19 and region.x[1] > 0.49 and region.y[0] < -0.21 and region.y[1] > 0.01
+
+
+def test_no_object_says_where_the_points_went(default_frame):
+    """The box stands at x = 0.6 m; a workspace that ends at x = 0.5 m finds only the table,
+    and the result names the box, the points left in it and the cluster outside it."""
+    from dataclasses import replace
+
+    from perception.config import AxisAlignedBox
+
+    narrow = replace(CONFIG, workspace=AxisAlignedBox(x=(0.20, 0.50), y=(-0.40, 0.40),
+                                                      z=(-0.05, 0.40)))
+    result = segment_object(default_frame.depth, default_frame.K, default_frame.X_WC,
+                            default_frame.rgb, narrow)
+    assert not result.success and result.status == "no_object"
+    assert "workspace box (x 0.20..0.50, y -0.40..0.40, z -0.05..0.40 m)" in result.detail
+    centre = result.detail.split("outside it has ")[1]
+    x, y, z = (float(v) for v in centre.split("(")[1].split(")")[0].split(","))
+    assert abs(x - 0.6) < 0.04 and abs(y - 0.05) < 0.04 and 0.02 < z < 0.12, result.detail
+    assert segment_object(default_frame.depth, default_frame.K, default_frame.X_WC,
+                          default_frame.rgb, CONFIG).detail == ""
