@@ -115,7 +115,10 @@ def test_evaluation_of_the_wrap_grasp_is_force_closure(hand, cylinder):
                                atol=2e-4)
     np.testing.assert_allclose(contacts.normals[side, :2], radial[side], atol=0.05)
     assert ev.interpenetration_cm3[0] < 0.05
-    assert STOP_REASONS  # names exist for reporting
+    # Each finger stopped because its distal link touched the cylinder (not a limit).
+    closed = close_hand(hand, cylinder, X[None], np.zeros((1, 7)))
+    assert closed.reasons(0) == ("distal_contact",) * 3
+    assert set(closed.reasons(0)) <= set(STOP_REASONS)
 
 
 def test_evaluation_is_invariant_under_a_rigid_motion_of_object_and_grasp(hand):

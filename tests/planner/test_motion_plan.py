@@ -212,3 +212,25 @@ def test_force_closure_candidates_are_tried_first():
     assert rank_grasps(vol, eps, RankingConfig(force_closure_first=False)).tolist() == [
         0, 1, 2, 3]
     assert rank_grasps(vol, [0.0] * 4).tolist() == [0, 1, 2, 3]  # none: the paper's order
+
+
+def test_random_moves_mostly_plan(model):
+    """The property test above accepts a typed failure; this bounds how often that happens:
+    of 30 seeded random collision-free start/goal pairs in the cell, at least 27 plan (a
+    planner that fails everything passes the property, not this)."""
+    rng = np.random.default_rng(2026)
+    checker = ArmCollisionChecker(model, hand_q8(np.zeros(7)))
+
+    def free_configuration():
+        while True:
+            q = rng.uniform(model.q_min, model.q_max)
+            if checker.config_free(q):
+                return q
+
+    results = []
+    for k in range(30):
+        start, goal = free_configuration(), free_configuration()
+        config = MotionPlanConfig(path=PathPlannerConfig(timeout=2.0, attempts=1, seed=k))
+        results.append(plan_joint_motion(model, start, goal, config=config))
+    planned = sum(r.success for r in results)
+    assert planned >= 27, [r.status for r in results if not r.success]

@@ -31,6 +31,25 @@ def epsilon_by_polar_dual(wrenches: np.ndarray) -> float:
     return 1.0 / np.max(np.linalg.norm(vertices, axis=1))
 
 
+def independent_wrenches(points, normals, center, max_radius, mu, n_edges, references):
+    """Edge wrenches built without the project's code: each pyramid edge is the vector
+    ``n + mu t`` (``t`` the unit tangent along the reference projected on the tangent plane)
+    turned about the normal by Rodrigues' formula, torques ``(p - c) x f`` scaled by
+    ``1 / max_radius``, one contact at a time."""
+    rows = []
+    for p, n, ref in zip(points, normals, references, strict=True):
+        n = n / np.linalg.norm(n)
+        t = ref - np.dot(ref, n) * n
+        t /= np.linalg.norm(t)
+        edge = n + mu * t
+        for k in range(n_edges):
+            a = 2 * np.pi * k / n_edges
+            f = (edge * np.cos(a) + np.cross(n, edge) * np.sin(a)
+                 + n * np.dot(n, edge) * (1 - np.cos(a)))
+            rows.append(np.concatenate([f, np.cross(p - center, f) / max_radius]))
+    return np.array(rows)
+
+
 def test_frictionless_antipodal_pair_has_zero_epsilon():
     """Two opposed frictionless forces span one force direction and no torque: rank 1 << 6."""
     p, n = sphere_contacts(np.array([[1.0, 0, 0], [-1.0, 0, 0]]))
@@ -54,22 +73,30 @@ def test_tetrahedral_grasp_matches_independent_value():
     epsilon equals the polar-dual computation, and is the same for any rotation of the set."""
     config = QualityConfig(mu=0.5)
     p, n = sphere_contacts(TETRA)
-    result = epsilon_quality(p, n, np.zeros(3), 1.0, config)
-    expected = epsilon_by_polar_dual(contact_wrenches(p, n, np.zeros(3), 1.0, config))
+    ref = np.tile([0.3, -0.2, 0.9], (4, 1))
+    result = epsilon_quality(p, n, np.zeros(3), 1.0, config, tangents=ref)
+    expected = epsilon_by_polar_dual(independent_wrenches(p, n, np.zeros(3), 1.0, 0.5, 8, ref))
     assert result.force_closure and result.status == "ok"
     assert result.epsilon == pytest.approx(expected, rel=1e-9)
     assert 0.0 < result.epsilon < 1.0 and result.volume > 0
 
 
 def test_symmetric_three_finger_grasp_matches_independent_value():
-    """Three contacts 120 degrees apart on the equator plus one at the pole, mu = 0.4."""
+    """Three contacts 120 degrees apart on the equator plus one at the pole, mu = 0.4, on a
+    4 cm sphere whose centre of mass is off the centre (so the torque scale and the centre
+    both matter)."""
     a = 2 * np.pi * np.arange(3) / 3
     dirs = np.vstack([np.c_[np.cos(a), np.sin(a), np.zeros(3)], [[0, 0, 1]]])
     p, n = sphere_contacts(dirs, radius=0.04)
-    result = epsilon_quality(p, n, np.zeros(3), 0.04)
-    wrenches = contact_wrenches(p, n, np.zeros(3), 0.04)
+    com, ref = np.array([0.004, -0.002, 0.003]), np.tile([0.0, 0.0, 1.0], (4, 1))
+    ref[3] = [1.0, 0.0, 0.0]
+    result = epsilon_quality(p, n, com, 0.05, QualityConfig(mu=0.4), tangents=ref)
+    wrenches = independent_wrenches(p, n, com, 0.05, 0.4, 8, ref)
     assert result.force_closure
     assert result.epsilon == pytest.approx(epsilon_by_polar_dual(wrenches), rel=1e-9)
+    np.testing.assert_allclose(np.sort(contact_wrenches(p, n, com, 0.05, QualityConfig(mu=0.4),
+                                                        ref), axis=0),
+                               np.sort(wrenches, axis=0), atol=1e-12)
 
 
 def test_invariant_under_rigid_motion_and_scale(rng):
