@@ -22,6 +22,7 @@ import sys
 from pathlib import Path
 
 from objects.errors import ObjectsError
+from objects.user import is_mesh_path
 from station.errors import StationError
 from trial.errors import TrialError
 
@@ -37,8 +38,15 @@ def _parse(argv):
     mode.add_argument("--hardware", action="store_true", help="run on the real cell (not built)")
     p.add_argument("--scenario", default="default", help="named scenario (default: default)")
     p.add_argument("--object", default=None,
-                   help="object name, or 'random' (drawn from --set/--split per trial); "
-                        "default: the scenario's object")
+                   help="object name, 'random' (drawn from --set/--split per trial), or a mesh "
+                        "file of your own (.obj/.stl/.ply/.off, metres); default: the "
+                        "scenario's object")
+    p.add_argument("--scale", type=float, default=1.0,
+                   help="with a mesh file: factor to metres (0.001 for millimetres)")
+    p.add_argument("--density", type=float, default=None,
+                   help="with a mesh file: density [kg/m^3] of its mass (default 800)")
+    p.add_argument("--repair", action="store_true",
+                   help="with a mesh file: repair it when it is not watertight")
     p.add_argument("--set", default="primitives", choices=("primitives", "ycb", "egad"))
     p.add_argument("--split", default=None, choices=("train", "val", "test"))
     p.add_argument("--pose", choices=("scenario", "random"), default=None,
@@ -90,9 +98,26 @@ def _line(outcome) -> str:
     if record.epsilon is not None:
         closure = "force closure" if record.force_closure else "no force closure"
         volume = (record.interpenetration or 0.0) * 1e6
-        grasp = f"; grasp eps {record.epsilon:.3f}, {closure}, interpenetration {volume:.2f} cm^3"
+        grasp = f"; grasp eps {record.epsilon:.3g}, {closure}, interpenetration {volume:.2f} cm^3"
     return (f"trial {trial_id}: {choice.set}/{choice.name}{mode} {verdict}{grasp} "
             f"(mu {record.mu:.2f}, {record.num_candidates} candidates, {wall:.0f} s)")
+
+
+def _with_own_mesh(scenario, args):
+    """The scenario holding the user's mesh (built and cached as an object of set ``user``)."""
+    import dataclasses
+
+    from objects import DEFAULT_DENSITY
+    from objects.user import DEFAULT_USER_ROOT, UserMeshConfig, user_object
+
+    density = DEFAULT_DENSITY if args.density is None else args.density
+    record = user_object(args.object, DEFAULT_USER_ROOT,
+                         UserMeshConfig(scale=args.scale, density=density, repair=args.repair))
+    _log.info("own object %s: %.3f kg, extents %s m", record.name, record.mass,
+              record.extents.round(3).tolist())
+    obj = dataclasses.replace(scenario.object, set="user", name=record.name,
+                              root=str(DEFAULT_USER_ROOT.resolve()), density=density)
+    return dataclasses.replace(scenario, object=obj)
 
 
 def main(argv=None) -> int:
@@ -113,7 +138,11 @@ def main(argv=None) -> int:
     from trial.stats import wilson_interval
 
     random_pose = None if args.pose is None else args.pose == "random"
-    config = SeriesConfig(args.scenario, args.object, args.set, args.split, random_pose,
+    own_mesh = args.object is not None and is_mesh_path(args.object)
+    if own_mesh:
+        random_pose = True if random_pose is None else random_pose  # rest it on the table
+    config = SeriesConfig(args.scenario, None if own_mesh else args.object, args.set,
+                          args.split, random_pose,
                           args.trials, args.seed,
                           TrialConfig(grasp_source=args.grasp_source, sa_steps=args.sa_steps,
                                       oracle_perception=args.oracle_perception),
@@ -122,6 +151,8 @@ def main(argv=None) -> int:
         base = load_scenario(args.scenario)
         if base.object is None:
             raise StationError(f"scenario {args.scenario!r} has no object to grasp")
+        if own_mesh:
+            base = _with_own_mesh(base, args)
         make_grasp_source(args.grasp_source)  # fail early on an unknown source
         completer = None
         if not args.oracle_perception:

@@ -25,7 +25,7 @@ import hashlib
 import re
 from collections.abc import Iterable
 
-__all__ = ["PRIMITIVE_SPLITS", "SPLIT_FRACTIONS", "SPLIT_NAMES", "YCB_FAMILIES",
+__all__ = ["PRIMITIVE_SPLITS", "SPLIT_FRACTIONS", "SPLIT_NAMES", "USER_SPLIT", "YCB_FAMILIES",
            "assign_split", "object_family", "split_names"]
 
 SPLIT_NAMES: tuple[str, ...] = ("train", "val", "test")
@@ -68,8 +68,15 @@ def _unit_hash(set_name: str, key: str) -> float:
     return int(digest[:16], 16) / float(2**64)
 
 
+USER_SPLIT = "user"
+"""The split of a user's own objects (set ``user``): never train, val or test."""
+
+
 def assign_split(set_name: str, name: str) -> str:
-    """The split (``train``, ``val`` or ``test``) of object ``name`` of set ``set_name``."""
+    """The split (``train``, ``val`` or ``test``; ``user`` for set ``user``) of object
+    ``name`` of set ``set_name``."""
+    if set_name == "user":
+        return USER_SPLIT
     family = object_family(set_name, name)
     if set_name == "primitives" and family in PRIMITIVE_SPLITS:
         return PRIMITIVE_SPLITS[family]

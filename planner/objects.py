@@ -9,11 +9,12 @@ from pathlib import Path
 import trimesh
 
 from objects import DEFAULT_OUTPUT_ROOT, find_object, repair_mesh
+from objects.errors import MeshProcessingError
+from objects.user import MESH_SUFFIXES, read_mesh
 from planner.evaluate import ObjectInfo
 from planner.sdf_grid import MeshError, ObjectSdf, SdfGridConfig
 
 _log = logging.getLogger(__name__)
-MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb")
 
 
 @dataclass(frozen=True)
@@ -54,13 +55,7 @@ def load_object(spec: str, root: str | Path = DEFAULT_OUTPUT_ROOT, repair: bool 
 
 
 def _read_mesh(path: Path) -> trimesh.Trimesh:
-    if not path.is_file():
-        raise MeshError(f"Mesh file {path} does not exist.")
     try:
-        mesh = trimesh.load(path, force="mesh", process=True)
-    except Exception as err:  # trimesh raises many types for bad files
-        raise MeshError(f"Mesh file {path} is not readable ({err}); use OBJ, STL, PLY or OFF."
-                        ) from err
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise MeshError(f"Mesh file {path} holds no triangles.")
-    return mesh
+        return read_mesh(path)
+    except MeshProcessingError as err:
+        raise MeshError(str(err)) from err

@@ -252,3 +252,16 @@ def test_a_stage_that_raises_ends_the_trial_as_an_error(monkeypatch, tmp_path):
     assert not outcome.result.success
     assert row.failed_stage == "grasp_source"
     assert row.reason == "error: RuntimeError: solver crashed" and row.extra["error"] is True
+
+
+def test_app_refuses_an_own_mesh_that_is_not_watertight(tmp_path):
+    import trimesh
+
+    mesh = trimesh.creation.box((0.05, 0.05, 0.1))
+    mesh.faces = mesh.faces[:-2]
+    mesh.export(tmp_path / "open_box.obj")
+    run = subprocess.run([sys.executable, str(APP), "--log", str(tmp_path / "t.sqlite"),
+                          "--object", str(tmp_path / "open_box.obj")],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 2, run.stderr
+    assert "not watertight" in run.stderr and "--repair" in run.stderr
