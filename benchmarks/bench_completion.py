@@ -6,9 +6,13 @@ Usage (from the repository root, needs ``data/objects`` from ``apps/make_objects
 
 For each test-split object, ``--views`` synthetic partial views (random pose, 45 deg camera,
 random azimuth; see ``models/shape_completion/views.py``) are completed by the network and
-by the two baselines (convex hull; mirror about the view-normal plane + hull). Prints per set
-the mean Chamfer [mm] and voxel IoU per method and the median time per object (network
-forward; voxelise + forward + meshing), and writes ``results/completion_benchmark.json``.
+by the two baselines (convex hull; mirror about the view-normal plane + hull), every result
+clipped to the view's table. Sets: YCB and EGAD-like test objects, the test primitives, and
+``--procedural N`` held-out procedural shapes (boxes, plates, blocks, frusta, capsules, cups,
+bowls from seed ``--procedural-seed``, which no training or validation data uses). Prints per
+set and per family (YCB family, primitive shape, procedural kind; ``boxes`` pools the
+box-shaped ones) the mean Chamfer [mm] and voxel IoU per method, which method wins both, and
+the median time per object; writes ``results/completion_benchmark.json``.
 """
 
 from __future__ import annotations
@@ -30,7 +34,12 @@ from models.shape_completion import (
     score_view,
     summarize,
 )
+from models.shape_completion.shapes import SHAPE_KINDS, procedural_shape
 from objects import load_manifest
+
+BOX_FAMILIES = ("box", "plate", "l_block", "t_block", "rect_frustum", "026", "010", "food_boxes",
+                "cubes", "036", "061")
+"""Families counted as box-shaped (flat faces, sharp edges)."""
 
 _log = logging.getLogger("bench_completion")
 
@@ -53,34 +62,67 @@ def main() -> None:
     parser.add_argument("--views", type=int, default=3)
     parser.add_argument("--threshold", type=float, default=0.5)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--procedural", type=int, default=36,
+                        help="held-out procedural shapes (0: none)")
+    parser.add_argument("--procedural-seed", type=int, default=3000)
     parser.add_argument("--out", type=Path, default=Path("results/completion_benchmark.json"))
     args = parser.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     completer = VoxelShapeCompleter.from_checkpoint(args.checkpoint, threshold=args.threshold)
     report = {"checkpoint": str(args.checkpoint), "threads": torch.get_num_threads(),
               "forward_ms_mean": _forward_ms(completer), "sets": {}}
-    for set_name in ("ycb", "egad"):
-        records = [r for r in load_manifest(args.objects)
-                   if r.split == "test" and r.set_name == set_name]
-        rng, scores = np.random.default_rng(args.seed), []
-        for record in records:
-            mesh = trimesh.load(record.obj_path, force="mesh")
+    groups: dict[str, list[tuple[str, str, trimesh.Trimesh]]] = {}
+    for record in load_manifest(args.objects):
+        if record.split == "test":
+            groups.setdefault(record.set_name, []).append(
+                (record.name, record.family, trimesh.load(record.obj_path, force="mesh")))
+    groups["procedural"] = [(f"{kind}_{k // len(SHAPE_KINDS)}", kind,
+                             procedural_shape(kind, args.procedural_seed, k // len(SHAPE_KINDS)))
+                            for k in range(args.procedural)
+                            for kind in (SHAPE_KINDS[k % len(SHAPE_KINDS)],)]
+    boxes = []
+    for set_name, objects in groups.items():
+        rng, by_family = np.random.default_rng(args.seed), {}
+        for name, family, mesh in objects:
             for _ in range(args.views):
-                score = score_view(completer, record.name, mesh, rng)
+                score = score_view(completer, name, mesh, rng)
                 if score is not None:
-                    scores.append(score)
-        report["sets"][set_name] = summary = summarize(scores)
-        summary["objects"] = len(records)
-        _log.info("%s: %d objects, %d views", set_name, len(records), len(scores))
-        for method in METHODS:
-            _log.info("  %-12s Chamfer %6.2f mm  IoU %.3f", method,
-                      summary[method]["chamfer_mm"], summary[method]["iou"])
-        _log.info("  time per object: network %.1f ms, with meshing %.1f ms (median)",
-                  summary["timing_ms"]["network_median"],
-                  summary["timing_ms"]["with_meshing_median"])
+                    by_family.setdefault(family, []).append(score)
+        scores = [s for family in by_family.values() for s in family]
+        boxes += [s for f, family in by_family.items() if f in BOX_FAMILIES for s in family]
+        report["sets"][set_name] = summary = _summary(scores)
+        summary["objects"] = len(objects)
+        summary["families"] = {f: _summary(v) for f, v in sorted(by_family.items())}
+        _log.info("%s: %d objects, %d views", set_name, len(objects), len(scores))
+        _print(summary, "  ")
+        for family, fam in summary["families"].items():
+            _log.info("  family %s (%d views): %s", family, fam["timing_ms"]["n_views"],
+                      ", ".join(f"{m} {fam[m]['chamfer_mm']:.2f} mm / {fam[m]['iou']:.3f}"
+                                for m in METHODS))
+    if boxes:
+        report["sets"]["boxes (pooled)"] = _summary(boxes)
+        _log.info("box-shaped families pooled (%d views):", len(boxes))
+        _print(report["sets"]["boxes (pooled)"], "  ")
     _log.info("forward pass alone: %.1f ms (mean of 20)", report["forward_ms_mean"])
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(report, indent=1))
+
+
+def _summary(scores) -> dict:
+    summary = summarize(scores)
+    best_chamfer = min(METHODS, key=lambda m: summary[m]["chamfer_mm"])
+    best_iou = max(METHODS, key=lambda m: summary[m]["iou"])
+    summary["best_chamfer"], summary["best_iou"] = best_chamfer, best_iou
+    return summary
+
+
+def _print(summary: dict, indent: str) -> None:
+    for method in METHODS:
+        _log.info("%s%-12s Chamfer %6.2f mm  IoU %.3f", indent, method,
+                  summary[method]["chamfer_mm"], summary[method]["iou"])
+    _log.info("%sbest: Chamfer %s, IoU %s; time per object: network %.1f ms, with meshing "
+              "%.1f ms (median)", indent, summary["best_chamfer"], summary["best_iou"],
+              summary["timing_ms"]["network_median"], summary["timing_ms"]["with_meshing_median"])
 
 
 if __name__ == "__main__":

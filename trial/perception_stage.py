@@ -1,7 +1,8 @@
 """The trial's view of the object: capture one RGB-D frame through the camera ports, segment
 the object, complete its shape, and give it an object frame O (origin at the completed mesh's
-centroid, axes along the world's). ``oracle_estimate`` replaces all of that by the twin's
-ground truth (debugging only; trials using it are logged as such)."""
+centroid, axes along the world's); the completed mesh is clipped to the table plane the
+segmentation fitted (nothing of it below the table). ``oracle_estimate`` replaces all of that
+by the twin's ground truth (debugging only; trials using it are logged as such)."""
 
 from __future__ import annotations
 
@@ -13,7 +14,9 @@ import numpy as np
 import trimesh
 from pydrake.math import RigidTransform
 
+from models.shape_completion.errors import CompletionInputError
 from models.shape_completion.inference import CompletionResult, ShapeCompleter
+from models.shape_completion.meshing import clip_below_plane
 from perception import SegmentationConfig, SegmentationResult, segment_object
 from station.protocols import SimulatedStationRunner, StationRunner
 from station.scenario import ObjectConfig
@@ -88,7 +91,13 @@ def estimate_object(capture: Capture, completer: ShapeCompleter,
     if not completion.success:
         return ObjectEstimate(False, f"completion: {completion.status}", segmentation=seg,
                               completion=completion, timings=timings)
-    mesh_O, X_WO = _framed(completion.mesh)
+    try:  # the object stands on the table: no volume below its plane
+        mesh_W = clip_below_plane(completion.mesh, seg.plane.normal, seg.plane.offset)
+    except CompletionInputError as error:
+        return ObjectEstimate(False, f"completion: {error}", segmentation=seg,
+                              completion=completion, timings=timings)
+    timings["completion"] = time.perf_counter() - start
+    mesh_O, X_WO = _framed(mesh_W)
     LOGGER.info("object estimate: %d points, completed %d vertices, extents %s m",
                 len(seg.points_W), len(mesh_O.vertices), np.round(mesh_O.extents, 3))
     return ObjectEstimate(True, "ok", mesh_O, X_WO, seg, completion, False, timings)

@@ -33,7 +33,14 @@ from models.shape_completion.inference import (
 from models.shape_completion.meshing import grid_to_mesh
 from models.shape_completion.metrics import chamfer_distance, mesh_iou
 from models.shape_completion.network import CompletionNet
-from models.shape_completion.training import EpochStats, TrainConfig, evaluate, train
+from models.shape_completion.training import (
+    EpochStats,
+    TrainConfig,
+    TrainStart,
+    converged,
+    evaluate,
+    train,
+)
 from models.shape_completion.voxels import (
                                                GridFrame,
                                                grid_frame_from_view,
@@ -59,6 +66,8 @@ __all__ = [
     "VoxelShapeCompleter",
     "ShapeCompletionError",
     "TrainConfig",
+    "TrainStart",
+    "converged",
     "ViewConfig",
     "ViewScore",
     "VoxelGridConfig",

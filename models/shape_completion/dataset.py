@@ -52,7 +52,14 @@ def sample_view(mesh: trimesh.Trimesh, rng: np.random.Generator,
 def object_samples(obj_path: str, n_views: int, seed: int, view: ViewConfig = ViewConfig(),
                    grid: VoxelGridConfig = VoxelGridConfig()) -> tuple[np.ndarray, np.ndarray]:
     """``n_views`` packed (inputs, targets) of one mesh file, seeded by ``seed``."""
-    mesh = trimesh.load(obj_path, force="mesh")
+    return mesh_samples(trimesh.load(obj_path, force="mesh"), n_views, seed, view, grid,
+                        obj_path)
+
+
+def mesh_samples(mesh: trimesh.Trimesh, n_views: int, seed: int, view: ViewConfig = ViewConfig(),
+                 grid: VoxelGridConfig = VoxelGridConfig(), label: str = "mesh"
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """``n_views`` packed (inputs, targets) of one mesh, seeded by ``seed``."""
     rng = np.random.default_rng(seed)
     inputs, targets = [], []
     for _ in range(n_views):
@@ -62,7 +69,7 @@ def object_samples(obj_path: str, n_views: int, seed: int, view: ViewConfig = Vi
         inputs.append(np.packbits(voxelize_points(sample.points_W, sample.frame)))
         targets.append(np.packbits(voxelize_mesh(sample.mesh_W, sample.frame)))
     if not inputs:
-        _log.warning("no usable view of %s", obj_path)
+        _log.warning("no usable view of %s", label)
         n = grid.resolution**3 // 8
         return np.zeros((0, n), np.uint8), np.zeros((0, n), np.uint8)
     return np.stack(inputs), np.stack(targets)

@@ -13,6 +13,7 @@ from models.shape_completion.baselines import convex_hull_completion, mirror_com
 from models.shape_completion.config import ViewConfig
 from models.shape_completion.dataset import sample_view
 from models.shape_completion.inference import VoxelShapeCompleter
+from models.shape_completion.meshing import clip_below_plane
 from models.shape_completion.metrics import chamfer_distance, mesh_iou
 
 _log = logging.getLogger(__name__)
@@ -47,6 +48,10 @@ def score_view(completer: VoxelShapeCompleter, name: str, mesh: trimesh.Trimesh,
         return None
     meshes = {"network": result.mesh, "convex_hull": convex_hull_completion(sample.points_W),
               "mirror": mirror_completion(sample.points_W, sample.X_WC, completer.config.grid)}
+    # The view's table is at the object's lowest point: every method is clipped to it, as
+    # the trial clips to the fitted table plane.
+    table = -float(sample.mesh_W.bounds[0, 2])
+    meshes = {k: clip_below_plane(m, (0.0, 0.0, 1.0), table) for k, m in meshes.items()}
     chamfer = {k: chamfer_distance(m, sample.mesh_W) for k, m in meshes.items()}
     iou = {k: mesh_iou(m, sample.mesh_W, sample.frame) for k, m in meshes.items()}
     return ViewScore(name, chamfer, iou, result.timings["network"], total,

@@ -33,3 +33,32 @@ def grid_to_mesh(values: np.ndarray, frame: GridFrame, level: float = 0.5) -> tr
     if mesh.volume < 0.0:
         mesh.invert()
     return mesh
+
+
+def clip_below_plane(mesh: trimesh.Trimesh, normal, offset: float,
+                     size: float = 2.0) -> trimesh.Trimesh:
+    """The part of a watertight ``mesh`` on or above the plane ``normal . p + offset = 0``
+    (``normal`` pointing up, e.g. the table the segmentation fitted), still watertight: an
+    exact boolean intersection with a ``size`` [m] cube whose lower face lies on the plane.
+    Returns ``mesh`` itself when nothing is below; raises :class:`CompletionInputError` when
+    nothing is above."""
+    n = np.asarray(normal, dtype=float)
+    n = n / np.linalg.norm(n)
+    height = np.asarray(mesh.vertices) @ n + float(offset)
+    if height.min() >= 0.0:
+        return mesh
+    if height.max() <= 0.0:
+        raise CompletionInputError("the completed mesh lies entirely below the table plane")
+    z = np.array([0.0, 0.0, 1.0])
+    axis, cos = np.cross(z, n), float(np.dot(z, n))
+    R = np.eye(3) if np.linalg.norm(axis) < 1e-12 else trimesh.transformations.rotation_matrix(
+        np.arctan2(np.linalg.norm(axis), cos), axis)[:3, :3]
+    half = trimesh.creation.box((size, size, size))
+    X = np.eye(4)
+    X[:3, :3] = R
+    X[:3, 3] = -float(offset) * n + 0.5 * size * n + (mesh.centroid - (mesh.centroid @ n) * n)
+    half.apply_transform(X)
+    clipped = trimesh.boolean.intersection([mesh, half], engine="manifold")
+    if clipped.volume < 0.0:
+        clipped.invert()
+    return clipped

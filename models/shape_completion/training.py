@@ -1,4 +1,6 @@
-"""Training loop of the completion network: BCE on voxels, Adam, time-bounded epochs."""
+"""Training loop of the completion network: BCE on voxels, Adam, time-bounded epochs, resumable
+(from a :class:`TrainStart`), stopped when the validation loss has been flat for ``patience``
+epochs (converged) or at the epoch or time limit."""
 
 from __future__ import annotations
 
@@ -33,6 +35,31 @@ class TrainConfig:
     """Augment by mirroring the grid's x axis (left-right in the image: same camera geometry)."""
     seed: int = 0
     threads: int = 2
+    patience: int = 5
+    """Stop when the best validation loss has not improved by more than ``min_improvement``
+    (relative) for this many epochs: converged."""
+    min_improvement: float = 0.005
+
+
+@dataclass
+class TrainStart:
+    """Where a resumed training starts: the network, Adam's state (None: a fresh Adam, e.g.
+    from a float16 checkpoint) and the epochs already run."""
+
+    net: CompletionNet
+    optimizer_state: dict | None = None
+    history: list = field(default_factory=list)
+
+
+def converged(history: list, config: TrainConfig) -> bool:
+    """Whether the validation loss has been flat (no relative improvement above
+    ``config.min_improvement`` over the best before) for the last ``config.patience``
+    epochs."""
+    if len(history) <= config.patience:
+        return False
+    losses = [h.val_loss for h in history]
+    best_before = min(losses[:-config.patience])
+    return min(losses[-config.patience:]) > best_before * (1.0 - config.min_improvement)
 
 
 @dataclass
@@ -90,21 +117,26 @@ def _epoch(net, optimizer, loss_fn, inputs, targets, rng, config, progress) -> f
 def train(train_data: tuple[np.ndarray, np.ndarray], val_data: tuple[np.ndarray, np.ndarray],
           config: TrainConfig = TrainConfig(),
           progress: Callable[[int, float], None] = lambda n, loss: None,
-          on_epoch: Callable[[CompletionNet, EpochStats], None] = lambda net, stats: None,
-          ) -> tuple[CompletionNet, list[EpochStats]]:
-    """Train from scratch on boolean (inputs, targets) N x R^3; returns the net and history."""
+          on_epoch: Callable[..., None] = lambda net, stats, optimizer: None,
+          start: TrainStart | None = None) -> tuple[CompletionNet, list[EpochStats]]:
+    """Train on boolean (inputs, targets) N x R^3, from scratch or from ``start`` (epochs go on
+    from its history); returns the net and the whole history. ``on_epoch(net, stats,
+    optimizer)`` runs after every epoch (checkpointing)."""
     inputs, targets = train_data
     if inputs.shape != targets.shape or inputs.ndim != 4 or len(inputs) == 0:
         raise CompletionInputError(f"need matching N x R^3 grids, got {inputs.shape}, "
                                    f"{targets.shape}")
     torch.manual_seed(config.seed)
     torch.set_num_threads(config.threads)
-    rng = np.random.default_rng(config.seed)
-    net = CompletionNet(config.net, inputs.shape[1])
+    history = list(start.history) if start is not None else []
+    rng = np.random.default_rng([config.seed, len(history)])
+    net = start.net if start is not None else CompletionNet(config.net, inputs.shape[1])
     optimizer = torch.optim.Adam(net.parameters(), lr=config.learning_rate)
+    if start is not None and start.optimizer_state is not None:
+        optimizer.load_state_dict(start.optimizer_state)
     loss_fn = nn.BCEWithLogitsLoss(pos_weight=torch.tensor(config.pos_weight))
-    start, history = time.time(), []
-    for epoch in range(1, config.epochs + 1):
+    began = time.time()
+    for epoch in range(len(history) + 1, config.epochs + 1):
         t0 = time.time()
         train_loss = _epoch(net, optimizer, loss_fn, inputs, targets, rng, config, progress)
         val_loss, val_iou = evaluate(net, *val_data)
@@ -112,8 +144,12 @@ def train(train_data: tuple[np.ndarray, np.ndarray], val_data: tuple[np.ndarray,
         history.append(stats)
         _log.info("epoch %d: train BCE %.4f, val BCE %.4f, val IoU %.3f (%.0f s)", epoch,
                   train_loss, val_loss, val_iou, stats.seconds)
-        on_epoch(net, stats)
-        if time.time() - start > config.time_limit:
+        on_epoch(net, stats, optimizer)
+        if converged(history, config):
+            _log.info("converged after epoch %d: validation loss flat for %d epochs", epoch,
+                      config.patience)
+            break
+        if time.time() - began > config.time_limit:
             _log.info("time limit %.0f s reached after epoch %d", config.time_limit, epoch)
             break
     return net, history

@@ -172,3 +172,49 @@ def test_held_out_chamfer_network_below_both_baselines(held_out_scores):
     chamfer = {m: held_out_scores[m]["chamfer_mm"] for m in METHODS}
     assert chamfer["network"] < chamfer["convex_hull"], chamfer
     assert chamfer["network"] < chamfer["mirror"], chamfer
+
+
+def test_training_resumes_where_it_stopped_and_stops_when_converged():
+    from models.shape_completion import (
+        CompletionNetConfig,
+        EpochStats,
+        TrainConfig,
+        TrainStart,
+        converged,
+        train,
+    )
+
+    rng = np.random.default_rng(0)
+    grids = rng.random((6, 8, 8, 8)) > 0.7
+    data = (grids, grids | np.roll(grids, 1, axis=1))
+    tiny = CompletionNetConfig((4, 4, 4), (4, 4, 4), 8)
+    config = TrainConfig(net=tiny, epochs=2, batch_size=3, patience=50)
+    net, first = train(data, data, config)
+    assert [h.epoch for h in first] == [1, 2]
+    resumed, history = train(data, data, TrainConfig(net=tiny, epochs=4, batch_size=3,
+                                                     patience=50),
+                             start=TrainStart(net, None, first))
+    assert resumed is net and [h.epoch for h in history] == [1, 2, 3, 4]
+
+    def flat(losses):
+        return [EpochStats(k + 1, 0.0, v, 0.0, 0.0) for k, v in enumerate(losses)]
+
+    five = TrainConfig(patience=5, min_improvement=0.005)
+    assert not converged(flat([1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4]), five)
+    assert converged(flat([1.0, 0.5, 0.499, 0.5, 0.501, 0.498, 0.5]), five)
+    assert not converged(flat([1.0, 0.5, 0.499, 0.5, 0.501, 0.498, 0.49]), five)
+
+
+def test_procedural_training_shapes_are_watertight_and_hand_sized():
+    from models.shape_completion.shapes import SHAPE_KINDS, procedural_shape, procedural_shapes
+
+    for kind in SHAPE_KINDS:
+        for index in range(40):
+            mesh = procedural_shape(kind, 1000, index)
+            assert mesh.is_watertight and mesh.volume > 0, (kind, index)
+            assert 0.02 < mesh.extents.max() <= 0.165, (kind, index, mesh.extents)
+    a, b = procedural_shapes(18, seed=1000), procedural_shapes(18, seed=3000)
+    assert [n for n, _ in a] == [n for n, _ in b] and len({n for n, _ in a}) == 18
+    assert not np.allclose(a[0][1].extents, b[0][1].extents)  # other seed, other shapes
+    with pytest.raises(ValueError, match="valid"):
+        procedural_shape("torus", 0, 0)
