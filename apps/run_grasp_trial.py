@@ -21,6 +21,7 @@ import logging
 import sys
 from pathlib import Path
 
+from models.errors import ModelsError
 from objects.errors import ObjectsError
 from objects.user import is_mesh_path
 from station.errors import StationError
@@ -65,6 +66,9 @@ def _parse(argv):
     p.add_argument("--meshcat", action="store_true", help="show live in Meshcat")
     p.add_argument("--record", type=Path, default=None,
                    help="standalone Meshcat HTML recording (trial k>0 gets suffix _k)")
+    p.add_argument("--completion", default=None,
+                   help="shape completion: network, convex_hull or mirror (default: the one "
+                        "bench_completion chose, models.shape_completion.DEFAULT_COMPLETION)")
     p.add_argument("--oracle-perception", action="store_true",
                    help="use the twin's true mesh and pose (debugging only; logged as such)")
     p.add_argument("--verbose", action="store_true", help="log every library message")
@@ -156,15 +160,15 @@ def main(argv=None) -> int:
         make_grasp_source(args.grasp_source)  # fail early on an unknown source
         completer = None
         if not args.oracle_perception:
-            from models.shape_completion import VoxelShapeCompleter
-            completer = VoxelShapeCompleter.from_checkpoint()
+            from models.shape_completion import DEFAULT_COMPLETION, make_completer
+            completer = make_completer(args.completion or DEFAULT_COMPLETION)
         meshcat = _meshcat(args)
         results = []
         with TrialLog(args.log) as log:
             for outcome in run_series(base, config, log, completer, meshcat):
                 results.append(outcome.result.success)
                 print(_line(outcome), flush=True)
-    except (StationError, ObjectsError, TrialError) as error:
+    except (StationError, ObjectsError, TrialError, ModelsError) as error:
         _log.error("%s", error)
         return 2
     n, s = len(results), int(sum(results))

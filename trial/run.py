@@ -282,5 +282,8 @@ def _record(trial: _Trial, stream: CommandStream, started: str) -> TrialRecord:
         oracle_perception=config.oracle_perception, hardware=False,
         trajectory_t=t, trajectory_q=Q, extra={**trial.extra, "arm_moved": moved,
                                                "sa_steps": config.sa_steps,
+                                               "completion": None if config.oracle_perception
+                                               or ctx.completer is None
+                                               else ctx.completer.name,
                                                "scenario_yaml": ctx.scenario_yaml},
         started_at=started)

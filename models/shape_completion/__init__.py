@@ -1,7 +1,11 @@
 """Shape completion: partial object points -> 40^3 occupancy -> watertight mesh in world."""
 
 from models.shape_completion.baselines import (
+                                               COMPLETION_METHODS,
+                                               DEFAULT_COMPLETION,
+                                               HullCompleter,
                                                convex_hull_completion,
+                                               make_completer,
                                                mirror_completion,
                                                mirror_points,
 )
@@ -51,6 +55,10 @@ from models.shape_completion.voxels import (
 )
 
 __all__ = [
+    "COMPLETION_METHODS",
+    "DEFAULT_COMPLETION",
+    "HullCompleter",
+    "make_completer",
     "CheckpointError",
     "CompletionConfig",
     "CompletionInputError",

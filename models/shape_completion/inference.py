@@ -54,6 +54,9 @@ class CompletionResult:
 class ShapeCompleter(Protocol):
     """The shape-completion seam the trial uses: observed points in, a closed mesh out."""
 
+    name: str
+    """What the trial log calls it (``network``, ``convex_hull``, ``mirror``)."""
+
     def complete(self, points_W: np.ndarray, X_WC: np.ndarray) -> CompletionResult:
         """Complete the object seen as ``points_W`` (N x 3 [m], world) by the camera at
         ``X_WC`` (4 x 4); a result with ``success=False`` and a ``status`` when it cannot."""
@@ -63,6 +66,8 @@ class ShapeCompleter(Protocol):
 class VoxelShapeCompleter:
     """The 40^3 voxel network (a :class:`ShapeCompleter`): a loaded completion network plus
     its grid; ``complete(points_W, X_WC)`` per object."""
+
+    name = "network"
 
     def __init__(self, net: CompletionNet, config: CompletionConfig = CompletionConfig(),
                  record: dict | None = None) -> None:

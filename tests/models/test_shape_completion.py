@@ -218,3 +218,33 @@ def test_procedural_training_shapes_are_watertight_and_hand_sized():
     assert not np.allclose(a[0][1].extents, b[0][1].extents)  # other seed, other shapes
     with pytest.raises(ValueError, match="valid"):
         procedural_shape("torus", 0, 0)
+
+
+def test_baselines_are_shape_completers_and_chosen_by_name():
+    from models.shape_completion import (
+        COMPLETION_METHODS,
+        DEFAULT_COMPLETION,
+        HullCompleter,
+        ShapeCompleter,
+        make_completer,
+    )
+    from models.shape_completion.errors import CompletionInputError
+
+    assert DEFAULT_COMPLETION in COMPLETION_METHODS
+    sphere = trimesh.creation.icosphere(subdivisions=3, radius=0.04)
+    rng = np.random.default_rng(4)
+    front = sphere.vertices[sphere.vertices[:, 2] > 0.0] + [0.6, 0.0, 0.1]
+    X_WC = np.eye(4)  # camera at the origin looking along +z... turned to face the points
+    X_WC[:3, 3] = [0.6, 0.0, 0.6]
+    X_WC[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    for method in ("convex_hull", "mirror"):
+        completer = make_completer(method)
+        assert isinstance(completer, HullCompleter) and isinstance(completer, ShapeCompleter)
+        result = completer.complete(front + rng.normal(0, 1e-4, front.shape), X_WC)
+        assert result.success and result.mesh.is_watertight and completer.name == method
+    hull = make_completer("convex_hull").complete(front, X_WC).mesh.volume
+    mirrored = make_completer("mirror").complete(front, X_WC).mesh.volume
+    assert mirrored > 1.5 * hull  # the mirror adds the hidden half
+    assert not make_completer("mirror").complete(front[:3], X_WC).success
+    with pytest.raises(CompletionInputError, match="valid: network, convex_hull, mirror"):
+        make_completer("poisson")
