@@ -1,26 +1,38 @@
-"""Benchmark of whole grasp trials on the simulated station (not a test).
+"""Benchmark of whole grasp trials on the simulated station (not a test): success rate, failure
+phases, and whether grasp quality predicts success.
 
-Per-stage times (perception, completion, grasp source, evaluation, IK + planning, execution
-i.e. simulation), peak memory and the success rate with its Wilson 95% interval over a series
-of trials on YCB objects (drawn per trial, seeded random upright poses) with the SA source.
+Every object of ``--sets`` in ``--split`` (family-wise splits; or the ``--names`` given, object
+names or mesh files), ``--poses`` seeded random upright poses each, one trial per (object,
+pose) with camera perception, the default completion and the SA source at ``--sa-steps``
+iterations (40 000 = GraspIt!'s full schedule). Resumable: every finished trial is in the
+SQLite log, and ``--resume`` skips the (object, pose) units already there.
 
-    .venv/bin/python benchmarks/bench_trial.py --trials 20 --sa-steps 10000
-    # needs data/objects (make objects); writes results/bench_trial.{json,sqlite}
+    .venv/bin/python benchmarks/bench_trial.py --sets ycb,egad --split test --sa-steps 40000
+    .venv/bin/python benchmarks/bench_trial.py --resume            # after a kill, goes on
+
+Reports (``results/bench_trial.json`` and printed): success rate with its Wilson 95 %
+interval overall and per set and family, the histogram of failing stages (the judge's by
+phase), the 2 x 2 table force closure of the executed grasp x success and the point-biserial
+correlation of its epsilon with success, per-stage median times and peak memory.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import resource
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
 
-from models.shape_completion import VoxelShapeCompleter
+from models.shape_completion import DEFAULT_COMPLETION, make_completer
+from objects import load_manifest, object_family
+from objects.user import DEFAULT_USER_ROOT, is_mesh_path, user_object
 from station.scenario import load_scenario
 from trial.log import TrialLog
 from trial.run import STAGES, TrialConfig
@@ -30,16 +42,39 @@ from trial.stats import wilson_interval
 
 def _parse(argv):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--trials", type=int, default=20)
-    p.add_argument("--set", default="ycb")
-    p.add_argument("--split", default=None)
-    p.add_argument("--sa-steps", type=int, default=10_000)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--sets", default="ycb,egad")
+    p.add_argument("--split", default="test")
+    p.add_argument("--names", default=None, help="comma-separated object names or mesh files "
+                                                 "instead of the sets' split")
+    p.add_argument("--limit", type=int, default=None, help="at most N objects (listed order)")
+    p.add_argument("--poses", type=int, default=1, help="random poses per object")
+    p.add_argument("--sa-steps", type=int, default=40_000)
+    p.add_argument("--seed", type=int, default=0, help="pose k of an object uses seed + k")
     p.add_argument("--scenario", default="default")
+    p.add_argument("--objects-root", type=Path, default=Path("data/objects"))
     p.add_argument("--oracle-perception", action="store_true",
                    help="the twin's true mesh and pose instead of perception (isolates its error)")
+    p.add_argument("--resume", action="store_true", help="keep the log, skip finished units")
     p.add_argument("--out", type=Path, default=Path("results/bench_trial.json"))
     return p.parse_args(argv)
+
+
+def _units(args) -> list[tuple[str, str, str | None]]:
+    """(set, name, root or None) of every object to try."""
+    if args.names:
+        units = []
+        for name in args.names.split(","):
+            if is_mesh_path(name):
+                record = user_object(name, DEFAULT_USER_ROOT)
+                units.append(("user", record.name, str(DEFAULT_USER_ROOT.resolve())))
+            else:
+                record = next(r for r in load_manifest(args.objects_root) if r.name == name)
+                units.append((record.set_name, name, None))
+        return units[:args.limit]
+    sets = [s.strip() for s in args.sets.split(",")]
+    records = [r for r in load_manifest(args.objects_root)
+               if r.set_name in sets and r.split == args.split]
+    return [(r.set_name, r.name, None) for r in records][:args.limit]
 
 
 def _peak_mib() -> dict[str, float]:
@@ -48,46 +83,93 @@ def _peak_mib() -> dict[str, float]:
     return {"process": own, "largest_child": children}
 
 
+def _failure(row) -> str:
+    if row.success:
+        return "success"
+    if row.failed_stage == "judge" and row.reason and ":" in row.reason:
+        return f"judge: {row.reason.split(':')[0]}"  # the phase that failed
+    return row.failed_stage or "unknown"
+
+
+def _quality_vs_success(rows) -> dict:
+    executed = [r for r in rows if r.epsilon is not None]
+    table = Counter((bool(r.force_closure), bool(r.success)) for r in executed)
+    out = {"executed": len(executed),
+           "force_closure_x_success": {f"fc={fc},success={ok}": table[(fc, ok)]
+                                       for fc in (True, False) for ok in (True, False)}}
+    eps = np.array([r.epsilon for r in executed], dtype=float)
+    ok = np.array([r.success for r in executed], dtype=float)
+    if len(executed) > 2 and eps.std() > 0 and ok.std() > 0:
+        out["point_biserial_eps_success"] = float(np.corrcoef(eps, ok)[0, 1])
+    return out
+
+
+def _rate(rows) -> dict:
+    n, s = len(rows), sum(r.success for r in rows)
+    low, high = wilson_interval(s, n) if n else (float("nan"), float("nan"))
+    return {"trials": n, "successes": s, "rate": s / n if n else float("nan"),
+            "wilson95": [low, high]}
+
+
 def main(argv=None) -> int:
     args = _parse(argv)
     logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(name)s: %(message)s")
     logging.getLogger("trial.run").setLevel(logging.INFO)
-    config = SeriesConfig(args.scenario, "random", args.set, args.split, True, args.trials,
-                          args.seed, TrialConfig(grasp_source="sa", sa_steps=args.sa_steps,
-                                                 oracle_perception=args.oracle_perception))
     log_path = args.out.with_suffix(".sqlite")
-    log_path.unlink(missing_ok=True)
-    completer = VoxelShapeCompleter.from_checkpoint()
-    rows = []
+    if not args.resume:
+        log_path.unlink(missing_ok=True)
+    completer = make_completer(DEFAULT_COMPLETION)
+    base = load_scenario(args.scenario)
+    units = [(u, k) for u in _units(args) for k in range(args.poses)]
     start = time.perf_counter()
     with TrialLog(log_path) as log:
-        for k, outcome in enumerate(run_series(load_scenario(args.scenario), config, log,
-                                               completer)):
-            r = outcome.result
-            rows.append({"trial_id": outcome.trial_id, "object": outcome.choice.name,
-                         "success": r.success, "failed_stage": r.failed_stage,
-                         "reason": r.reason, "stage_times": r.record.stage_times,
-                         "wall_time": outcome.wall_time,
-                         "sim_time": (r.record.extra.get("execution") or {}).get("sim_time")})
-            print(f"[{k + 1}/{args.trials}] {outcome.choice.name}: "
-                  f"{'SUCCESS' if r.success else f'FAIL {r.failed_stage}: {r.reason}'} "
-                  f"({outcome.wall_time:.0f} s)", flush=True)
-    n, s = len(rows), sum(r["success"] for r in rows)
-    low, high = wilson_interval(s, n)
-    medians = {stage: float(np.median([r["stage_times"].get(stage, 0.0) for r in rows
-                                       if stage in r["stage_times"]] or [np.nan]))
-               for stage in STAGES}
-    summary = {"trials": n, "successes": s, "rate": s / n, "wilson95": [low, high],
-               "median_stage_times_s": medians,
-               "median_trial_wall_s": float(np.median([r["wall_time"] for r in rows])),
-               "total_wall_s": time.perf_counter() - start, "peak_memory_mib": _peak_mib(),
-               "sa_steps": args.sa_steps, "set": args.set, "split": args.split,
-               "oracle_perception": args.oracle_perception,
-               "seed": args.seed, "rows": rows}
+        done = {(r.object_name, r.seed) for r in log.trials()}
+        for index, ((set_name, name, root), k) in enumerate(units):
+            seed = args.seed + k
+            if (name, seed) in done:
+                continue
+            scenario = base
+            if root is not None:
+                obj = dataclasses.replace(base.object, set=set_name, name=name, root=root)
+                scenario = dataclasses.replace(base, object=obj)
+            config = SeriesConfig(args.scenario, None if root else name, set_name, None, True,
+                                  1, seed, TrialConfig(grasp_source="sa",
+                                                       sa_steps=args.sa_steps,
+                                                       oracle_perception=args.oracle_perception))
+            for outcome in run_series(scenario, config, log, completer):
+                r = outcome.result
+                print(f"[{index + 1}/{len(units)}] {set_name}/{name} pose {k}: "
+                      f"{'SUCCESS' if r.success else f'FAIL {r.failed_stage}: {r.reason}'} "
+                      f"({outcome.wall_time:.0f} s)", flush=True)
+        rows = [r for r in log.trials() if (r.object_name, r.seed) in
+                {(u[1], args.seed + k) for u, k in units}]
+    summary = {**_rate(rows), "per_set": {}, "per_family": {},
+               "failures": dict(Counter(_failure(r) for r in rows).most_common()),
+               "quality_vs_success": _quality_vs_success(rows),
+               "median_stage_times_s": {
+                   stage: float(np.median([r.stage_times[stage] for r in rows
+                                           if stage in r.stage_times] or [np.nan]))
+                   for stage in STAGES},
+               "wall_s_this_run": time.perf_counter() - start, "peak_memory_mib": _peak_mib(),
+               "sa_steps": args.sa_steps, "sets": args.sets, "split": args.split,
+               "completion": DEFAULT_COMPLETION, "oracle_perception": args.oracle_perception,
+               "seed": args.seed, "poses": args.poses, "log": str(log_path)}
+    for key, group in (("per_set", lambda r: r.object_set),
+                       ("per_family", lambda r: f"{r.object_set}/"
+                                                f"{object_family(r.object_set, r.object_name)}")):
+        for value in sorted({group(r) for r in rows}):
+            summary[key][value] = _rate([r for r in rows if group(r) == value])
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(summary, indent=1))
-    print(f"success {s}/{n} = {s / n:.0%}, Wilson 95% [{low:.0%}, {high:.0%}]")
-    print("median stage times [s]: " + ", ".join(f"{k} {v:.2f}" for k, v in medians.items()))
+    low, high = summary["wilson95"]
+    print(f"success {summary['successes']}/{summary['trials']} = {summary['rate']:.0%}, "
+          f"Wilson 95% [{low:.0%}, {high:.0%}]")
+    for name, rate in summary["per_set"].items():
+        print(f"  {name}: {rate['successes']}/{rate['trials']}")
+    print("failures: " + ", ".join(f"{k} {v}" for k, v in summary["failures"].items()))
+    print(f"grasp quality vs success: {summary['quality_vs_success']}")
+    print("median stage times [s]: " + ", ".join(
+        f"{k} {v:.2f}" for k, v in summary["median_stage_times_s"].items()))
     print(f"peak memory [MiB]: {summary['peak_memory_mib']}; written {args.out}")
     return 0
 
