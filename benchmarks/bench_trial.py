@@ -32,7 +32,7 @@ import numpy as np
 
 from models.shape_completion import DEFAULT_COMPLETION, make_completer
 from objects import load_manifest, object_family
-from objects.user import DEFAULT_USER_ROOT, is_mesh_path, user_object
+from objects.user import DEFAULT_USER_ROOT, UserMeshConfig, is_mesh_path, user_object
 from station.scenario import load_scenario
 from trial.log import TrialLog
 from trial.run import STAGES, TrialConfig
@@ -46,6 +46,7 @@ def _parse(argv):
     p.add_argument("--split", default="test")
     p.add_argument("--names", default=None, help="comma-separated object names or mesh files "
                                                  "instead of the sets' split")
+    p.add_argument("--scale", type=float, default=1.0, help="of the mesh files, to metres")
     p.add_argument("--limit", type=int, default=None, help="at most N objects (listed order)")
     p.add_argument("--poses", type=int, default=1, help="random poses per object")
     p.add_argument("--sa-steps", type=int, default=40_000)
@@ -65,7 +66,7 @@ def _units(args) -> list[tuple[str, str, str | None]]:
         units = []
         for name in args.names.split(","):
             if is_mesh_path(name):
-                record = user_object(name, DEFAULT_USER_ROOT)
+                record = user_object(name, DEFAULT_USER_ROOT, UserMeshConfig(scale=args.scale))
                 units.append(("user", record.name, str(DEFAULT_USER_ROOT.resolve())))
             else:
                 record = next(r for r in load_manifest(args.objects_root) if r.name == name)
