@@ -168,6 +168,14 @@ def test_top_grasp_plan_has_every_phase_and_respects_franka_limits(model):
     assert check_command_stream(np.arange(len(Q)) * 1e-3, Q).success
 
 
+def _free_configuration(model, checker, rng) -> np.ndarray:
+    """A uniformly drawn collision-free arm configuration within the planning limits."""
+    while True:
+        q = rng.uniform(model.q_min, model.q_max)
+        if checker.config_free(q):
+            return q
+
+
 @settings(max_examples=200, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1))
 def test_random_collision_free_moves_stay_free_and_within_franka_limits(model, seed):
@@ -176,14 +184,7 @@ def test_random_collision_free_moves_stay_free_and_within_franka_limits(model, s
     failure is a typed status with no motion."""
     rng = np.random.default_rng(seed)
     checker = ArmCollisionChecker(model, hand_q8(np.zeros(7)))
-
-    def free_configuration():
-        while True:
-            q = rng.uniform(model.q_min, model.q_max)
-            if checker.config_free(q):
-                return q
-
-    start, goal = free_configuration(), free_configuration()
+    start, goal = (_free_configuration(model, checker, rng) for _ in range(2))
     config = MotionPlanConfig(path=PathPlannerConfig(timeout=2.0, attempts=1, seed=seed % 1000))
     result = plan_joint_motion(model, start, goal, config=config)
     if not result.success:
@@ -220,16 +221,9 @@ def test_random_moves_mostly_plan(model):
     planner that fails everything passes the property, not this)."""
     rng = np.random.default_rng(2026)
     checker = ArmCollisionChecker(model, hand_q8(np.zeros(7)))
-
-    def free_configuration():
-        while True:
-            q = rng.uniform(model.q_min, model.q_max)
-            if checker.config_free(q):
-                return q
-
     results = []
     for k in range(30):
-        start, goal = free_configuration(), free_configuration()
+        start, goal = (_free_configuration(model, checker, rng) for _ in range(2))
         config = MotionPlanConfig(path=PathPlannerConfig(timeout=2.0, attempts=1, seed=k))
         results.append(plan_joint_motion(model, start, goal, config=config))
     planned = sum(r.success for r in results)
