@@ -62,8 +62,9 @@ class HullCompleter:
 
 COMPLETION_METHODS = ("network", "convex_hull", "mirror")
 DEFAULT_COMPLETION = "network"
-"""The trial's completion unless one is asked for (``--completion``); see the README of this
-package for the benchmark that chose it."""
+"""The trial's completion unless one is asked for (``--completion``): the method best on both
+Chamfer and IoU pooled over the YCB and EGAD-like test sets in ``benchmarks/bench_completion.py``
+(``models/checkpoints/shape_completion.md``; the convex hull is better on box-shaped objects)."""
 
 
 def make_completer(method: str = DEFAULT_COMPLETION, checkpoint=None):

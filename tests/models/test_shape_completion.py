@@ -147,10 +147,8 @@ def test_too_few_points_is_a_result_not_an_error():
 
 @pytest.fixture(scope="module")
 def held_out_scores():
-    """Network and baselines on 8 EGAD-like shapes of an unseen seed (7), two views each.
-
-    Measured with the committed checkpoint (16 views): mean Chamfer network 5.21 mm, convex
-    hull 6.41 mm, mirror 5.79 mm; IoU 0.573 / 0.517 / 0.588.
+    """Network and baselines on 8 EGAD-like shapes of an unseen seed (7), two views each
+    (the committed checkpoint's held-out figures are in models/checkpoints/shape_completion.md).
     """
     from objects import EgadConfig
     from objects.egad import generate_egad_mesh
