@@ -109,8 +109,8 @@ def _epoch(net, optimizer, loss_fn, inputs, targets, rng, config, progress) -> f
         optimizer.zero_grad()
         loss.backward()
         optimizer.step()
-        total += float(loss) * len(idx)
-        progress(len(idx), float(loss))
+        total += loss.item() * len(idx)
+        progress(len(idx), loss.item())
     return total / len(inputs)
 
 

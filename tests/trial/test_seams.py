@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from models.shape_completion import ShapeCompleter, VoxelShapeCompleter
+from models.shape_completion import ShapeCompleter, VoxelShapeCompleter, make_completer
 from planner.motion import TimingConfig, time_joint_path
 from station.protocols import SampledTrajectory, SimulatedStationRunner, StationRunner
 from station.runner import StationSimulation
@@ -35,7 +35,8 @@ def test_planned_trajectories_are_streamable_and_completer_is_a_shape_completer(
     result = time_joint_path(np.array([q, q + 0.1]), TimingConfig())
     assert result.success and isinstance(result.trajectory, SampledTrajectory)
     assert result.trajectory.checked_period == TimingConfig().sample_period
-    assert issubclass(VoxelShapeCompleter, ShapeCompleter)
+    assert isinstance(VoxelShapeCompleter.from_checkpoint(), ShapeCompleter)
+    assert isinstance(make_completer("convex_hull"), ShapeCompleter)
 
 
 class _Fixed:
