@@ -216,7 +216,8 @@ class _Trial:
         self.extra["execution"] = {"status": execution.status, "phases": execution.phases,
                                    "sim_time": execution.sim_time,
                                    "tracking_error": execution.tracking_error}
-        if not execution.success:
+        if not execution.success:  # what the judge saw until then is kept for analysis
+            self.extra["judge"] = judge.result().to_json()
             raise _Failed("execution", execution.status)
         verdict = self._stage("judge", judge.result)
         self.out.judge = verdict
