@@ -34,6 +34,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--close-hand", action="store_true", help="close the fingers first")
     p.add_argument("--mu", type=float, default=PAD_FRICTION,
                    help=f"friction coefficient (default {PAD_FRICTION}, the cell's)")
+    p.add_argument("--volume", action="store_true",
+                   help="also compute the grasp wrench space volume (builds the whole hull, "
+                        "slower; otherwise the output's volume is null)")
     p.add_argument("--objects-root", type=Path, default=DEFAULT_OUTPUT_ROOT)
     p.add_argument("--repair", action="store_true", help="repair a non-watertight mesh")
     args = p.parse_args(argv)
@@ -42,7 +45,8 @@ def main(argv: list[str] | None = None) -> int:
         grasps = load_grasps(args.grasps)
         obj = load_object(args.object, args.objects_root, repair=args.repair)
         config = EvaluationConfig(close_hand=args.close_hand,
-                                  quality=replace(QualityConfig(), mu=args.mu))
+                                  quality=replace(QualityConfig(), mu=args.mu,
+                                                  volume=args.volume))
         hand = PlannerHand()
         X, q = grasps.arrays()
         ev = evaluate_grasps(hand, obj.info, X, q, config)

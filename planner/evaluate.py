@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from planner.close_hand import CloseHandConfig, CloseHandResult, close_hand
-from planner.contacts import ContactConfig, GraspContacts, grasp_contacts, link_proximity
+from planner.contacts import ContactConfig, GraspContacts, all_grasp_contacts, link_proximity
 from planner.hand import PlannerHand, check_grasps
 from planner.interpenetration import InterpenetrationConfig, interpenetration_volumes
 from planner.parallel import epsilon_many
@@ -87,7 +87,7 @@ def evaluate_grasps(hand: PlannerHand, obj: ObjectInfo, X_OH: np.ndarray, q: np.
     t = time.perf_counter()
     link_poses = hand.link_poses(X_OH, q)
     prox = link_proximity(hand, obj.sdf, link_poses, config.contact)
-    contacts = [grasp_contacts(prox, i) for i in range(len(q))]
+    contacts = all_grasp_contacts(prox)
     timings["contacts"] = time.perf_counter() - t
     t = time.perf_counter()
     quality = epsilon_many([(c.points, -c.normals, c.tangent_ref) for c in contacts],

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from planner.close_hand import STOP_REASONS
 from planner.evaluate import EvaluationConfig, GraspEvaluation
 from planner.grasp_io import Grasp, GraspSet
@@ -15,7 +17,8 @@ def annotated_grasps(grasps: GraspSet, ev: GraspEvaluation, link_names: tuple[st
     for i, g in enumerate(grasps.grasps):
         quality, contacts = ev.quality[i], ev.contacts[i]
         scores = dict(g.scores)
-        scores.update(epsilon=quality.epsilon, volume=quality.volume,
+        volume = None if math.isnan(quality.volume) else quality.volume  # not computed
+        scores.update(epsilon=quality.epsilon, volume=volume,
                       force_closure=quality.force_closure, quality_status=quality.status,
                       interpenetration_cm3=float(ev.interpenetration_cm3[i]),
                       n_contacts=int(len(contacts.link)), mu=config.quality.mu)

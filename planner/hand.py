@@ -26,9 +26,52 @@ _KIND = {"box": 0, "cylinder": 1}
 
 @dataclass(frozen=True)
 class HandQueryConfig:
-    """point_spacing: surface sample spacing [m] for contact and close-hand queries."""
+    """point_spacing: surface sample spacing [m] for contact and close-hand queries;
+    cluster_radius: largest distance [m] from a surface sample to the centre of its cluster
+    (the coarse level that bounds a link's distance before its samples are queried)."""
 
     point_spacing: float = 0.004
+    cluster_radius: float = 0.015
+
+
+@dataclass(frozen=True)
+class LinkClusters:
+    """A coarse level over one link's surface samples: cluster centres (K x 3, link frame; each
+    a sample), every sample's cluster (P), each cluster's radius (K, the largest centre-to-member
+    distance). For any point p on the link, d(p) >= d(centre) - radius of its cluster, so K
+    distance queries bound all P of them."""
+
+    centres: np.ndarray
+    member: np.ndarray
+    radius: np.ndarray
+
+    def bound(self, d_centres: np.ndarray) -> np.ndarray:
+        """Lower bound (... ) of the link's sample distances from centre distances (... x K)."""
+        return np.min(d_centres - self.radius, axis=-1)
+
+    def cluster_max(self, per_sample: np.ndarray) -> np.ndarray:
+        """Per cluster (K) the largest of a per-sample quantity (P), e.g. a lever arm."""
+        out = np.full(len(self.centres), -np.inf)
+        np.maximum.at(out, self.member, per_sample)
+        return out
+
+
+def cluster_samples(points: np.ndarray, radius: float) -> LinkClusters:
+    """Greedy farthest-point clusters of ``points`` (P x 3) with every point within ``radius``
+    of its cluster's centre (deterministic: starts at the first point)."""
+    points = np.asarray(points, dtype=float)
+    centres = [0]
+    d = np.linalg.norm(points - points[0], axis=1)
+    while d.max() > radius:
+        i = int(np.argmax(d))
+        centres.append(i)
+        d = np.minimum(d, np.linalg.norm(points - points[i], axis=1))
+    c = points[centres]
+    dist = np.linalg.norm(points[:, None, :] - c[None], axis=2)
+    member = np.argmin(dist, axis=1)
+    radius_k = np.zeros(len(c))
+    np.maximum.at(radius_k, member, dist[np.arange(len(points)), member])
+    return LinkClusters(c, member, radius_k)
 
 
 @dataclass(frozen=True)
@@ -60,7 +103,23 @@ class PlannerHand:
         self.distal_coupling = np.array(self.kinematics.distal_multiplier)
         self._primitive_table()
         self._surface_table()
+        self.clusters = tuple(cluster_samples(self.point_local[cols], config.cluster_radius)
+                              for cols in self._link_columns)
         self.fingers = tuple(self._chain(k) for k in (1, 2, 3))
+
+    def link_points(self, link: int) -> np.ndarray:
+        """The surface samples (P x 3, link frame) of one link, the ones ``surface_points`` and
+        ``clusters[link]`` use."""
+        return self.point_local[self._link_columns[link]]
+
+    def link_columns(self, link: int) -> np.ndarray:
+        """Columns of ``surface_points`` that belong to one link."""
+        return self._link_columns[link]
+
+    def cluster_centres(self, link_poses: np.ndarray) -> list[np.ndarray]:
+        """Per link, B x K x 3 cluster centres in O."""
+        return [c.centres @ link_poses[:, li, :3, :3].transpose(0, 2, 1)
+                + link_poses[:, li, None, :3, 3] for li, c in enumerate(self.clusters)]
 
     def link_poses(self, X_OH: np.ndarray, q: np.ndarray) -> np.ndarray:
         """B x L x 4 x 4 link poses in O, order ``link_names`` (no surface samples)."""

@@ -5,8 +5,11 @@ Adaptive cell integration of inside(primitive) x inside(object): cells start at
 distance (the primitive's, analytic; the object's, from :class:`planner.sdf_grid.ObjectSdf`) is
 smaller than the cell's half-diagonal, down to ``fine_cell``; a decided cell adds its whole volume
 or nothing, a finest cell adds its volume times the product of the two partial-volume fractions
-clip(1/2 - d / fine_cell, 0, 1). The result converges as ``fine_cell`` shrinks, unlike counting
-surface voxels. Volumes in m^3 (reports convert to cm^3).
+clip(1/2 - d / fine_cell, 0, 1). A cell crossed by one surface only (wholly inside the other
+body) is exact under that linear fraction for a plane through it, so such cells stop splitting
+at ``single_surface_cell``; only cells that both surfaces may cross go down to ``fine_cell``.
+The result converges as the cells shrink, unlike counting surface voxels. Volumes in m^3
+(reports convert to cm^3).
 """
 
 from __future__ import annotations
@@ -20,10 +23,12 @@ from planner.sdf_grid import ObjectSdf
 
 @dataclass(frozen=True)
 class InterpenetrationConfig:
-    """coarse_cell, fine_cell: first and last cell edge [m] of the adaptive integration."""
+    """coarse_cell, fine_cell: first and last cell edge [m] of the adaptive integration;
+    single_surface_cell [m]: last cell edge where only one of the two surfaces crosses."""
 
     coarse_cell: float = 0.008
     fine_cell: float = 0.001
+    single_surface_cell: float = 0.002
 
 
 @dataclass(frozen=True)
@@ -41,15 +46,19 @@ class Primitives:
 def primitive_signed_distance(kind: np.ndarray, size: np.ndarray, p_local: np.ndarray
                               ) -> np.ndarray:
     """Analytic signed distance [m] of local points (N x 3) to boxes / cylinders (N each)."""
-    box_q = np.abs(p_local) - size
-    box = (np.linalg.norm(np.maximum(box_q, 0.0), axis=1)
-           + np.minimum(np.max(box_q, axis=1), 0.0))
-    radial = np.linalg.norm(p_local[:, :2], axis=1) - size[:, 0]
-    axial = np.abs(p_local[:, 2]) - size[:, 2]
-    cyl_q = np.stack([radial, axial], axis=1)
-    cyl = (np.linalg.norm(np.maximum(cyl_q, 0.0), axis=1)
-           + np.minimum(np.max(cyl_q, axis=1), 0.0))
-    return np.where(kind == 0, box, cyl)
+    out = np.empty(len(p_local))
+    box, cyl = kind == 0, kind != 0
+    if np.any(box):
+        q = np.abs(p_local[box]) - size[box]
+        out[box] = (np.sqrt(np.einsum("ni,ni->n", *(2 * (np.maximum(q, 0.0),))))
+                    + np.minimum(np.max(q, axis=1), 0.0))
+    if np.any(cyl):
+        p, sz = p_local[cyl], size[cyl]
+        radial = np.sqrt(p[:, 0] ** 2 + p[:, 1] ** 2) - sz[:, 0]
+        axial = np.abs(p[:, 2]) - sz[:, 2]
+        out[cyl] = (np.hypot(np.maximum(radial, 0.0), np.maximum(axial, 0.0))
+                    + np.minimum(np.maximum(radial, axial), 0.0))
+    return out
 
 
 def interpenetration_volumes(sdf: ObjectSdf, prims: Primitives, n_owners: int,
@@ -79,10 +88,17 @@ def interpenetration_volumes(sdf: ObjectSdf, prims: Primitives, n_owners: int,
             frac = (np.clip(0.5 - d_prim / edge, 0, 1) * np.clip(0.5 - d_obj / edge, 0, 1))
             np.add.at(volumes, prims.owner[prim_idx], frac * edge**3)
             break
-        full = (d_prim < -half_diag) & (d_obj < -half_diag)
+        in_prim, in_obj = d_prim < -half_diag, d_obj < -half_diag
+        full = in_prim & in_obj
         empty = (d_prim > half_diag) | (d_obj > half_diag)
         np.add.at(volumes, prims.owner[prim_idx[full]], edge**3)
         split = ~(full | empty)
+        if edge <= config.single_surface_cell * (1 + 1e-9):
+            one = split & (in_prim | in_obj)  # one surface crosses, the other body is all round
+            frac = np.where(in_prim[one], np.clip(0.5 - d_obj[one] / edge, 0, 1),
+                            np.clip(0.5 - d_prim[one] / edge, 0, 1))
+            np.add.at(volumes, prims.owner[prim_idx[one]], frac * edge**3)
+            split &= ~one
         prim_idx, centres = _subdivide(prim_idx[split], centres[split], edge)
         edge /= 2
     return volumes

@@ -7,6 +7,22 @@ and ``max_radius`` the object's largest centre-to-vertex distance, so torques ar
 with forces and the metric is scale-free. The grasp wrench space is the convex hull of all edge
 wrenches (exact, 6-D, scipy/qhull); epsilon is the distance from the origin to the nearest hull
 facet when the origin lies strictly inside (force closure), else 0.
+
+Two ways to the same number (``QualityConfig.method``):
+
+- ``"hull"``, the reference: qhull over all edge wrenches, epsilon the smallest facet offset.
+  Its cost grows with the facet count (about 2 µs per facet; 10 contacts of 8 edges give
+  ~10 000 facets).
+- ``"inner"`` (default): epsilon is the minimum of the support function h(u) = max_i u . w_i
+  over unit directions u. Start from the wrenches extreme along the 12 axis directions, take
+  the hull of that subset S and its nearest facet (normal u*, offset d*), and ask every wrench
+  whether it lies beyond that facet; add the violators (from the ``batch`` nearest facets) to S
+  and repeat. Because conv(S) lies inside the full hull, d* <= epsilon <= h(u*); the loop stops
+  when h(u*) <= d* + ``tolerance``, so the result equals the reference to ``tolerance``
+  (absolute). A stop with d* <= 0 is a hyperplane through or beyond the origin that supports all
+  wrenches: no force closure, exactly. S stays small (median ~20 of ~80 wrenches on real
+  grasps), so this is several times faster. Degenerate subsets fall back to the reference.
+  The hull volume is not computed on this path (NaN) unless ``volume`` is set.
 """
 
 from __future__ import annotations
@@ -32,6 +48,10 @@ class QualityConfig:
     interior_tol: the origin must be this far [-] inside every facet to count as force closure.
     qhull_options: "QJ" joggles the input by ~1e-11 so qhull returns simplicial facets without
     merging, about twice as fast as the default with epsilon unchanged to ~1e-10.
+    method: "inner" (default) or "hull" (the reference), see the module docstring; tolerance
+    [-]: the inner method's stopping tolerance (absolute, on epsilon); batch: nearest facets
+    whose violators are added per round; volume: also compute the hull volume (runs the
+    reference hull; otherwise the inner method reports NaN).
     """
 
     mu: float = PAD_FRICTION
@@ -39,8 +59,14 @@ class QualityConfig:
     rank_tol: float = 1e-9
     interior_tol: float = 1e-12
     qhull_options: str = "QJ"
+    method: str = "inner"
+    tolerance: float = 1e-9
+    batch: int = 4
+    volume: bool = False
 
     def __post_init__(self) -> None:
+        if self.method not in ("inner", "hull"):
+            raise GraspInputError(f"method must be 'inner' or 'hull', got {self.method!r}.")
         if not np.isfinite(self.mu) or self.mu < 0:
             raise GraspInputError(f"mu must be a finite value >= 0, got {self.mu}.")
         if self.n_edges < 3:
@@ -117,6 +143,12 @@ def epsilon_quality(points: np.ndarray, normals: np.ndarray, center: np.ndarray,
     singular = np.linalg.svd(wrenches, compute_uv=False)
     if singular[-1] <= config.rank_tol * singular[0] or len(singular) < 6:
         return QualityResult(0.0, 0.0, False, "rank_deficient", n)
+    if config.method == "hull" or config.volume:
+        return _reference(wrenches, n, config)
+    return _inner(wrenches, n, config)
+
+
+def _reference(wrenches: np.ndarray, n: int, config: QualityConfig) -> QualityResult:
     try:
         hull = ConvexHull(wrenches, qhull_options=config.qhull_options)
     except QhullError as err:  # numerically flat sets that passed the rank test
@@ -127,6 +159,33 @@ def epsilon_quality(points: np.ndarray, normals: np.ndarray, center: np.ndarray,
     if distance <= config.interior_tol:
         return QualityResult(0.0, float(hull.volume), False, "not_force_closure", n)
     return QualityResult(distance, float(hull.volume), True, "ok", n)
+
+
+_AXES = np.vstack([np.eye(6), -np.eye(6)])
+
+
+def _inner(wrenches: np.ndarray, n: int, config: QualityConfig) -> QualityResult:
+    subset = list(dict.fromkeys(np.argmax(wrenches @ _AXES.T, axis=0).tolist()))
+    while True:
+        try:
+            hull = ConvexHull(wrenches[subset], qhull_options=config.qhull_options)
+        except QhullError:  # the subset is flat though the whole set is not
+            return _reference(wrenches, n, config)
+        offsets = -hull.equations[:, -1]
+        order = np.argsort(offsets)[:config.batch]
+        support = wrenches @ hull.equations[order, :6].T
+        best = np.argmax(support, axis=0)
+        excess = support[best, np.arange(len(order))] - offsets[order]
+        if excess[0] <= config.tolerance:
+            distance = float(offsets[order[0]])
+            break
+        new = [int(b) for b, x in zip(best, excess) if x > config.tolerance and b not in subset]
+        if not new:  # only numerical noise can make a member lie beyond its own hull
+            return _reference(wrenches, n, config)
+        subset += list(dict.fromkeys(new))
+    if distance <= config.interior_tol:
+        return QualityResult(0.0, float("nan"), False, "not_force_closure", n)
+    return QualityResult(distance, float("nan"), True, "ok", n)
 
 
 def _check_contacts(points: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

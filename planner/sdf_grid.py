@@ -188,17 +188,18 @@ class ObjectSdf:
 
     def _sample(self, points, volume: torch.Tensor, channels: int):
         as_torch = isinstance(points, torch.Tensor)
-        p = points.detach().cpu().numpy() if as_torch else np.asarray(points)
-        p = p.reshape(-1, 3).astype(np.float32)
-        extent = ((self.shape - 1) * self.spacing).astype(np.float32)
+        p = points.detach().cpu().numpy() if as_torch else points
+        p = np.asarray(p, dtype=np.float32).reshape(-1, 3)
+        extent = (self.shape - 1) * self.spacing
         lo = self.origin.astype(np.float32)
-        u = (p - lo) * (2.0 / extent) - 1.0  # grid_sample coordinates; border-clamped there
+        u = (p - lo) * (2.0 / extent).astype(np.float32) - 1.0  # grid_sample coordinates
         grid = torch.from_numpy(u).view(1, -1, 1, 1, 3)
         out = torch.nn.functional.grid_sample(volume, grid, mode="bilinear",
                                               padding_mode="border", align_corners=True)
         out = out.view(channels, -1).T.numpy().astype(np.float64)
-        outside = np.flatnonzero(np.any(np.abs(u) > 1.0, axis=1))
-        if channels == 1 and len(outside):
+        if channels == 1 and len(p) and (u.min() < -1.0 or u.max() > 1.0):
+            # Border-clamped there: add the distance to the grid box (far means far).
+            outside = np.flatnonzero(np.any(np.abs(u) > 1.0, axis=1))
             q = p[outside].astype(np.float64)
             out[outside, 0] += np.linalg.norm(q - np.clip(q, self.origin, self.origin + extent),
                                               axis=1)

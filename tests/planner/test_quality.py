@@ -78,7 +78,11 @@ def test_tetrahedral_grasp_matches_independent_value():
     expected = epsilon_by_polar_dual(independent_wrenches(p, n, np.zeros(3), 1.0, 0.5, 8, ref))
     assert result.force_closure and result.status == "ok"
     assert result.epsilon == pytest.approx(expected, rel=1e-9)
-    assert 0.0 < result.epsilon < 1.0 and result.volume > 0
+    with_volume = epsilon_quality(p, n, np.zeros(3), 1.0, QualityConfig(mu=0.5, volume=True),
+                                  tangents=ref)
+    assert with_volume.epsilon == pytest.approx(expected, rel=1e-9)
+    assert 0.0 < result.epsilon < 1.0 and with_volume.volume > 0
+    assert np.isnan(result.volume)  # the inner method does not build the whole hull
 
 
 def test_symmetric_three_finger_grasp_matches_independent_value():
@@ -103,10 +107,11 @@ def test_invariant_under_rigid_motion_and_scale(rng):
     """Pyramids oriented by directions that move with the grasp (as the hand links' axes do)."""
     p, n = sphere_contacts(TETRA + 0.1 * rng.standard_normal(TETRA.shape))
     ref = rng.standard_normal(p.shape)
-    base = epsilon_quality(p, n, np.zeros(3), 1.0, tangents=ref)
+    config = QualityConfig(volume=True)
+    base = epsilon_quality(p, n, np.zeros(3), 1.0, config, tangents=ref)
     R = Rotation.random(random_state=3).as_matrix()
     t = np.array([0.3, -1.0, 2.0])
-    moved = epsilon_quality(p @ R.T + t, n @ R.T, t, 1.0, tangents=ref @ R.T)
+    moved = epsilon_quality(p @ R.T + t, n @ R.T, t, 1.0, config, tangents=ref @ R.T)
     scaled = epsilon_quality(2.5 * p, n, np.zeros(3), 2.5, tangents=ref)
     assert moved.epsilon == pytest.approx(base.epsilon, rel=1e-9)
     assert moved.volume == pytest.approx(base.volume, rel=1e-9)
@@ -125,9 +130,33 @@ def test_contacts_all_on_one_side_are_not_force_closure():
     """Contacts on one hemisphere, all pushing the same way: the origin is outside the hull."""
     p, n = sphere_contacts(np.array([[0.2, 0.1, 1], [-0.2, 0.1, 1], [0.0, -0.2, 1],
                                      [0.1, 0.0, 1]]))
-    result = epsilon_quality(p, n, np.zeros(3), 1.0)
-    assert result.epsilon == 0.0 and result.status == "not_force_closure"
-    assert result.volume > 0
+    for method in ("inner", "hull"):
+        result = epsilon_quality(p, n, np.zeros(3), 1.0, QualityConfig(method=method))
+        assert result.epsilon == 0.0 and result.status == "not_force_closure"
+    assert epsilon_quality(p, n, np.zeros(3), 1.0, QualityConfig(volume=True)).volume > 0
+
+
+@pytest.mark.parametrize("n_contacts", [3, 4, 6, 9, 14])
+def test_inner_method_equals_the_reference_hull(rng, n_contacts):
+    """The default (inner) epsilon equals the full-hull reference to 1e-6 relative (1e-9
+    absolute near zero) and gives the same force-closure verdict, on random contact sets of
+    every kind: clustered on a cap (mostly not force closure) and spread (mostly closure)."""
+    verdicts = []
+    for trial in range(40):
+        spread = 0.3 if trial % 2 else 2.0
+        d = np.array([0.0, 0.0, 1.0]) + spread * rng.standard_normal((n_contacts, 3))
+        p, n = sphere_contacts(d, radius=0.04)
+        p = p * rng.uniform(0.6, 1.4, (n_contacts, 1))  # not a sphere: torques matter
+        com = 0.005 * rng.standard_normal(3)
+        ref = rng.standard_normal((n_contacts, 3))
+        mu = rng.uniform(0.2, 1.0)
+        fast = epsilon_quality(p, n, com, 0.06, QualityConfig(mu=mu), tangents=ref)
+        exact = epsilon_quality(p, n, com, 0.06, QualityConfig(mu=mu, method="hull"),
+                                tangents=ref)
+        assert fast.epsilon == pytest.approx(exact.epsilon, rel=1e-6, abs=1e-9)
+        assert fast.force_closure == exact.force_closure or exact.epsilon < 1e-9
+        verdicts.append(exact.force_closure)
+    assert 0 < sum(verdicts) < len(verdicts) or n_contacts >= 9  # both kinds were tried
 
 
 def test_degenerate_and_bad_input():
