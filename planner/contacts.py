@@ -100,23 +100,40 @@ def link_proximity(hand: PlannerHand, sdf: ObjectSdf, link_poses: np.ndarray,
     hand_point = np.full((B, L, 3), np.nan)
     kind = np.full((B, L), -1)
     x_axis = link_poses[:, :, :3, 0].copy()
-    flat: list[tuple[np.ndarray, ...]] = []
+    # Pass 1: each near link's closest sample, its exact distance (one query for all links).
+    near_links = []
     for li, samples in enumerate(sd.links):
         near = np.flatnonzero(sd.near[samples.rows, li])
-        if not len(near):
-            continue
-        rows, d = samples.rows[near], samples.distance[near]
-        points = transform_points(link_poses[rows, li], hand.link_points(li))
-        closest = np.argmin(d, axis=1)
-        hp = points[np.arange(len(rows)), closest]
-        hand_point[rows, li] = hp
-        distance[rows, li] = sdf.exact(hp).distance
-        touching = distance[rows, li] <= config.contact_distance
-        if not np.any(touching):
-            continue
-        rows, d, points = rows[touching], d[touching], points[touching]
-        patch = d <= d.min(axis=1, keepdims=True) + config.patch_tolerance
-        k, grasp, sample = _patch_contacts(points, patch, x_axis[rows, li], sdf, config)
+        if len(near):
+            rows, d = samples.rows[near], samples.distance[near]
+            points = transform_points(link_poses[rows, li], hand.link_points(li))
+            hand_point[rows, li] = points[np.arange(len(rows)), np.argmin(d, axis=1)]
+            near_links.append((li, rows, d, points))
+    touching = np.zeros((B, L), dtype=bool)
+    if near_links:
+        r_all = np.concatenate([rows for _, rows, _, _ in near_links])
+        l_all = np.concatenate([np.full(len(rows), li) for li, rows, _, _ in near_links])
+        distance[r_all, l_all] = sdf.exact(hand_point[r_all, l_all]).distance
+        touching[r_all, l_all] = distance[r_all, l_all] <= config.contact_distance
+    # Pass 2: the patches of touching links and their contact samples.
+    patches = []
+    for li, rows, d, points in near_links:
+        t = touching[rows, li]
+        if np.any(t):
+            rows, d, points = rows[t], d[t], points[t]
+            patch = d <= d.min(axis=1, keepdims=True) + config.patch_tolerance
+            w = patch.astype(float)
+            centroid = np.einsum("np,npi->ni", w, points) / w.sum(axis=1)[:, None]
+            patches.append((li, rows, points, patch, centroid))
+    normals = (sdf.exact(np.vstack([p[4] for p in patches])).normal if patches and
+               config.extreme_points else None)
+    flat: list[tuple[np.ndarray, ...]] = []
+    start = 0
+    for li, rows, points, patch, centroid in patches:
+        normal = None if normals is None else normals[start:start + len(rows)]
+        start += len(rows)
+        k, grasp, sample = _patch_contacts(points, patch, centroid, normal, x_axis[rows, li],
+                                           config)
         kind[rows, li] = k
         flat.append((rows[grasp], np.full(len(grasp), li), sample))
     if flat:
@@ -139,8 +156,8 @@ _DIRECTIONS = np.stack([np.cos(np.arange(16) * np.pi / 8), np.sin(np.arange(16) 
                        axis=1)
 
 
-def _patch_contacts(points: np.ndarray, patch: np.ndarray, x_axis: np.ndarray, sdf: ObjectSdf,
-                    config: ContactConfig):
+def _patch_contacts(points: np.ndarray, patch: np.ndarray, centroid: np.ndarray,
+                    normal: np.ndarray | None, x_axis: np.ndarray, config: ContactConfig):
     """Patch kind per link (n) and its contact samples: (kind n, grasp row m, sample m x 3).
 
     In the tangent plane at the patch centroid: the patch samples extreme along 16 directions
@@ -148,11 +165,8 @@ def _patch_contacts(points: np.ndarray, patch: np.ndarray, x_axis: np.ndarray, s
     side of the line a-b the candidate farthest from it (its width). A short a-b is a point, a
     narrow patch a line (a, b), else a face (a, b and the one or two side points)."""
     n = len(points)
-    w = patch.astype(float)
-    centroid = np.einsum("np,npi->ni", w, points) / w.sum(axis=1)[:, None]
-    if not config.extreme_points:
+    if not config.extreme_points or normal is None:
         return np.zeros(n, dtype=int), np.arange(n), centroid
-    normal = sdf.exact(centroid).normal
     t1, t2 = tangent_basis(normal, x_axis)
     rel = points - centroid[:, None, :]
     s = np.stack([np.einsum("npi,ni->np", rel, t1), np.einsum("npi,ni->np", rel, t2)], axis=2)

@@ -104,7 +104,7 @@ class ObjectSdf:
         """Exact signed distance, closest point and normal (see the module docstring)."""
         points = np.asarray(points, dtype=float).reshape(-1, 3)
         cfg = self.config
-        r_nearest, _ = self._tree.query(points, k=1, workers=-1)
+        r_nearest, _ = self._tree.query(points, k=1, workers=_workers(len(points)))
         near = r_nearest < cfg.band
         closest = np.empty_like(points)
         dist = np.empty(len(points))
@@ -146,7 +146,7 @@ class ObjectSdf:
 
     def _nearest_on(self, points: np.ndarray, k: int):
         k = min(k, self._tree.n)
-        _, idx = self._tree.query(points, k=k, workers=-1)
+        _, idx = self._tree.query(points, k=k, workers=_workers(len(points)))
         cand = self._sample_faces[np.asarray(idx).reshape(len(points), k)]
         tri = self._triangles[cand.ravel()]
         rep = np.repeat(points, k, axis=0)
@@ -206,6 +206,12 @@ class ObjectSdf:
         if as_torch:
             return torch.from_numpy(out).to(dtype=points.dtype, device=points.device)
         return out
+
+
+def _workers(n: int) -> int:
+    """KD-tree query threads: all cores for big batches; one for small ones, where starting
+    threads costs more than the query."""
+    return -1 if n > 20_000 else 1
 
 
 def _surface_samples(mesh: trimesh.Trimesh, spacing: float) -> tuple[np.ndarray, np.ndarray]:
