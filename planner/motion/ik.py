@@ -21,7 +21,8 @@ from cell.barrett import HAND_FRAME
 from planner.errors import MotionInputError
 from planner.motion.model import ArmCollisionChecker, PlanningModel
 
-__all__ = ["CartesianResult", "IkConfig", "IkResult", "solve_cartesian_line", "solve_hand_ik"]
+__all__ = ["CartesianResult", "IkConfig", "IkResult", "hand_pose_reachable", "solve_cartesian_line",
+           "solve_hand_ik"]
 
 LOGGER = logging.getLogger(__name__)
 IK_STATUSES = ("ok", "no_solution", "in_collision", "solver_error")
@@ -88,7 +89,7 @@ def _check_pose(X_WH) -> RigidTransform:
 
 
 def _program(model: PlanningModel, X_WH: RigidTransform, q_hand8, q_nominal,
-             hand_object_allowed: bool, config: IkConfig):
+             hand_object_allowed: bool, config: IkConfig, collisions: bool = True):
     plant = model.plant
     context = model.diagram.CreateDefaultContext()
     if hand_object_allowed:
@@ -105,7 +106,9 @@ def _program(model: PlanningModel, X_WH: RigidTransform, q_hand8, q_nominal,
     ik.AddPositionConstraint(frame, np.zeros(3), plant.world_frame(), p - tol, p + tol)
     ik.AddOrientationConstraint(plant.world_frame(), X_WH.rotation(), frame, RotationMatrix(),
                                 config.orientation_tolerance)
-    ik.AddMinimumDistanceLowerBoundConstraint(config.min_distance, config.influence_distance)
+    if collisions:
+        ik.AddMinimumDistanceLowerBoundConstraint(config.min_distance,
+                                                  config.influence_distance)
     arm = model.arm_index
     prog.AddQuadraticErrorCost(np.eye(7), q_nominal, q[arm])
     return prog, q
@@ -148,11 +151,46 @@ def solve_hand_ik(model: PlanningModel, X_WH, q_seed, q_hand8, hand_object_allow
         if checker.config_free(q_arm):
             return IkResult(True, "ok", q_arm, attempt + 1, time.perf_counter() - start)
         status, colliding = "in_collision", q_arm
+        if _hand_pose_collides(model, checker, q_arm):
+            break  # the hand's pose alone collides: no other arm configuration can help
     detail = ""
     if status == "in_collision":
         detail = ", ".join(f"{a}-{b}" for a, b in checker.colliding_pairs(colliding)[:4])
     return IkResult(False, status, None, 1 + config.restarts, time.perf_counter() - start,
                     detail)
+
+
+def _hand_pose_collides(model: PlanningModel, checker: ArmCollisionChecker, q_arm) -> bool:
+    """Whether every colliding pair at ``q_arm`` is a hand link against the scene (object,
+    table, board): those depend on the hand's pose and posture only, which IK holds fixed."""
+    pairs = checker.colliding_pairs(q_arm)
+    hand, robot = model.hand_rigid_body_names, model.robot_body_names
+    return bool(pairs) and all((a in hand and b not in robot) or (b in hand and a not in robot)
+                               for a, b in pairs)
+
+
+def hand_pose_reachable(model: PlanningModel, X_WH, q_seed, q_hand8,
+                        config: IkConfig = IkConfig()) -> IkResult:
+    """IK of the hand pose by kinematics alone (joint limits, no collision constraint nor
+    check), from ``q_seed`` and ``config.restarts`` perturbed seeds: a cheap relaxation of
+    :func:`solve_hand_ik` that screens out poses the arm cannot reach at all, and whose
+    solution seeds the full IK. ``status`` is ``ok`` or ``no_solution``."""
+    start = time.perf_counter()
+    X_WH = _check_pose(X_WH)
+    q_seed = np.asarray(q_seed, dtype=float)
+    q_hand8 = np.asarray(q_hand8, dtype=float)
+    prog, q = _program(model, X_WH, q_hand8, q_seed, False, config, collisions=False)
+    rng = np.random.default_rng(config.seed)
+    for attempt in range(1 + config.restarts):
+        guess = q_seed if attempt == 0 else np.clip(
+            q_seed + rng.uniform(-config.restart_spread, config.restart_spread, 7),
+            model.q_min, model.q_max)
+        result = Solve(prog, model.full_q(guess, q_hand8))
+        if result.is_success():
+            return IkResult(True, "ok", result.GetSolution(q)[model.arm_index], attempt + 1,
+                            time.perf_counter() - start)
+    return IkResult(False, "no_solution", None, 1 + config.restarts,
+                    time.perf_counter() - start)
 
 
 def solve_cartesian_line(model: PlanningModel, q_start, X_WH_end, q_hand8,

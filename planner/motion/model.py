@@ -121,6 +121,12 @@ class PlanningModel:
         if plant.HasModelInstanceNamed(ADAPTER_MODEL):
             robots.append(plant.GetModelInstanceByName(ADAPTER_MODEL))
         robots += _carried_instances(plant, self.hand, robots)
+        carried_by_hand = [m for m in robots if m != self.panda]
+        self.hand_rigid_body_names = frozenset(
+            plant.get_body(i).name() for m in carried_by_hand for i in plant.GetBodyIndices(m))
+        """Bodies whose pose the hand pose and posture fix (hand, adapter, carried bodies)."""
+        self.robot_body_names = frozenset(
+            plant.get_body(i).name() for m in robots for i in plant.GetBodyIndices(m))
         self.arm_index = np.array([plant.GetJointByName(n, self.panda).position_start()
                                    for n in PANDA_JOINTS])
         self.hand_index = np.array([plant.GetJointByName(n, self.hand).position_start()

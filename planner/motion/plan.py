@@ -1,7 +1,10 @@
 """The arm motion of one grasp trial, planned before anything moves.
 
 For a ranked list of grasps (X_OH, pre-grasp hand posture, closed hand posture) on an object at
-``X_WO``, take the first one whose every phase plans:
+``X_WO``, take the first one whose every phase plans. All candidates are first screened in rank
+order by kinematics alone (reach radius, then IK of the grasp and pre-grasp poses without
+collision constraints, which takes milliseconds); the survivors, in rank order, are planned in
+full with the screen's solutions as IK seeds:
 
 1. ``pregrasp``: IK of the pre-grasp pose (the grasp pose backed off along the hand's approach
    axis +z_H by ``pregrasp_distance``) with the hand pre-shaped (the source's posture opened by
@@ -33,7 +36,7 @@ import numpy as np
 from pydrake.math import RigidTransform
 
 from planner.errors import MotionInputError
-from planner.motion.ik import IkConfig, solve_cartesian_line, solve_hand_ik
+from planner.motion.ik import IkConfig, hand_pose_reachable, solve_cartesian_line, solve_hand_ik
 from planner.motion.model import ArmCollisionChecker, PlanningModel, hand_q8, preshape
 from planner.motion.path_planner import PathPlannerConfig, plan_joint_path
 from planner.motion.timing import TimingConfig, time_joint_path
@@ -55,7 +58,12 @@ class MotionPlanConfig:
     rotate_angle: float = np.pi / 2
     """[rad] joint-7 rotation each way at the start configuration."""
     max_candidates: int = 20
-    """Most candidates tried, in rank order."""
+    """Most candidates planned in full (after the screen), in rank order."""
+    screen_candidates: int = 100
+    """Most candidates screened by kinematics alone, in rank order."""
+    screen: bool = True
+    """False: no kinematic screen (only the reach radius), full IK seeded at the start
+    configuration for every candidate (the slower behaviour, for comparison)."""
     reach_radius: float = 1.0
     """[m] a hand pose farther than this from the shoulder (joint 2's axis) fails without IK
     (the Panda reaches 0.855 m from it; the adapter and palm add about 0.1 m)."""
@@ -122,7 +130,8 @@ class _PhaseFailed(Exception):
 
 class _Timer:
     def __init__(self):
-        self.totals: dict[str, float] = {"ik": 0.0, "paths": 0.0, "timing": 0.0}
+        self.totals: dict[str, float] = {"screen": 0.0, "ik": 0.0, "paths": 0.0,
+                                         "timing": 0.0}
 
     def add(self, key: str, start: float) -> None:
         self.totals[key] += time.perf_counter() - start
@@ -156,9 +165,11 @@ def _line(name, model, q_from, X_to, hand8, config, timer, check_hand_object) ->
     return result.waypoints
 
 
-def _ik(name, model, X_WH, q_seed, hand8, allowed, config, timer, checker=None):
+def _ik(name, model, X_WH, q_seed, hand8, allowed, config, timer, checker=None,
+        q_nominal=None):
     start = time.perf_counter()
-    result = solve_hand_ik(model, X_WH, q_seed, hand8, allowed, config.ik, q_nominal=q_seed,
+    result = solve_hand_ik(model, X_WH, q_seed, hand8, allowed, config.ik,
+                           q_nominal=q_seed if q_nominal is None else q_nominal,
                            checker=checker)
     timer.add("ik", start)
     if not result.success:
@@ -167,17 +178,42 @@ def _ik(name, model, X_WH, q_seed, hand8, allowed, config, timer, checker=None):
     return result.q
 
 
-def _plan_candidate(model, q_start, X_WO, cand: GraspCandidate, opening, config, timer, phases):
-    pre8 = hand_q8(preshape(cand.q_pregrasp, opening))
+def _hand_poses(X_WO, cand: GraspCandidate, config) -> tuple[RigidTransform, RigidTransform]:
     X_WH = X_WO @ RigidTransform(np.asarray(cand.X_OH, dtype=float))
-    X_WP = X_WH @ RigidTransform([0.0, 0.0, -config.pregrasp_distance])
-    for name, X in (("approach", X_WH), ("pregrasp", X_WP)):
-        distance = float(np.linalg.norm(X.translation() - model.shoulder))
-        if distance > config.reach_radius:
-            raise _PhaseFailed(name, f"out_of_reach ({distance:.2f} m from the shoulder > "
-                                     f"{config.reach_radius} m)")
+    return X_WH, X_WH @ RigidTransform([0.0, 0.0, -config.pregrasp_distance])
+
+
+def _screen(model, q_start, X_WO, cand: GraspCandidate, config, timer) -> np.ndarray:
+    """The arm positions reaching the grasp pose by kinematics alone, or _PhaseFailed."""
+    start = time.perf_counter()
+    try:
+        X_WH, X_WP = _hand_poses(X_WO, cand, config)
+        for name, X in (("approach", X_WH), ("pregrasp", X_WP)):
+            distance = float(np.linalg.norm(X.translation() - model.shoulder))
+            if distance > config.reach_radius:
+                raise _PhaseFailed(name, f"out_of_reach ({distance:.2f} m from the shoulder > "
+                                         f"{config.reach_radius} m)")
+        if not config.screen:
+            return q_start
+        hand8 = hand_q8(cand.q_pregrasp)  # the palm frame does not depend on the fingers
+        grasp = hand_pose_reachable(model, X_WH, q_start, hand8, config.ik)
+        if not grasp.success:
+            raise _PhaseFailed("approach", "ik: unreachable (kinematics alone)")
+        pre = hand_pose_reachable(model, X_WP, grasp.q, hand8, config.ik)
+        if not pre.success:
+            raise _PhaseFailed("pregrasp", "ik: unreachable (kinematics alone)")
+        return grasp.q
+    finally:
+        timer.add("screen", start)
+
+
+def _plan_candidate(model, q_start, X_WO, cand: GraspCandidate, opening, config, timer, phases,
+                    q_seed):
+    pre8 = hand_q8(preshape(cand.q_pregrasp, opening))
+    X_WH, X_WP = _hand_poses(X_WO, cand, config)
     open_checker = ArmCollisionChecker(model, pre8)
-    q_grasp = _ik("approach", model, X_WH, q_start, pre8, True, config, timer, open_checker)
+    q_grasp = _ik("approach", model, X_WH, q_seed, pre8, True, config, timer, open_checker,
+                  q_nominal=q_start)
     q_pre = _ik("pregrasp", model, X_WP, q_grasp, pre8, False, config, timer)
     transit = _path("pregrasp", open_checker, q_start, q_pre, config, timer)
     motions = [_timed("pregrasp", transit, "polyline", config, timer)]
@@ -234,12 +270,23 @@ def plan_grasp_motion(model: PlanningModel, q_start, X_WO: RigidTransform,
     order = list(range(len(candidates))) if order is None else [int(i) for i in order]
     timer = _Timer()
     result = PlanResult(False, "no_candidates")
-    for index in order[:config.max_candidates]:
+    planned = 0
+    for index in order[:config.screen_candidates]:
+        if planned >= config.max_candidates:
+            break
+        try:
+            q_seed = _screen(model, q_start, X_WO, candidates[index], config, timer)
+        except _PhaseFailed as failure:
+            result.attempts.append({"index": index, "opening": None, "phase": failure.phase,
+                                    "reason": failure.reason})
+            result.phases = dict.fromkeys(PHASES, False)
+            continue
+        planned += 1
         for opening in config.preshape_openings:
             phases = dict.fromkeys(PHASES, False)
             try:
                 motions, X_WH, X_WP = _plan_candidate(model, q_start, X_WO, candidates[index],
-                                                      opening, config, timer, phases)
+                                                      opening, config, timer, phases, q_seed)
             except _PhaseFailed as failure:
                 result.attempts.append({"index": index, "opening": opening,
                                         "phase": failure.phase, "reason": failure.reason})
@@ -258,8 +305,10 @@ def plan_grasp_motion(model: PlanningModel, q_start, X_WO: RigidTransform,
             counts[attempt["phase"]] = counts.get(attempt["phase"], 0) + 1
         summary = ", ".join(f"{k} {v}" for k, v in counts.items())
         tried = len({a["index"] for a in result.attempts})
-        result.status = (f"no_reachable_grasp ({tried} tried, {len(result.attempts)} "
-                         f"pre-shapes; failed at {summary})")
+        screened = sum(a["opening"] is None for a in result.attempts)
+        result.status = (f"no_reachable_grasp ({tried} tried, {screened} screened out by "
+                         f"kinematics, {len(result.attempts) - screened} pre-shapes planned; "
+                         f"failed at {summary})")
     result.timings = {**timer.totals, "total": time.perf_counter() - start}
     return result
 

@@ -123,14 +123,27 @@ def test_unreachable_grasp_is_reported_per_candidate(model):
     result = plan_grasp_motion(model, model.q_ready, far, [_top_grasp()])
     assert not result.success
     assert result.status.startswith("no_reachable_grasp")
-    assert [a["phase"] for a in result.attempts] == ["approach"] * 3  # each pre-shape
-    assert all(a["reason"].startswith("out_of_reach") for a in result.attempts)
-    # Within the reach radius but not reachable in that orientation: IK says so.
+    # Screened out once for all pre-shapes (opening None), before any IK.
+    assert [(a["phase"], a["opening"]) for a in result.attempts] == [("approach", None)]
+    assert result.attempts[0]["reason"].startswith("out_of_reach")
+    # Within the reach radius but not in that orientation (palm down at 0.85 m, level with
+    # the base): kinematics alone rule it out, no collision-checked IK is run.
+    result = plan_grasp_motion(model, model.q_ready, RigidTransform([0.85, 0.0, 0.2]),
+                               [_top_grasp()])
+    assert result.attempts == [{"index": 0, "opening": None, "phase": "approach",
+                                "reason": "ik: unreachable (kinematics alone)"}]
+    assert "1 screened out by kinematics" in result.status
+    # Reachable by kinematics but only through the table: the full IK fails per pre-shape.
     below = RigidTransform([0.55, 0.05, -0.2])  # under the table
     result = plan_grasp_motion(model, model.q_ready, below, [_top_grasp()])
     assert not result.success
+    assert [a["opening"] for a in result.attempts] == list(MotionPlanConfig().preshape_openings)
     assert {a["reason"] for a in result.attempts} == {"ik: no_solution"}
     assert result.chosen_index is None and result.motions == []
+    # Without the screen the same unreachable pose costs a full IK per pre-shape.
+    result = plan_grasp_motion(model, model.q_ready, RigidTransform([0.85, 0.0, 0.2]),
+                               [_top_grasp()], config=MotionPlanConfig(screen=False))
+    assert len(result.attempts) == 3 and all(a["opening"] is not None for a in result.attempts)
 
 
 def test_top_grasp_plan_has_every_phase_and_respects_franka_limits(model):

@@ -109,11 +109,13 @@ def test_stream_refuses_a_trajectory_not_checked_at_its_period():
 
 
 def test_judge_fails_a_two_finger_pinch_that_pivots_in_the_fingers():
-    """Fingers 1 and 3 pinch a 1.3 kg box near its top: epsilon 0 (two point contacts cannot
-    resist a torque about the line through them); lifting, the box swings about that line but
+    """Fingers 1 and 3 pinch a 1.3 kg box near its top: as point contacts epsilon is 0 (two
+    points cannot resist a torque about the line through them), with the pads' contact patches
+    small (only the patches' width resists that torque); lifting, the box swings about that line but
     stays between the fingertips above the table, which a judge looking only at the height and
     the distance to the palm at the end calls a success. The protocol's judge sees it turn in
     the hand and fails the lift."""
+    from planner.contacts import ContactConfig
     from planner.evaluate import EvaluationConfig, ObjectInfo, evaluate_grasps
     from planner.hand import PlannerHand
     from planner.sdf_grid import ObjectSdf
@@ -128,9 +130,12 @@ def test_judge_fails_a_two_finger_pinch_that_pivots_in_the_fingers():
     scenario = load_scenario("no_camera")
     scenario.object.name = "box_6x6x12"
     info = ObjectInfo.from_sdf(ObjectSdf.from_mesh(true_object_mesh(scenario.object)))
-    grip = evaluate_grasps(PlannerHand(), info, X_OH[None], np.array([closed.state.grasp_q]),
-                           EvaluationConfig(close_hand=False))
-    assert grip.epsilon[0] == 0.0 and not grip.force_closure[0]
+    hand, q = PlannerHand(), np.array([closed.state.grasp_q])
+    points = evaluate_grasps(hand, info, X_OH[None], q, EvaluationConfig(
+        close_hand=False, contact=ContactConfig(extreme_points=False)))
+    assert points.epsilon[0] == 0.0 and not points.force_closure[0]
+    patches = evaluate_grasps(hand, info, X_OH[None], q, EvaluationConfig(close_hand=False))
+    assert patches.epsilon[0] < 0.05  # a weak grasp (a wrap of a cylinder scores ~0.2)
 
     stream, config = CommandStream(sim), SequenceConfig(lift=LIFT)
     assert lift_hand(sim, model, stream, config).success
