@@ -4,8 +4,8 @@ Usage (from the repository root):
     .venv/bin/python benchmarks/bench_station.py [--object cylinder_r3_h15] [--scenario default]
 
 Prints the wall time to build the station (median of 3) and the real-time factor (simulated /
-wall time) of the close-lift-rotate sequence with the camera rendering at its configured rate
-(10 Hz) and without cameras.
+wall time) of the close-lift-rotate sequence with the scenario's camera (it renders when read,
+so a sequence that reads no image costs no rendering) and without cameras.
 """
 
 from __future__ import annotations
@@ -50,7 +50,7 @@ def main() -> None:
     no_camera = copy.deepcopy(scenario)
     no_camera.cameras = {}
     without = _sequence_rtf(no_camera)
-    for label, (rtf, sim_time, status) in (("camera at 10 Hz", with_camera),
+    for label, (rtf, sim_time, status) in (("with camera", with_camera),
                                            ("no camera", without)):
         print(f"close-lift-rotate, {label}: real-time factor {rtf:.2f} "
               f"({sim_time:.1f} s simulated, {status})")

@@ -1,5 +1,12 @@
 """Simulated cameras from ``CameraConfig``: an ``RgbdSensor`` attached to the config's base frame,
-sampled at ``fps`` (``RgbdSensorDiscrete``), rendered by VTK (headless EGL works)."""
+rendered by VTK (headless EGL works).
+
+The images render on demand: reading a camera port renders the scene as it is at that moment,
+and nothing renders while nobody reads (a trial reads the camera once). A sensor sampled at
+``fps`` (``RgbdSensorDiscrete``) rendered every period through the whole simulation, which cost
+about 40 % of the simulation's wall time at 10 Hz; ``fps`` stays the rate of the real camera
+and of recordings. Readers that wait one camera period before reading (calibration) still get
+a frame of the scene they waited for."""
 
 from __future__ import annotations
 
@@ -7,7 +14,7 @@ from pydrake.common.value import Value
 from pydrake.geometry import MakeRenderEngineVtk, RenderEngineVtkParams
 from pydrake.multibody.tree import ScopedName
 from pydrake.systems.framework import LeafSystem
-from pydrake.systems.sensors import RgbdSensor, RgbdSensorDiscrete
+from pydrake.systems.sensors import RgbdSensor
 
 from station.errors import StationError
 
@@ -43,17 +50,15 @@ def add_camera(builder, plant, scene_graph, config) -> dict:
     X_PB = frame.GetFixedPoseInBodyFrame() @ X_FB
     parent = plant.GetBodyFrameIdOrThrow(frame.body().index())
     color, depth = config.MakeCameras()
-    sensor = RgbdSensor(parent, X_PB, color, depth)
-    discrete = builder.AddNamedSystem(
-        f"{config.name}.sensor",
-        RgbdSensorDiscrete(sensor, period=1.0 / config.fps, render_label_image=config.label))
-    builder.Connect(scene_graph.get_query_output_port(), discrete.query_object_input_port())
-    ports = {f"{config.name}.rgb_image": discrete.color_image_output_port(),
-             f"{config.name}.X_WC": discrete.body_pose_in_world_output_port()}
+    sensor = builder.AddNamedSystem(f"{config.name}.sensor",
+                                    RgbdSensor(parent, X_PB, color, depth))
+    builder.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
+    ports = {f"{config.name}.rgb_image": sensor.color_image_output_port(),
+             f"{config.name}.X_WC": sensor.body_pose_in_world_output_port()}
     if config.depth:
-        ports[f"{config.name}.depth_image_32f"] = discrete.depth_image_32F_output_port()
+        ports[f"{config.name}.depth_image_32f"] = sensor.depth_image_32F_output_port()
     if config.label:
-        ports[f"sim.{config.name}.label_image"] = discrete.label_image_output_port()
+        ports[f"sim.{config.name}.label_image"] = sensor.label_image_output_port()
     info = builder.AddNamedSystem(f"{config.name}.info", CameraInfoSource(
         config.name, color.core().intrinsics(), depth.core().intrinsics()))
     ports.update(info.ports())
