@@ -28,8 +28,8 @@ from planner.evaluate import EvaluationConfig
 from planner.hand import PlannerHand
 from planner.motion import GraspCandidate, MotionPlanConfig, PlanningModel, plan_grasp_motion
 from planner.sampling import surface_approach_grasps
-from station.scene_object import object_pose
 from station.scenario import load_scenario
+from station.scene_object import object_pose
 from trial.evaluation import evaluate_candidates, object_info
 from trial.grasp_sources.base import CandidateSet
 from trial.perception_stage import true_object_mesh

@@ -2,6 +2,7 @@
 
 Usage (from the repository root):
     .venv/bin/python benchmarks/bench_station.py [--object cylinder_r3_h15] [--scenario default]
+        [--set ycb --object 013_apple] [--objects-root data/objects]
 
 Prints the wall time to build the station (median of 3) and the real-time factor (simulated /
 wall time) of the close-lift-rotate sequence with the scenario's camera (it renders when read,
@@ -14,6 +15,7 @@ import argparse
 import copy
 import statistics
 import time
+from pathlib import Path
 
 from planner.motion import PlanningModel
 from planner.motion.setup import pose_hand_over_object
@@ -37,9 +39,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="default")
     parser.add_argument("--object", default="cylinder_r3_h15")
+    parser.add_argument("--set", default="primitives", help="primitives, ycb or egad")
+    parser.add_argument("--objects-root", default=None, help="object-set root (ycb, egad)")
     args = parser.parse_args()
     scenario = load_scenario(args.scenario)
-    scenario.object.name = args.object
+    scenario.object.name, scenario.object.set = args.object, args.set
+    if args.objects_root:
+        scenario.object.root = str(Path(args.objects_root).resolve())
     builds = []
     for _ in range(3):
         start = time.perf_counter()

@@ -92,7 +92,14 @@ class CollisionConfig:
     mcts_iterations: int = 50
     mcts_nodes: int = 10
     max_hull_vertices: int = 64
-    """Each piece is decimated to at most this many vertices."""
+    """Each CoACD piece is decimated to at most this many vertices."""
+    single_hull_vertices: int = 256
+    """An object represented by its convex hull (near convex, or a CoACD fallback) keeps at
+    most this many of the hull's vertices (``mesh_tools.decimated_hull``): the scanned fruit and
+    balls have hulls of 6 000-16 000 faces, and the twin's compliant contact cost grows with
+    them (a YCB apple simulated at 0.2x real time with its full hull, 1.9x with 256 vertices)."""
+    single_hull_tolerance: float = 0.0003
+    """[m] the hull stops growing once every vertex of the full hull is this close to it."""
     seed: int = 0
 
     def __post_init__(self) -> None:

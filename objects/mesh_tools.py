@@ -169,6 +169,34 @@ def _run_coacd(mesh: trimesh.Trimesh, config: CollisionConfig) -> list[trimesh.T
     return [trimesh.Trimesh(v, f).convex_hull for v, f in parts if len(f) >= 4]
 
 
+def decimated_hull(mesh: trimesh.Trimesh, max_vertices: int, tolerance: float = 0.0
+                   ) -> trimesh.Trimesh:
+    """The convex hull of ``mesh`` with at most ``max_vertices`` of its vertices, chosen
+    greedily (quickhull with a budget): start from the extreme vertices along the axes, then
+    add for each facet its farthest vertex outside, farthest first, until every vertex is
+    within ``tolerance`` [m] of the hull or the budget is spent. An inner approximation (0.55 mm
+    from the full hull on a 7 cm YCB apple at 256 vertices, against its 4 000)."""
+    hull = mesh.convex_hull
+    points = np.asarray(hull.vertices)
+    if len(points) <= max_vertices:
+        return hull
+    chosen = list(dict.fromkeys(np.concatenate([points.argmin(axis=0),
+                                                points.argmax(axis=0)]).tolist()))
+    part = trimesh.Trimesh(points[chosen]).convex_hull
+    while len(chosen) < max_vertices:
+        height = np.einsum("pfi,fi->pf", points[:, None, :] - part.triangles[None, :, 0],
+                           part.face_normals)
+        best = np.argmax(height, axis=0)  # per facet, its farthest vertex
+        gain = height[best, np.arange(len(best))]
+        new = [int(b) for b in best[np.argsort(-gain)][gain[np.argsort(-gain)] > tolerance]]
+        new = [b for b in dict.fromkeys(new) if b not in set(chosen)]
+        if not new:
+            break
+        chosen += new[:max_vertices - len(chosen)]
+        part = trimesh.Trimesh(points[chosen]).convex_hull
+    return part
+
+
 def _near_convex(mesh: trimesh.Trimesh, ratio: float) -> bool:
     if not mesh.is_watertight:
         return False
@@ -191,8 +219,9 @@ def convex_pieces(
             _log.warning("CoACD failed (%s); using the convex hull", error)
         if not pieces:
             method = "convex_hull_fallback"
-    if not pieces:
-        pieces = [mesh.convex_hull]
+    if not pieces:  # decimated like CoACD's pieces: compliant contact cost grows with faces
+        pieces = [decimated_hull(mesh, config.single_hull_vertices,
+                                 config.single_hull_tolerance)]
     return pieces, method, time.perf_counter() - start
 
 

@@ -171,8 +171,10 @@ def _iterate(f: _Fingers, sdf: ObjectSdf, X_OK: np.ndarray, q: np.ndarray, rows:
     # Only fingers with a near cluster have samples to query.
     fine = np.flatnonzero(near_p.any(1) | near_d.any(1))
     kf, rf = k[fine], np.arange(len(fine))[:, None]
-    d_prox = masked_distances(sdf, T_prox[fine], f.prox_pts[kf], near_p[fine][rf, f.prox_member[kf]])
-    d_dist = masked_distances(sdf, T_dist[fine], f.dist_pts[kf], near_d[fine][rf, f.dist_member[kf]])
+    d_prox = masked_distances(sdf, T_prox[fine], f.prox_pts[kf],
+                              near_p[fine][rf, f.prox_member[kf]])
+    d_dist = masked_distances(sdf, T_dist[fine], f.dist_pts[kf],
+                              near_d[fine][rf, f.dist_member[kf]])
     d_prox_min, d_dist_min = np.full(n, np.inf), np.full(n, np.inf)
     if len(fine):
         d_prox_min[fine], d_dist_min[fine] = d_prox.min(1), d_dist.min(1)

@@ -65,7 +65,8 @@ def sample_distances(hand: PlannerHand, sdf: ObjectSdf, link_poses: np.ndarray,
     B, L = link_poses.shape[:2]
     minimum = np.empty((B, L))
     links = []
-    for li, (clusters, centres) in enumerate(zip(hand.clusters, hand.cluster_centres(link_poses))):
+    for li, (clusters, centres) in enumerate(zip(hand.clusters, hand.cluster_centres(link_poses),
+                                                      strict=True)):
         gap = sdf.distance(centres.reshape(-1, 3)).reshape(B, -1) - clusters.radius
         minimum[:, li] = gap.min(axis=1)
         rows = np.flatnonzero(minimum[:, li] <= threshold)

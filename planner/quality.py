@@ -179,7 +179,8 @@ def _inner(wrenches: np.ndarray, n: int, config: QualityConfig) -> QualityResult
         if excess[0] <= config.tolerance:
             distance = float(offsets[order[0]])
             break
-        new = [int(b) for b, x in zip(best, excess) if x > config.tolerance and b not in subset]
+        new = [int(b) for b, x in zip(best, excess, strict=True)
+               if x > config.tolerance and b not in subset]
         if not new:  # only numerical noise can make a member lie beyond its own hull
             return _reference(wrenches, n, config)
         subset += list(dict.fromkeys(new))

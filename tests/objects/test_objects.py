@@ -34,6 +34,8 @@ from objects import (
     ycb_mesh_path,
     ycb_names,
 )
+from objects.config import CollisionConfig
+from objects.mesh_tools import decimated_hull
 
 REPO = Path(__file__).resolve().parents[2]
 # Small YCB meshes: a watertight one and one that needs the fin-face repair.
@@ -125,6 +127,10 @@ def test_ycb_object_converted(materialized, name):
     expected = "convex_hull_near_convex" if name == "058_golf_ball" else "coacd"
     assert record.collision_method == expected
     assert record.n_collision_pieces >= 1
+    if expected == "convex_hull_near_convex":  # the scan's 8 000-face hull, decimated
+        hull = trimesh.load_mesh(record.collision_paths[0])
+        assert len(hull.vertices) <= CollisionConfig().single_hull_vertices
+        assert hull.is_watertight and hull.volume > 0.97 * mesh.convex_hull.volume
     assert all(path.is_file() for path in record.collision_paths)
     assert record.sdf == f"ycb/{name}/{name}.sdf"
     assert record.split == assign_split("ycb", name)
@@ -338,3 +344,21 @@ def test_parallel_materialization_is_byte_identical(tmp_path):
         rows = [replace(r, collision_seconds=0.0) for r in load_manifest(root)]  # timing differs
         outputs.append((files, rows))
     assert outputs[0] == outputs[1]
+
+
+def test_decimated_hull_keeps_the_budget_and_stays_inside():
+    """A 2 000-vertex sphere: at most the budget of its vertices, every full-hull vertex within
+    the deviation a greedy inner hull reaches, and never outside the full hull; a hull already
+    within budget comes back whole."""
+    sphere = trimesh.creation.icosphere(subdivisions=4, radius=0.04)  # 2 562 vertices
+    small = decimated_hull(sphere, 200)
+    assert len(small.vertices) <= 200 and small.is_watertight
+    # An inner approximation: its vertices are the sphere's (trimesh: > 0 inside) ...
+    assert trimesh.proximity.signed_distance(sphere, small.vertices).min() > -1e-9
+    # ... and no vertex of the sphere is more than 2 mm outside it.
+    assert -trimesh.proximity.signed_distance(small, sphere.vertices).min() < 0.002
+    cube = trimesh.creation.box((0.05, 0.05, 0.05))
+    assert len(decimated_hull(cube, 200).vertices) == 8
+    tight = decimated_hull(sphere, 2000, tolerance=0.001)
+    assert len(tight.vertices) < 2000  # the tolerance stopped it first
+    assert -trimesh.proximity.signed_distance(tight, sphere.vertices).min() <= 0.001 + 1e-9

@@ -88,7 +88,7 @@ def test_coarse_to_fine_distances_match_querying_every_sample(hand, cylinder, rn
     and wherever the minimum is within the threshold it is the all-samples minimum."""
     B = 200
     X = np.stack([_pose(SIDE_GRASP, [x, 0, z]) for x, z in
-                  zip(rng.uniform(0.03, 0.12, B), rng.uniform(-0.1, 0.1, B))])
+                  zip(rng.uniform(0.03, 0.12, B), rng.uniform(-0.1, 0.1, B), strict=True)])
     q = rng.uniform(hand.q_lower, hand.q_upper, (B, 7))
     poses = hand.link_poses(X, q)
     threshold = 0.004
