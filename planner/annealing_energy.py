@@ -116,8 +116,8 @@ class GuidedPotentialEnergy:
         cfg = self.config
         N, V = points.shape[:2]
         flat = points.reshape(-1, 3)
-        d = self.sdf.distance(flat).reshape(N, V)
-        grad = _unit(self.sdf.gradient(flat)).reshape(N, V, 3)
+        d, grad = self.sdf.distance_gradient(flat)
+        d, grad = d.reshape(N, V), _unit(grad).reshape(N, V, 3)
         towards = -np.sign(d)[..., None] * grad
         towards[d == 0] = -grad[d == 0]
         alignment = np.sum(normals * towards, axis=2)

@@ -101,6 +101,14 @@ class PlannerHand:
         self.q_lower = self.kinematics.q_lower.numpy().copy()
         self.q_upper = self.kinematics.q_upper.numpy().copy()
         self.distal_coupling = np.array(self.kinematics.distal_multiplier)
+        kin = self.kinematics
+        self._tables = {
+            "coupling": kin.coupling.numpy().copy(),
+            "coupling_offset": kin.coupling_offset.numpy().copy(),
+            "K": kin.joint_K.numpy().copy(), "K2": kin.joint_K2.numpy().copy(),
+            "X_PJ": kin.joint_X_PJ.numpy().copy(), "X_JC": kin.joint_X_JC.numpy().copy(),
+            "X_HB": kin.X_HB.numpy().copy(), "root": kin._root,
+            "parent": list(kin._parent), "child": list(kin._child)}
         self._primitive_table()
         self._surface_table()
         self.clusters = tuple(cluster_samples(self.point_local[cols], config.cluster_radius)
@@ -122,12 +130,27 @@ class PlannerHand:
                 + link_poses[:, li, None, :3, 3] for li, c in enumerate(self.clusters)]
 
     def link_poses(self, X_OH: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """B x L x 4 x 4 link poses in O, order ``link_names`` (no surface samples)."""
+        """B x L x 4 x 4 link poses in O, order ``link_names`` (no surface samples).
+
+        The kinematics layer's tree composed in numpy from its own tables (per-call overhead a
+        fraction of torch's on the small batches of annealing); equal to
+        ``kinematics.link_poses`` to rounding (tested)."""
         X_OH, q = check_grasps(X_OH, q)
-        with torch.no_grad():
-            return self.kinematics.link_poses(
-                torch.from_numpy(q), torch.from_numpy(X_OH[:, :3, 3].copy()),
-                torch.from_numpy(X_OH[:, :3, :3].copy())).numpy()
+        if self.kinematics.config.clamp_joints:
+            q = np.clip(q, self.q_lower, self.q_upper)
+        k = self._tables
+        values = q @ k["coupling"].T + k["coupling_offset"]  # B x J
+        s, c = np.sin(values)[..., None, None], np.cos(values)[..., None, None]
+        R_q = np.eye(3) + s * k["K"] + (1.0 - c) * k["K2"]
+        X = np.zeros(values.shape + (4, 4))
+        X[..., :3, :3] = R_q
+        X[..., 3, 3] = 1.0
+        X_PC = k["X_PJ"] @ X @ k["X_JC"]  # B x J x 4 x 4
+        out = np.empty((len(q), len(self.link_names), 4, 4))
+        out[:, k["root"]] = X_OH @ k["X_HB"]
+        for j, (parent, child) in enumerate(zip(k["parent"], k["child"], strict=True)):
+            out[:, child] = out[:, parent] @ X_PC[:, j]
+        return out
 
     def primitives(self, link_poses: np.ndarray) -> Primitives:
         """The collision primitives of B posed hands, ``owner`` = grasp index."""

@@ -168,10 +168,26 @@ class ObjectSdf:
         normal near the surface); N x 3, numpy or torch like the input."""
         return self._sample(points, self._torch_gradient(), 3)
 
+    def distance_gradient(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``distance`` and ``gradient`` of N x 3 numpy points in one grid query."""
+        if self._both is None:
+            self._both = torch.cat([self._torch_volume()[0], self._torch_gradient()[0]])[None]
+        out = self._sample(points, self._both, 4)
+        d = out[:, 0].copy()
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        extent = (self.shape - 1) * self.spacing
+        outside = np.flatnonzero(np.any((p < self.origin) | (p > self.origin + extent), axis=1))
+        if len(outside):
+            q = p[outside]
+            d[outside] += np.linalg.norm(q - np.clip(q, self.origin, self.origin + extent),
+                                         axis=1)
+        return d, out[:, 1:]
+
     def _set_values(self, values: np.ndarray) -> None:
         self.values = values
         self._volume: torch.Tensor | None = None
         self._gradient: torch.Tensor | None = None
+        self._both: torch.Tensor | None = None
 
     def _torch_volume(self) -> torch.Tensor:
         if self._volume is None:  # grid_sample wants (1, C, z, y, x)
