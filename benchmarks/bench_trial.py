@@ -121,6 +121,8 @@ def main(argv=None) -> int:
         log_path.unlink(missing_ok=True)
     completer = make_completer(DEFAULT_COMPLETION)
     base = load_scenario(args.scenario)
+    base = dataclasses.replace(base, object=dataclasses.replace(
+        base.object, root=str(args.objects_root.resolve())))  # the trials' objects too
     units = [(u, k) for u in _units(args) for k in range(args.poses)]
     start = time.perf_counter()
     with TrialLog(log_path) as log:
