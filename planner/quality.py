@@ -189,6 +189,44 @@ def _inner(wrenches: np.ndarray, n: int, config: QualityConfig) -> QualityResult
     return QualityResult(distance, float("nan"), True, "ok", n)
 
 
+def separated_from_origin(wrench_sets: list[np.ndarray], iterations: int = 16,
+                          tol: float = 1e-12) -> np.ndarray:
+    """Per set of wrenches (each m_i x 6): True where a hyperplane through the origin with every
+    wrench on one side was found, i.e. where the origin provably does not lie inside the hull
+    (so epsilon is 0: no force closure). An exact screen: a True is certified by checking that
+    every wrench w has w . u >= -tol for the unit normal u found; a False decides nothing.
+
+    Batched Gilbert iterations towards the hull's point nearest the origin: x moves to the
+    point nearest the origin on the segment from x to the wrench minimising w . x; the set is
+    certified as soon as min_w w . x / |x| >= -tol."""
+    S = len(wrench_sets)
+    out = np.zeros(S, dtype=bool)
+    if S == 0:
+        return out
+    m = max(len(w) for w in wrench_sets)
+    W = np.stack([np.concatenate([w, np.repeat(w[:1], m - len(w), axis=0)])
+                  for w in wrench_sets])  # S x m x 6, padded with a repeated wrench
+    x = W.mean(axis=1)
+    live = np.arange(S)
+    for _ in range(iterations):
+        Wl, xl = W[live], x[live]
+        dots = np.einsum("smk,sk->sm", Wl, xl)
+        norm = np.linalg.norm(xl, axis=1)
+        certified = dots.min(axis=1) >= -tol * np.maximum(norm, 1e-300)
+        certified &= norm > 1e-12
+        out[live[certified]] = True
+        keep = ~certified
+        live, Wl, xl, dots = live[keep], Wl[keep], xl[keep], dots[keep]
+        if not len(live):
+            break
+        s = Wl[np.arange(len(live)), np.argmin(dots, axis=1)]
+        d = s - xl
+        t = np.clip(-np.einsum("sk,sk->s", xl, d) / np.maximum(np.einsum("sk,sk->s", d, d),
+                                                              1e-300), 0.0, 1.0)
+        x[live] = xl + t[:, None] * d
+    return out
+
+
 def _check_contacts(points: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     points = np.asarray(points, dtype=float).reshape(-1, 3) if np.size(points) else np.zeros(
         (0, 3))

@@ -172,3 +172,43 @@ def test_degenerate_and_bad_input():
         epsilon_quality([[1, 0, 0], [-1, 0, 0]], [[2, 0, 0], [1, 0, 0]], np.zeros(3), 1.0)
     with pytest.raises(GraspInputError, match="mu"):
         QualityConfig(mu=-0.1)
+
+
+def test_origin_separation_screen_is_exact(rng):
+    """Every set the screen certifies is not force closure by the reference hull, and it
+    certifies the obvious ones (all contacts pushing the same way)."""
+    from planner.quality import separated_from_origin
+
+    sets, verdicts = [], []
+    for trial in range(120):
+        n = int(rng.integers(2, 8))
+        spread = (0.2, 0.6, 2.0)[trial % 3]
+        p, nrm = sphere_contacts(np.array([0.0, 0.0, 1.0]) + spread * rng.standard_normal((n, 3)),
+                                 radius=0.04)
+        mu = rng.uniform(0.2, 1.0)
+        sets.append(contact_wrenches(p, nrm, np.zeros(3), 0.05, QualityConfig(mu=mu)))
+        verdicts.append(epsilon_quality(p, nrm, np.zeros(3), 0.05,
+                                        QualityConfig(mu=mu, method="hull")).force_closure)
+    certified = separated_from_origin(sets, iterations=64)
+    assert not np.any(certified & np.array(verdicts))  # never a force-closure set
+    assert certified.sum() >= 0.5 * (~np.array(verdicts)).sum()  # and most of the others
+    p, n = sphere_contacts(np.array([[0.2, 0.1, 1], [-0.2, 0.1, 1], [0.0, -0.2, 1.0]]))
+    assert separated_from_origin([contact_wrenches(p, n, np.zeros(3), 1.0)])[0]
+
+
+def test_epsilon_many_with_the_screen_equals_one_by_one(rng):
+    from planner.parallel import epsilon_many
+
+    sets = []
+    for trial in range(80):
+        n = int(rng.integers(1, 7))
+        spread = (0.3, 2.0)[trial % 2]
+        p, nrm = sphere_contacts(np.array([0.0, 0.0, 1.0]) + spread * rng.standard_normal((n, 3)),
+                                 radius=0.04)
+        sets.append((p, nrm, rng.standard_normal((n, 3))))
+    config = QualityConfig()
+    fast = epsilon_many(sets, np.zeros(3), 0.05, config, workers=1, screen=True)
+    single = [epsilon_quality(p, n, np.zeros(3), 0.05, config, t) for p, n, t in sets]
+    assert [r.status for r in fast] == [r.status for r in single]
+    np.testing.assert_allclose([r.epsilon for r in fast], [r.epsilon for r in single],
+                               rtol=1e-6, atol=1e-9)
