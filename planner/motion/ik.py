@@ -156,8 +156,7 @@ def solve_hand_ik(model: PlanningModel, X_WH, q_seed, q_hand8, hand_object_allow
     detail = ""
     if status == "in_collision":
         detail = ", ".join(f"{a}-{b}" for a, b in checker.colliding_pairs(colliding)[:4])
-    return IkResult(False, status, None, 1 + config.restarts, time.perf_counter() - start,
-                    detail)
+    return IkResult(False, status, None, attempt + 1, time.perf_counter() - start, detail)
 
 
 def _hand_pose_collides(model: PlanningModel, checker: ArmCollisionChecker, q_arm) -> bool:

@@ -66,6 +66,8 @@ def test_hand_object_pairs_are_checked_unless_allowed(model):
     refused = solve_hand_ik(model, X_WH, model.q_ready, q_hand, hand_object_allowed=True,
                             checker=strict)
     assert refused.status == "in_collision" and "-object" in refused.detail
+    # The collision is the hand's pose itself: no restart can help, so none is tried.
+    assert refused.attempts == 1
 
 
 def test_ik_reaches_the_pose_within_tolerance(model):
