@@ -23,9 +23,11 @@ Thresholds: ``contact_distance`` 2 mm is close-hand's stop distance (0.5 mm) plu
 distance grid's interpolation error (about half a 2.5 mm cell) with margin, so every finger that
 close-hand stopped on the object counts as touching it, and nothing 2 mm away is mistaken for
 contact at the hand's scale (links 2 cm thick). ``patch_tolerance`` 0.5 mm equals the stop
-distance: samples that much farther than the closest one would touch under the slightest
-compliance of the pads; ``point_extent`` 2 mm is half the surface sample spacing, below which a
-patch cannot be told from a point.
+distance, and is about how far the twin's compliant pads sink into an object under a grasp
+force: with the hydroelastic pressure E d / h (pad modulus E = 5 MPa, half-thickness h = 1 cm), a
+finger pressing 10 N on a 37 mm-radius ball sinks d = sqrt(F h / (pi E R)) = 0.4 mm, a patch of
+radius sqrt(2 R d) = 5.5 mm; a flat face touches over all of it. ``point_extent`` 2 mm is half the
+surface sample spacing, below which a patch cannot be told from a point.
 """
 
 from __future__ import annotations
