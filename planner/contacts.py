@@ -169,6 +169,11 @@ def _patch_contacts(points: np.ndarray, patch: np.ndarray, centroid: np.ndarray,
     n = len(points)
     if not config.extreme_points or normal is None:
         return np.zeros(n, dtype=int), np.arange(n), centroid
+    # Only the patch's samples matter: gather them (padded to the largest patch).
+    width = int(patch.sum(axis=1).max())
+    keep = np.argsort(~patch, axis=1, kind="stable")[:, :width]
+    rows_n = np.arange(n)[:, None]
+    points, patch = points[rows_n, keep], patch[rows_n, keep]
     t1, t2 = tangent_basis(normal, x_axis)
     rel = points - centroid[:, None, :]
     s = np.stack([np.einsum("npi,ni->np", rel, t1), np.einsum("npi,ni->np", rel, t2)], axis=2)
