@@ -18,7 +18,9 @@ from planner.quality import (
     QualityResult,
     contact_wrenches,
     epsilon_quality,
+    rank_deficient,
     separated_from_origin,
+    wrench_epsilon,
 )
 
 _POOL: ProcessPoolExecutor | None = None
@@ -44,8 +46,8 @@ def _shutdown() -> None:
 
 
 def _chunk(args: tuple) -> list[QualityResult]:
-    sets, center, max_radius, config = args
-    return [epsilon_quality(p, n, center, max_radius, config, t) for p, n, t in sets]
+    wrench_sets, config = args
+    return [wrench_epsilon(w, n, config) for w, n in wrench_sets]
 
 
 def epsilon_many(sets: list[tuple[np.ndarray, np.ndarray, np.ndarray | None]],
@@ -54,40 +56,34 @@ def epsilon_many(sets: list[tuple[np.ndarray, np.ndarray, np.ndarray | None]],
                  ) -> list[QualityResult]:
     """epsilon_quality for each (points, inward normals, tangent refs) set, in order.
 
-    screen: first certify, for all sets at once, those whose wrenches lie on one side of a
-    hyperplane through the origin (``separated_from_origin``, exact); they are not force
-    closure without a hull. Only the rest reach qhull (on ``workers`` processes)."""
+    The edge wrenches are built once here. screen: first certify, for all sets at once, those
+    whose wrenches lie on one side of a hyperplane through the origin
+    (``separated_from_origin``, exact); they are not force closure without a hull. Only the
+    rest reach qhull (on ``workers`` processes)."""
     results: list[QualityResult | None] = [None] * len(sets)
-    todo = list(range(len(sets)))
-    if screen and not config.volume:
-        todo = _screen(sets, center, max_radius, config, results)
+    todo, wrenches = [], []
+    for i, (p, n, t) in enumerate(sets):
+        if len(p) < 2:  # nothing to build: the single-set path says why
+            results[i] = epsilon_quality(p, n, center, max_radius, config, t)
+        else:
+            todo.append(i)
+            wrenches.append(contact_wrenches(p, n, center, max_radius, config, t))
+    if screen and not config.volume and todo:
+        certified = separated_from_origin(wrenches, tol=config.interior_tol)
+        for i, w, sure in zip(todo, wrenches, certified, strict=True):
+            if sure:
+                status = "rank_deficient" if rank_deficient(w, config) else "not_force_closure"
+                results[i] = QualityResult(0.0, float("nan"), False, status, len(sets[i][0]))
+        wrenches = [w for w, sure in zip(wrenches, certified, strict=True) if not sure]
+        todo = [i for i, sure in zip(todo, certified, strict=True) if not sure]
+    rest = [(w, len(sets[i][0])) for i, w in zip(todo, wrenches, strict=True)]
     workers = max(1, min(workers, os.cpu_count() or 1))
-    rest = [sets[i] for i in todo]
     if workers == 1 or len(rest) < min_parallel:
-        computed = _chunk((rest, center, max_radius, config))
+        computed = _chunk((rest, config))
     else:
         size = -(-len(rest) // (2 * workers))
-        chunks = [(rest[i:i + size], center, max_radius, config)
-                  for i in range(0, len(rest), size)]
+        chunks = [(rest[i:i + size], config) for i in range(0, len(rest), size)]
         computed = [r for part in _pool(workers).map(_chunk, chunks) for r in part]
     for i, r in zip(todo, computed, strict=True):
         results[i] = r
     return results
-
-
-def _screen(sets, center, max_radius, config: QualityConfig, results: list) -> list[int]:
-    """Fill ``results`` for the sets certified as not force closure; the indices left."""
-    candidates, wrenches = [], []
-    for i, (p, n, t) in enumerate(sets):
-        if len(p) >= 2:
-            candidates.append(i)
-            wrenches.append(contact_wrenches(p, n, center, max_radius, config, t))
-    certified = separated_from_origin(wrenches, tol=config.interior_tol)
-    for i, w, sure in zip(candidates, wrenches, certified, strict=True):
-        if sure:
-            singular = np.linalg.svd(w, compute_uv=False)
-            flat = singular[-1] <= config.rank_tol * singular[0] or len(singular) < 6
-            results[i] = QualityResult(0.0, float("nan"), False,
-                                       "rank_deficient" if flat else "not_force_closure",
-                                       len(sets[i][0]))
-    return [i for i in range(len(sets)) if results[i] is None]

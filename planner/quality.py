@@ -140,12 +140,24 @@ def epsilon_quality(points: np.ndarray, normals: np.ndarray, center: np.ndarray,
     if n < 2:
         return QualityResult(0.0, 0.0, False, "too_few_contacts", n)
     wrenches = contact_wrenches(points, normals, center, max_radius, config, tangents)
+    return wrench_epsilon(wrenches, n, config)
+
+
+def rank_deficient(wrenches: np.ndarray, config: QualityConfig = QualityConfig()) -> bool:
+    """Whether edge wrenches (M x 6) fail to span 6-D (relative singular-value test)."""
     singular = np.linalg.svd(wrenches, compute_uv=False)
-    if singular[-1] <= config.rank_tol * singular[0] or len(singular) < 6:
-        return QualityResult(0.0, 0.0, False, "rank_deficient", n)
+    return bool(len(singular) < 6 or singular[-1] <= config.rank_tol * singular[0])
+
+
+def wrench_epsilon(wrenches: np.ndarray, n_contacts: int,
+                   config: QualityConfig = QualityConfig()) -> QualityResult:
+    """``epsilon_quality`` of the edge wrenches (``contact_wrenches``) of ``n_contacts`` >= 2
+    contacts, for callers that built them already."""
+    if rank_deficient(wrenches, config):
+        return QualityResult(0.0, 0.0, False, "rank_deficient", n_contacts)
     if config.method == "hull" or config.volume:
-        return _reference(wrenches, n, config)
-    return _inner(wrenches, n, config)
+        return _reference(wrenches, n_contacts, config)
+    return _inner(wrenches, n_contacts, config)
 
 
 def _reference(wrenches: np.ndarray, n: int, config: QualityConfig) -> QualityResult:

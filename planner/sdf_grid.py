@@ -161,7 +161,7 @@ class ObjectSdf:
 
         Outside the grid: the value at the nearest grid point plus the distance to the grid box
         (far means far)."""
-        return self._sample(points, self._torch_volume(), 1)[..., 0]
+        return self._sample(points, self._torch_volume(), 1, far_channel=0)[..., 0]
 
     def gradient(self, points):
         """Trilinear interpolation of the grid's central-difference gradient (about the outward
@@ -172,16 +172,8 @@ class ObjectSdf:
         """``distance`` and ``gradient`` of N x 3 numpy points in one grid query."""
         if self._both is None:
             self._both = torch.cat([self._torch_volume()[0], self._torch_gradient()[0]])[None]
-        out = self._sample(points, self._both, 4)
-        d = out[:, 0].copy()
-        p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        extent = (self.shape - 1) * self.spacing
-        outside = np.flatnonzero(np.any((p < self.origin) | (p > self.origin + extent), axis=1))
-        if len(outside):
-            q = p[outside]
-            d[outside] += np.linalg.norm(q - np.clip(q, self.origin, self.origin + extent),
-                                         axis=1)
-        return d, out[:, 1:]
+        out = self._sample(points, self._both, 4, far_channel=0)
+        return out[:, 0].copy(), out[:, 1:]
 
     def _set_values(self, values: np.ndarray) -> None:
         self.values = values
@@ -202,7 +194,10 @@ class ObjectSdf:
                 np.stack([g.transpose(2, 1, 0) for g in grads]), dtype=np.float32))[None]
         return self._gradient
 
-    def _sample(self, points, volume: torch.Tensor, channels: int):
+    def _sample(self, points, volume: torch.Tensor, channels: int,
+                far_channel: int | None = None):
+        """Trilinear samples (N x channels); ``far_channel``: the channel holding the distance,
+        to which the distance to the grid box is added outside it."""
         as_torch = isinstance(points, torch.Tensor)
         p = points.detach().cpu().numpy() if as_torch else points
         p = np.asarray(p, dtype=np.float32).reshape(-1, 3)
@@ -213,12 +208,12 @@ class ObjectSdf:
         out = torch.nn.functional.grid_sample(volume, grid, mode="bilinear",
                                               padding_mode="border", align_corners=True)
         out = out.view(channels, -1).T.numpy().astype(np.float64)
-        if channels == 1 and len(p) and (u.min() < -1.0 or u.max() > 1.0):
+        if far_channel is not None and len(p) and (u.min() < -1.0 or u.max() > 1.0):
             # Border-clamped there: add the distance to the grid box (far means far).
             outside = np.flatnonzero(np.any(np.abs(u) > 1.0, axis=1))
             q = p[outside].astype(np.float64)
-            out[outside, 0] += np.linalg.norm(q - np.clip(q, self.origin, self.origin + extent),
-                                              axis=1)
+            box = np.clip(q, self.origin, self.origin + extent)
+            out[outside, far_channel] += np.linalg.norm(q - box, axis=1)
         if as_torch:
             return torch.from_numpy(out).to(dtype=points.dtype, device=points.device)
         return out

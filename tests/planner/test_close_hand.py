@@ -5,32 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import trimesh
+from grasp_frames import SIDE_GRASP, pose
 
 from planner.close_hand import STOP_REASONS, CloseHandConfig, close_hand
 from planner.contacts import link_proximity
 from planner.errors import GraspInputError
 from planner.evaluate import EvaluationConfig, ObjectInfo, evaluate_grasps
-from planner.hand import PlannerHand
 from planner.sdf_grid import ObjectSdf
-
-# Hand frame H: +z approach, fingers 1, 2 along -y and finger 3 along +y at spread 0.
-SIDE_GRASP = np.column_stack([[0, 0, 1], [0, 1, 0], [-1, 0, 0]])  # approach along world -x
-
-
-@pytest.fixture(scope="module")
-def hand():
-    return PlannerHand()
-
-
-@pytest.fixture(scope="module")
-def cylinder():
-    return ObjectSdf.from_mesh(trimesh.creation.cylinder(0.035, 0.15, sections=96))
-
-
-def _pose(R, p):
-    X = np.eye(4)
-    X[:3, :3], X[:3, 3] = R, p
-    return X
 
 
 def _finger_distances(hand, sdf, X, q):
@@ -41,7 +22,7 @@ def _finger_distances(hand, sdf, X, q):
 
 def test_fingers_wrap_a_cylinder_and_stop_at_contact(hand, cylinder):
     """Palm 5 mm from a 35 mm cylinder, fingers across its axis: all three close to contact."""
-    X = _pose(SIDE_GRASP, [0.04, 0, 0])
+    X = pose(SIDE_GRASP, [0.04, 0, 0])
     result = close_hand(hand, cylinder, X[None], np.zeros((1, 7)))
     assert result.success[0]
     assert all("contact" in r for r in result.reasons(0))
@@ -54,7 +35,7 @@ def test_fingers_wrap_a_cylinder_and_stop_at_contact(hand, cylinder):
 
 
 def test_fingers_close_to_their_limits_when_nothing_is_in_reach(hand, cylinder):
-    X = _pose(SIDE_GRASP, [0.5, 0, 0])
+    X = pose(SIDE_GRASP, [0.5, 0, 0])
     result = close_hand(hand, cylinder, X[None], np.zeros((1, 7)))
     np.testing.assert_allclose(result.q[0, 1:], hand.q_upper[1:], atol=1e-12)
     assert result.reasons(0) == ("joint_limit",) * 3 and result.success[0]
@@ -68,7 +49,7 @@ def test_breakaway_distal_keeps_closing_after_proximal_contact(hand):
     # sweeps from +y towards -x; the rod sits at radius 0.04, angle 45 degrees from that joint.
     rod.apply_translation([0.075 - 0.04 * np.sin(np.pi / 4), 0.05 + 0.04 * np.cos(np.pi / 4), 0])
     sdf = ObjectSdf.from_mesh(rod)
-    X = _pose(SIDE_GRASP, [0.075, 0, 0])
+    X = pose(SIDE_GRASP, [0.075, 0, 0])
     result = close_hand(hand, sdf, X[None], np.zeros((1, 7)))
     reasons = result.reasons(0)
     assert reasons[2].startswith("breakaway"), reasons
@@ -79,19 +60,19 @@ def test_breakaway_distal_keeps_closing_after_proximal_contact(hand):
 
 
 def test_start_in_collision_is_flagged(hand, cylinder):
-    X = _pose(SIDE_GRASP, [0.075, 0, 0])
+    X = pose(SIDE_GRASP, [0.075, 0, 0])
     block = trimesh.creation.box((0.03, 0.03, 0.03))
     block.apply_translation([0.075, 0.085, 0])  # around finger 3's proximal link
     result = close_hand(hand, ObjectSdf.from_mesh(block), X[None], np.zeros((1, 7)))
     assert result.reasons(0)[2] == "start_in_collision"
     assert result.q[0, 3] == 0.0 and not result.success[0]
-    palm_inside = close_hand(hand, cylinder, _pose(SIDE_GRASP, [0.0, 0, 0])[None],
+    palm_inside = close_hand(hand, cylinder, pose(SIDE_GRASP, [0.0, 0, 0])[None],
                              np.zeros((1, 7)))
     assert not palm_inside.success[0] and palm_inside.penetration[0] > 0.01
 
 
 def test_batch_equals_single_and_rejects_nan(hand, cylinder):
-    X = np.stack([_pose(SIDE_GRASP, [0.04, 0, z]) for z in (-0.03, 0.0, 0.03)])
+    X = np.stack([pose(SIDE_GRASP, [0.04, 0, z]) for z in (-0.03, 0.0, 0.03)])
     batch = close_hand(hand, cylinder, X, np.zeros((3, 7)))
     single = close_hand(hand, cylinder, X[1:2], np.zeros((1, 7)))
     np.testing.assert_allclose(batch.q[1], single.q[0], atol=1e-12)
@@ -103,7 +84,7 @@ def test_batch_equals_single_and_rejects_nan(hand, cylinder):
 
 def test_evaluation_of_the_wrap_grasp_is_force_closure(hand, cylinder):
     obj = ObjectInfo.from_sdf(cylinder)
-    X = _pose(SIDE_GRASP, [0.0358, 0, 0])  # palm 0.8 mm from the surface: a palm contact too
+    X = pose(SIDE_GRASP, [0.0358, 0, 0])  # palm 0.8 mm from the surface: a palm contact too
     ev = evaluate_grasps(hand, obj, X[None], np.zeros((1, 7)), EvaluationConfig(close_hand=True))
     contacts = ev.contacts[0]
     assert len(contacts.link) >= 3 and ev.force_closure[0] and ev.epsilon[0] > 0.05
@@ -129,10 +110,10 @@ def test_evaluation_is_invariant_under_a_rigid_motion_of_object_and_grasp(hand):
 
     mesh = trimesh.creation.cylinder(0.035, 0.15, sections=96)
     # Palm 0.8 mm from the surface: fingertips and palm are the contacts.
-    X = np.stack([_pose(SIDE_GRASP, [0.0358, 0, z]) for z in (-0.02, 0.0, 0.02)])
+    X = np.stack([pose(SIDE_GRASP, [0.0358, 0, z]) for z in (-0.02, 0.0, 0.02)])
     q = np.zeros((3, 7))
     q[:, 0] = [0.0, 0.3, 0.6]
-    motion = _pose(Rotation.from_rotvec([0.4, -0.9, 0.3]).as_matrix(), [0.2, -0.1, 0.05])
+    motion = pose(Rotation.from_rotvec([0.4, -0.9, 0.3]).as_matrix(), [0.2, -0.1, 0.05])
     moved = mesh.copy()
     moved.apply_transform(motion)
     config = EvaluationConfig(close_hand=True, workers=1)

@@ -6,27 +6,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import trimesh
+from grasp_frames import SIDE_GRASP, TOP_DOWN, pose
 
 from planner.close_hand import close_hand
 from planner.contacts import PATCH_KINDS, ContactConfig, all_grasp_contacts, link_proximity
 from planner.evaluate import EvaluationConfig, ObjectInfo, evaluate_grasps
-from planner.hand import PlannerHand
 from planner.proximity import sample_distances
 from planner.quality import QualityConfig
 from planner.sdf_grid import ObjectSdf
-
-SIDE_GRASP = np.column_stack([[0, 0, 1], [0, 1, 0], [-1, 0, 0]])  # approach along world -x
-TOP_DOWN = np.diag([1.0, -1.0, -1.0])  # approach along world -z
-
-
-@pytest.fixture(scope="module")
-def hand():
-    return PlannerHand()
-
-
-@pytest.fixture(scope="module")
-def cylinder():
-    return ObjectSdf.from_mesh(trimesh.creation.cylinder(0.035, 0.15, sections=96))
 
 
 @pytest.fixture(scope="module")
@@ -34,16 +21,10 @@ def box():
     return ObjectSdf.from_mesh(trimesh.creation.box((0.06, 0.06, 0.10)))
 
 
-def _pose(R, p):
-    X = np.eye(4)
-    X[:3, :3], X[:3, 3] = R, p
-    return X
-
-
 def test_palm_flat_on_a_box_face_gives_its_corners(hand, box):
     """Palm 0.8 mm above the 6 x 6 cm top face, fingers open beside the box: one face patch on
     the palm with 3-4 contacts spread over the face, all on the top with normal +z."""
-    X = _pose(TOP_DOWN, [0.0, 0.0, 0.0508])
+    X = pose(TOP_DOWN, [0.0, 0.0, 0.0508])
     prox = link_proximity(hand, box, hand.link_poses(X[None], np.zeros((1, 7))))
     palm = hand.link_names.index("bh_base_link")
     assert PATCH_KINDS[prox.patch_kind[0, palm]] == "face"
@@ -66,7 +47,7 @@ def test_symmetric_three_finger_wrap_of_a_cylinder_is_force_closure(hand, cylind
     """Approach along the axis of a 35 mm cylinder, spread 60 degrees (the fingers about 120
     degrees apart), palm 15 mm above the top face: the three distal links close on the side,
     no palm contact, and the grasp is force closure at mu = 0.5 from the fingers alone."""
-    X = _pose(TOP_DOWN, [0.0, 0.0, 0.09])
+    X = pose(TOP_DOWN, [0.0, 0.0, 0.09])
     q = np.zeros((1, 7))
     q[0, 0] = np.pi / 3
     config = EvaluationConfig(close_hand=True, workers=1, quality=QualityConfig(mu=0.5))
@@ -87,7 +68,7 @@ def test_coarse_to_fine_distances_match_querying_every_sample(hand, cylinder, rn
     """Random hands around the cylinder: the clusters' bound never exceeds the true minimum,
     and wherever the minimum is within the threshold it is the all-samples minimum."""
     B = 200
-    X = np.stack([_pose(SIDE_GRASP, [x, 0, z]) for x, z in
+    X = np.stack([pose(SIDE_GRASP, [x, 0, z]) for x, z in
                   zip(rng.uniform(0.03, 0.12, B), rng.uniform(-0.1, 0.1, B), strict=True)])
     q = rng.uniform(hand.q_lower, hand.q_upper, (B, 7))
     poses = hand.link_poses(X, q)
@@ -104,7 +85,7 @@ def test_coarse_to_fine_distances_match_querying_every_sample(hand, cylinder, rn
 
 
 def test_contacts_batched_equal_single(hand, cylinder):
-    X = np.stack([_pose(SIDE_GRASP, [0.0358, 0, z]) for z in (-0.02, 0.0, 0.02)])
+    X = np.stack([pose(SIDE_GRASP, [0.0358, 0, z]) for z in (-0.02, 0.0, 0.02)])
     q = close_hand(hand, cylinder, X, np.zeros((3, 7))).q
     batch = all_grasp_contacts(link_proximity(hand, cylinder, hand.link_poses(X, q)))
     for i in range(3):
