@@ -55,8 +55,9 @@ def _parse(argv):
                         "(default: random when --object is given)")
     p.add_argument("--grasp-source", default="sa",
                    help="a registered grasp source: sa ('multifingan' is not built yet)")
-    p.add_argument("--sa-steps", type=int, default=10_000,
-                   help="annealing iterations of the sa source (GraspIt!'s full run: 40000)")
+    p.add_argument("--sa-steps", type=int, default=None,
+                   help="annealing iterations of the sa source (default: GraspIt!'s full "
+                        "schedule, 40000)")
     p.add_argument("--trials", type=int, default=1)
     p.add_argument("--seed", type=int, default=0, help="trial k uses seed + k")
     p.add_argument("--log", type=Path, default=DEFAULT_LOG, help="SQLite trial log")

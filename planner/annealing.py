@@ -1,28 +1,32 @@
 """Simulated-annealing grasp planner for the Barrett hand, after GraspIt!'s SimAnnPlanner.
 
-C independent chains run GraspIt!'s annealing (``planner.annealing_space``) in lockstep,
-vectorised: each iteration proposes one Ingber neighbour per chain at T(k), redraws the
-neighbours that put the hand into the object (up to ``max_attempts`` more times, as SimAnn's
-legal-neighbour loop), scores them with the guided potential quality energy on virtual contacts
+C independent chains run GraspIt!'s annealing (``planner.annealing_space``) side by side: at
+each step counter value k every chain proposes an Ingber neighbour at T(k), redraws it while it
+puts the hand into the object (up to ``max_attempts`` more times, as SimAnn's legal-neighbour
+loop), scores it with the guided potential quality energy on virtual contacts
 (``planner.annealing_energy``, ``planner.virtual_contacts``) and applies Metropolis acceptance.
-Every jump that beats the worst entry is offered to one shared list of the ``keep`` best states
-that are pairwise >= ``min_distance`` apart (``planner.annealing_archive``). The step counter runs
-from ``k0`` to ``steps`` (GraspIt!: 30 000 to 70 000). The kept pre-grasps are then closed
-(close-hand) and evaluated (contacts, 6-D epsilon, interpenetration) by ``evaluate_grasps``.
+Every jump that beats the worst entry is offered, in the order it happened, to one shared list
+of the ``keep`` best states that are pairwise >= ``min_distance`` apart
+(``planner.annealing_archive``). The step counter runs from ``k0`` to ``steps`` (GraspIt!:
+30 000 to 70 000). The loop itself is compiled (``planner.annealing_kernel``, tested against the
+numpy reference of those modules) and runs ``progress_every`` steps per call. The kept
+pre-grasps are then closed (close-hand) and evaluated (contacts, 6-D epsilon,
+interpenetration) by ``evaluate_grasps``.
 
 Deviations from GraspIt!, with reasons:
-- C chains instead of one, sharing one best list: vectorisation makes C chains cost about as much
-  as one per iteration in Python, and more chains explore more of the space.
-- Lockstep steps: a chain whose 11 neighbours are all illegal stays put (SimAnn's FAIL) but its
-  step counter advances with the others (GraspIt! does not advance it); FAILs are counted in
-  ``AnnealingResult.failed``. Legality = no hand surface sample (``collision_spacing`` grid)
-  inside the object (or below ``table_plane`` when given) by more than ``collision_margin``;
-  GraspIt! also rejects self-collisions, which are not checked here.
+- C chains instead of one, sharing one best list: more chains explore more of the space
+  (``chains=1`` is GraspIt!'s single chain).
+- One step counter for all chains: a chain whose 11 neighbours are all illegal stays put
+  (SimAnn's FAIL) but its counter advances with the others (GraspIt! does not advance it);
+  FAILs are counted in ``AnnealingResult.failed``. Legality = no hand surface sample
+  (``collision_spacing`` grid) inside the object (or below ``table_plane`` when given) by more
+  than ``collision_margin``; GraspIt! also rejects self-collisions, which are not checked here.
 - Start states are uniform in the search ranges (redrawn while in collision) instead of the hand's
   current pose in the GraspIt! scene.
 - Distances come from the object's SDF grid (trilinear) instead of GraspIt!'s exact mesh
   queries, and the best list's state distance is the normalised one of ``state_distance``.
-- One seeded numpy Generator replaces rand() (deterministic for a seed).
+- Seeded generators replace rand(): numpy's for the start states, the kernel's for the loop
+  (deterministic for a seed).
 """
 
 from __future__ import annotations
@@ -34,16 +38,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from planner import annealing_kernel as kernel
 from planner.annealing_archive import BestList
-from planner.annealing_energy import EnergyBatch, EnergyConfig, GuidedPotentialEnergy
-from planner.annealing_space import (
-    SearchSpaceConfig,
-    acceptance_probability,
-    neighbours,
-    random_states,
-    state_to_grasp,
-    temperature,
-)
+from planner.annealing_energy import EnergyConfig, fibonacci_directions
+from planner.annealing_space import SearchSpaceConfig, random_states, state_to_grasp
 from planner.errors import GraspInputError
 from planner.evaluate import EvaluationConfig, GraspEvaluation, ObjectInfo, evaluate_grasps
 from planner.hand import PlannerHand
@@ -98,12 +96,21 @@ class AnnealingConfig:
             raise GraspInputError(f"chains and keep must be >= 1, got {self.chains}, "
                                   f"{self.keep}.")
 
+    @property
+    def iterations(self) -> int:
+        """Annealing steps per chain: steps - k0."""
+        return self.steps - self.k0
+
     def with_friction(self, mu: float) -> AnnealingConfig:
         """This config with hand-object friction ``mu`` [-] in both the annealing energy and
         the evaluation of the kept grasps (one friction model)."""
         energy = replace(self.energy, quality=replace(self.energy.quality, mu=mu))
         evaluation = replace(self.evaluation, quality=replace(self.evaluation.quality, mu=mu))
         return replace(self, energy=energy, evaluation=evaluation)
+
+
+FULL_ITERATIONS = AnnealingConfig().iterations
+"""GraspIt!'s full schedule in iterations (counter 30 000 -> 70 000)."""
 
 
 @dataclass(frozen=True)
@@ -126,7 +133,7 @@ class AnnealingResult:
     status: str
     jumps: int = 0
     failed: int = 0
-    qhull_calls: int = 0
+    hulls: int = 0
     timings: dict[str, float] = field(default_factory=dict)
 
     @property
@@ -141,38 +148,62 @@ class AnnealingResult:
         return self.energies < 0
 
 
-class _Scorer:
-    """Legality and energy of N states: coarse hand samples and virtual contacts, posed."""
+class _Kernel:
+    """The arrays of ``planner.annealing_kernel`` for one hand, object and config: legality
+    samples, virtual contacts, kinematics tables, the SDF grid with its gradient (float64)."""
 
     def __init__(self, hand: PlannerHand, obj: ObjectInfo, config: AnnealingConfig) -> None:
         self.hand, self.obj, self.config = hand, obj, config
-        self.samples = [hand.link_samples(li, config.collision_spacing)
-                        for li in range(len(hand.link_names))]
-        self.contacts = barrett_virtual_contacts(hand, config.contacts)
-        self.energy = GuidedPotentialEnergy(obj.sdf, config.energy)
-        self.qhull_calls = 0
+        samples = [hand.link_samples(li, config.collision_spacing)
+                   for li in range(len(hand.link_names))]
+        contacts = barrett_virtual_contacts(hand, config.contacts)
+        sdf = obj.sdf
+        values = np.asarray(sdf.values, dtype=float)
+        grid = np.concatenate([values[None], np.stack(np.gradient(values, sdf.spacing))])
+        space, energy, quality = config.space, config.energy, config.energy.quality
+        angles = 2 * np.pi * np.arange(quality.n_edges) / quality.n_edges
+        plane = config.table_plane
+        k = hand._tables
+        self.space_args = (space.lo, space.hi, np.asarray(space.max_jump, dtype=float),
+                           np.asarray(space.circular, dtype=np.bool_), int(space.max_redraws),
+                           int(config.max_attempts))
+        self.model_args = (
+            np.asarray(obj.center_of_mass, dtype=float),
+            np.array([space.origin_spread, space.origin_fingers]),
+            np.asarray(hand.distal_coupling, dtype=float), hand.q_lower, hand.q_upper,
+            k["coupling"], k["coupling_offset"], k["K"], k["K2"], k["X_PJ"], k["X_JC"],
+            k["X_HB"], int(k["root"]), np.asarray(k["parent"], dtype=np.int64),
+            np.asarray(k["child"], dtype=np.int64),
+            np.concatenate([np.full(len(p), li, dtype=np.int64)
+                            for li, p in enumerate(samples)]),
+            np.ascontiguousarray(np.vstack(samples)), np.ascontiguousarray(grid),
+            np.asarray(sdf.origin, dtype=float), float(sdf.spacing),
+            float(config.collision_margin),
+            np.zeros(4) if plane is None else np.asarray(plane, dtype=float), plane is not None,
+            np.asarray(contacts.link, dtype=np.int64), contacts.points_local.astype(float),
+            contacts.normals_local.astype(float),
+            np.array([energy.max_distance, energy.min_alignment, energy.count_factor,
+                      energy.min_count, energy.normal_weight, energy.interior_tol]),
+            quality.mu * np.cos(angles), quality.mu * np.sin(angles),
+            fibonacci_directions(energy.test_directions))
+        self.schedule = np.array([config.t0, config.c, config.d, config.nbr_adj,
+                                  config.err_adj])
 
-    def link_poses(self, states: np.ndarray) -> np.ndarray:
-        X, q = state_to_grasp(states, self.obj.center_of_mass, self.hand, self.config.space)
-        return self.hand.link_poses(X, q)
+    def score(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(N legality flags, N energies: +inf where illegal) of N states."""
+        legal, energy, _ = kernel.score_states(np.ascontiguousarray(states, dtype=float),
+                                               *self.model_args)
+        return legal, energy
 
-    def legal(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(N flags: no legality sample deeper than the margin in the object, link poses)."""
-        link_poses = self.link_poses(states)
-        R, t = link_poses[:, :, :3, :3], link_poses[:, :, :3, 3]
-        points = [pts @ R[:, li].transpose(0, 2, 1) + t[:, li, None]
-                  for li, pts in enumerate(self.samples)]
-        points = np.concatenate(points, axis=1).reshape(-1, 3)
-        d = self.obj.sdf.distance(points).reshape(len(states), -1)
-        if self.config.table_plane is not None:
-            plane = np.asarray(self.config.table_plane, dtype=float)
-            d = np.minimum(d, (points @ plane[:3] + plane[3]).reshape(len(states), -1))
-        return d.min(axis=1) >= -self.config.collision_margin, link_poses
-
-    def energies(self, link_poses: np.ndarray) -> EnergyBatch:
-        batch = self.energy(*self.contacts.pose(link_poses))
-        self.qhull_calls += batch.qhull_calls
-        return batch
+    def run(self, states: np.ndarray, energies: np.ndarray, k_begin: int, k_end: int
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[int, int, int, int]]:
+        """Steps k_begin .. k_end - 1 in place; (jump states, energies, steps, counts)."""
+        n = (k_end - k_begin) * len(states)
+        js, je, jk = np.empty((n, 8)), np.empty(n), np.empty(n, dtype=np.int64)
+        counts = kernel.anneal_block(states, energies, k_begin, k_end, self.schedule,
+                                     *self.space_args, *self.model_args, js, je, jk)
+        m = counts[0]
+        return js[:m], je[:m], jk[:m], counts
 
 
 def plan_grasps_sa(hand: PlannerHand, obj: ObjectInfo,
@@ -181,82 +212,51 @@ def plan_grasps_sa(hand: PlannerHand, obj: ObjectInfo,
     """Anneal ``config.chains`` chains on ``obj`` and return the kept grasps (module doc)."""
     start = time.perf_counter()
     rng = np.random.default_rng(config.seed)
-    scorer = _Scorer(hand, obj, config)
-    states, energies = _start_states(scorer, config, rng)
+    runner = _Kernel(hand, obj, config)
+    states, energies = _start_states(runner, config, rng)
     if states is None:
         _log.warning("no collision-free start state in %d draws", config.start_attempts)
         return _empty_result(config, "no_legal_start", time.perf_counter() - start)
+    kernel.seed(int(rng.integers(2**31 - 1)))
     best = BestList(config.keep, config.min_distance, config.space)
-    jumps = failed = 0
-    for k in range(config.k0, config.steps):
-        T = float(temperature(k, config.t0, config.c, config.d))
-        cand, e_new, legal = _propose(scorer, states, T, config, rng)
-        P = acceptance_probability(energies, e_new, T, config.err_adj)
-        jump = legal & (P > rng.random(len(states)))
-        states[jump], energies[jump] = cand[jump], e_new[jump]
-        best.offer_many(states[jump], energies[jump], k)
-        jumps += int(jump.sum())
-        failed += int((~legal).sum())
-        done = k + 1 - config.k0
-        if progress is not None and (done % config.progress_every == 0 or k + 1 == config.steps):
-            progress(k + 1, best.best)
+    jumps = failed = hulls = overruns = 0
+    block = max(1, config.progress_every)
+    for k_begin in range(config.k0, config.steps, block):
+        k_end = min(k_begin + block, config.steps)
+        js, je, jk, counts = runner.run(states, energies, k_begin, k_end)
+        _offer_in_order(best, js, je, jk)
+        jumps, failed = jumps + counts[0], failed + counts[1]
+        hulls, overruns = hulls + counts[2] + counts[3], overruns + counts[3]
+        if progress is not None:
+            progress(k_end, best.best)
     timings = {"anneal": time.perf_counter() - start}
+    if overruns:
+        _log.debug("%d of %d force-space hulls went to qhull (degenerate for the kernel's hull)",
+                   overruns, hulls + overruns)
     _log.info("annealed %d chains x %d steps in %.1f s: %d jumps, %d fails, %d hulls, best %.4g",
               config.chains, config.steps - config.k0, timings["anneal"], jumps, failed,
-              scorer.qhull_calls, best.best)
-    return _finish(hand, obj, config, best, timings, start,
-                   (jumps, failed, scorer.qhull_calls))
+              hulls, best.best)
+    return _finish(hand, obj, config, best, timings, start, (jumps, failed, hulls))
 
 
-def _propose(scorer: _Scorer, states: np.ndarray, T: float, config: AnnealingConfig,
-             rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One legal neighbour per chain where found in 1 + max_attempts draws: (candidates,
-    their energies (+inf where illegal), legal flags). SimAnn draws the attempts one after the
-    other; here the chains still without a legal neighbour get their next draws in batches of
-    1, 1, 2, 4, ... per chain and take the first legal one in draw order (the same distribution
-    in a few vectorised rounds)."""
-    n = len(states)
-    cand = np.empty_like(states)
-    poses = np.empty((n, len(scorer.hand.link_names), 4, 4))
-    legal = np.zeros(n, dtype=bool)
-    todo = np.arange(n)
-    for m in _attempt_batches(1 + config.max_attempts):
-        if len(todo) == 0:
-            break
-        tries = neighbours(np.repeat(states[todo], m, axis=0), T, config.space, rng,
-                           config.nbr_adj)
-        ok, tried_poses = scorer.legal(tries)
-        ok = ok.reshape(len(todo), m)
-        found = ok.any(axis=1)
-        pick = (np.arange(len(todo)) * m + np.argmax(ok, axis=1))[found]
-        cand[todo[found]], poses[todo[found]] = tries[pick], tried_poses[pick]
-        legal[todo[found]] = True
-        todo = todo[~found]
-    e_new = np.full(n, np.inf)
-    if np.any(legal):
-        e_new[legal] = scorer.energies(poses[legal]).energy
-    return cand, e_new, legal
+def _offer_in_order(best: BestList, states: np.ndarray, energies: np.ndarray,
+                    steps: np.ndarray) -> None:
+    """Offer a block's jumps in the order they happened, as a per-step loop would. The worst
+    entry only falls as states are inserted, so the jumps not beating it at the start of the
+    block can never qualify and are skipped unseen."""
+    for i in np.flatnonzero(energies < best.worst):
+        best.offer(states[i], float(energies[i]), int(steps[i]))
 
 
-def _attempt_batches(total: int) -> list[int]:
-    """Draws per chain in each round: 1, 1, 2, 4, ... summing to ``total``."""
-    sizes, size = [], 1
-    while sum(sizes) < total:
-        sizes.append(min(size, total - sum(sizes)))
-        size = size if len(sizes) == 1 else 2 * size
-    return sizes
-
-
-def _start_states(scorer: _Scorer, config: AnnealingConfig, rng: np.random.Generator
+def _start_states(runner: _Kernel, config: AnnealingConfig, rng: np.random.Generator
                   ) -> tuple[np.ndarray | None, np.ndarray | None]:
     """Uniform random collision-free start states and their energies (None if not found)."""
     states = random_states(config.chains, config.space, rng)
     energies = np.full(config.chains, np.inf)
     todo = np.arange(config.chains)
     for _ in range(config.start_attempts):
-        ok, poses = scorer.legal(states[todo])
-        if np.any(ok):
-            energies[todo[ok]] = scorer.energies(poses[ok]).energy
+        ok, e = runner.score(states[todo])
+        energies[todo[ok]] = e[ok]
         todo = todo[~ok]
         if len(todo) == 0:
             return states, energies

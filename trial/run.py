@@ -19,6 +19,7 @@ import numpy as np
 
 from models.shape_completion.inference import ShapeCompleter
 from perception import Plane
+from planner.annealing import FULL_ITERATIONS
 from planner.evaluate import EvaluationConfig
 from planner.hand import PlannerHand
 from planner.motion.model import PlanningModel
@@ -56,8 +57,9 @@ STAGES = ("perception", "completion", "grasp_source", "evaluation", "planning", 
 @dataclass
 class TrialConfig:
     grasp_source: str = "sa"
-    sa_steps: int | None = 10_000
-    """Annealing iterations of the ``sa`` source (None: the baseline's full 40 000)."""
+    sa_steps: int | None = None
+    """Annealing iterations of the ``sa`` source (None: GraspIt!'s full schedule,
+    ``planner.annealing.FULL_ITERATIONS``)."""
     seed: int = 0
     oracle_perception: bool = False
     camera: str = "camera0"
@@ -282,7 +284,9 @@ def _record(trial: _Trial, stream: CommandStream, started: str) -> TrialRecord:
         num_candidates=0 if out.candidates is None else len(out.candidates.X_OH),
         oracle_perception=config.oracle_perception, hardware=False,
         trajectory_t=t, trajectory_q=Q, extra={**trial.extra, "arm_moved": moved,
-                                               "sa_steps": config.sa_steps,
+                                               "sa_steps": FULL_ITERATIONS
+                                               if config.sa_steps is None
+                                               else config.sa_steps,
                                                "completion": None if config.oracle_perception
                                                or ctx.completer is None
                                                else ctx.completer.name,
