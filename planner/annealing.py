@@ -45,6 +45,7 @@ from planner.annealing_space import SearchSpaceConfig, random_states, state_to_g
 from planner.errors import GraspInputError
 from planner.evaluate import EvaluationConfig, GraspEvaluation, ObjectInfo, evaluate_grasps
 from planner.hand import PlannerHand
+from planner.sdf_kernel import sdf_channels
 from planner.virtual_contacts import VirtualContactConfig, barrett_virtual_contacts
 
 _log = logging.getLogger(__name__)
@@ -158,8 +159,7 @@ class _Kernel:
                    for li in range(len(hand.link_names))]
         contacts = barrett_virtual_contacts(hand, config.contacts)
         sdf = obj.sdf
-        values = np.asarray(sdf.values, dtype=float)
-        grid = np.concatenate([values[None], np.stack(np.gradient(values, sdf.spacing))])
+        grid = sdf_channels(sdf)
         space, energy, quality = config.space, config.energy, config.energy.quality
         angles = 2 * np.pi * np.arange(quality.n_edges) / quality.n_edges
         plane = config.table_plane
@@ -176,7 +176,7 @@ class _Kernel:
             np.asarray(k["child"], dtype=np.int64),
             np.concatenate([np.full(len(p), li, dtype=np.int64)
                             for li, p in enumerate(samples)]),
-            np.ascontiguousarray(np.vstack(samples)), np.ascontiguousarray(grid),
+            np.ascontiguousarray(np.vstack(samples)), grid,
             np.asarray(sdf.origin, dtype=float), float(sdf.spacing),
             float(config.collision_margin),
             np.zeros(4) if plane is None else np.asarray(plane, dtype=float), plane is not None,

@@ -6,9 +6,7 @@ guided potential energy and Metropolis acceptance for C chains, a block of steps
 scipy's qhull) and ``PlannerHand.link_poses`` (kinematics). The kernel computes the same
 quantities, in float64 throughout:
 
-- SDF distance and gradient: trilinear on the grid with border clamping and, outside the grid,
-  the distance to the grid box added (as ``ObjectSdf``; that one interpolates in float32, so the
-  two agree to about 1e-7 m);
+- SDF distance and gradient: ``planner.sdf_kernel`` (as ``ObjectSdf``, in float64);
 - the 3-D force-space epsilon: an incremental convex hull (``hull_epsilon``) instead of qhull;
   points within a tolerance of the hull built so far are skipped, which changes no facet
   distance by more than that tolerance (tested against qhull); the rare input on which it meets
@@ -28,71 +26,13 @@ import numpy as np
 from numba import njit, objmode
 
 from planner.annealing_energy import force_epsilon
+from planner.sdf_kernel import distance_at, sample_into
 
 
 @njit(cache=True)
 def seed(value: int) -> None:
     """Seed the kernel's random generator (numba's, one per process)."""
     np.random.seed(value)  # noqa: NPY002 (numba's generator: no Generator API in nopython)
-
-
-@njit(cache=True, inline="always")
-def _cell(x, n, spacing):
-    """Clamped cell index, fraction in it and squared distance beyond the grid on one axis (x in
-    cells)."""
-    top = n - 1
-    beyond = 0.0
-    if x < 0.0:
-        beyond = (x * spacing) ** 2
-        x = 0.0
-    elif x > top:
-        beyond = ((x - top) * spacing) ** 2
-        x = float(top)
-    i = min(int(x), top - 1)
-    return i, x - i, beyond
-
-
-@njit(cache=True)
-def _sample(grid, origin, spacing, p, out):
-    """Trilinear samples of the channels of ``grid`` (C x nx x ny x nz) at point p into out (C);
-    border-clamped, and channel 0 (the distance) plus the distance to the grid box outside it."""
-    i, fx, bx = _cell((p[0] - origin[0]) / spacing, grid.shape[1], spacing)
-    j, fy, by = _cell((p[1] - origin[1]) / spacing, grid.shape[2], spacing)
-    k, fz, bz = _cell((p[2] - origin[2]) / spacing, grid.shape[3], spacing)
-    for ch in range(grid.shape[0]):
-        out[ch] = _trilinear(grid[ch], i, j, k, fx, fy, fz)
-    if bx + by + bz > 0.0:
-        out[0] += math.sqrt(bx + by + bz)
-
-
-@njit(cache=True, inline="always")
-def _trilinear(g, i, j, k, fx, fy, fz):
-    c00 = g[i, j, k] * (1 - fx) + g[i + 1, j, k] * fx
-    c01 = g[i, j, k + 1] * (1 - fx) + g[i + 1, j, k + 1] * fx
-    c10 = g[i, j + 1, k] * (1 - fx) + g[i + 1, j + 1, k] * fx
-    c11 = g[i, j + 1, k + 1] * (1 - fx) + g[i + 1, j + 1, k + 1] * fx
-    return (c00 * (1 - fy) + c10 * fy) * (1 - fz) + (c01 * (1 - fy) + c11 * fy) * fz
-
-
-@njit(cache=True)
-def _distance(dist, origin, spacing, x, y, z):
-    """Channel 0 of ``_sample`` alone (dist: nx x ny x nz), for the legality test."""
-    i, fx, bx = _cell((x - origin[0]) / spacing, dist.shape[0], spacing)
-    j, fy, by = _cell((y - origin[1]) / spacing, dist.shape[1], spacing)
-    k, fz, bz = _cell((z - origin[2]) / spacing, dist.shape[2], spacing)
-    d = _trilinear(dist, i, j, k, fx, fy, fz)
-    if bx + by + bz > 0.0:
-        d += math.sqrt(bx + by + bz)
-    return d
-
-
-@njit(cache=True)
-def sample_points(grid, origin, spacing, points):
-    """``_sample`` for N x 3 points: N x C."""
-    out = np.empty((len(points), grid.shape[0]))
-    for n in range(len(points)):
-        _sample(grid, origin, spacing, points[n], out[n])
-    return out
 
 
 @njit(cache=True)
@@ -172,7 +112,7 @@ def _legal(poses, samp_link, samp_local, grid, origin, spacing, margin, plane, u
         z = X[2, 0] * sx + X[2, 1] * sy + X[2, 2] * sz + X[2, 3]
         if use_plane and x * plane[0] + y * plane[1] + z * plane[2] + plane[3] < -margin:
             return False
-        if _distance(dist, origin, spacing, x, y, z) < -margin:
+        if distance_at(dist, origin, spacing, x, y, z) < -margin:
             return False
     return True
 
@@ -367,7 +307,7 @@ def _energy(poses, c_link, c_point, c_normal, grid, origin, spacing, max_distanc
                     + X[a, 3])
             nrm[a] = (X[a, 0] * c_normal[v, 0] + X[a, 1] * c_normal[v, 1]
                       + X[a, 2] * c_normal[v, 2])
-        _sample(grid, origin, spacing, p, buf)
+        sample_into(grid, origin, spacing, p, buf)
         d = buf[0]
         _unit3(buf[1:], g)
         sign = -1.0 if d > 0 else (1.0 if d < 0 else -1.0)
@@ -398,7 +338,7 @@ def _energy(poses, c_link, c_point, c_normal, grid, origin, spacing, max_distanc
             p[a] = (X[a, 0] * c_point[v, 0] + X[a, 1] * c_point[v, 1] + X[a, 2] * c_point[v, 2]
                     + X[a, 3]) - d_all[v] * grad_all[v, a]
             lx[a] = X[a, 0]
-        _sample(grid, origin, spacing, p, buf)
+        sample_into(grid, origin, spacing, p, buf)
         _unit3(buf[1:], g)
         for a in range(3):
             inward[a] = -g[a]

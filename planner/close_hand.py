@@ -9,8 +9,10 @@ turns the joints by the largest angle that moves no surface sample farther than 
 the object (per-sample lever arms about the joint axes), so samples never enter the object; the
 finger stops once it is within ``stop_distance``.
 
-All B x 3 fingers advance together, queried coarse to fine (:mod:`planner.proximity`): each
-link's sample clusters are queried first; a cluster whose lower distance bound is within
+The fingers are independent: the compiled kernel (``planner.close_hand_kernel``, the default)
+sweeps one finger at a time to its end; the numpy reference advances all B x 3 fingers in
+lockstep. Both query coarse to fine (:mod:`planner.proximity`): each link's sample clusters are
+queried first; a cluster whose lower distance bound is within
 ``fine_margin`` of the stop distance has its samples queried, a farther one enters the step with
 its bound and its largest lever arm, which never allows more than its samples would.
 """
@@ -21,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner import close_hand_kernel
 from planner.hand import PlannerHand, check_grasps
 from planner.proximity import masked_distances, sample_distances, transform_points
 from planner.sdf_grid import ObjectSdf
@@ -43,6 +46,9 @@ class CloseHandConfig:
     max_step: float = 0.5
     max_iterations: int = 80
     fine_margin: float = 0.004
+    compiled: bool = True
+    """Sweep with the compiled kernel (``planner.close_hand_kernel``, one finger at a time);
+    False: the numpy lockstep sweep below, its reference."""
 
 
 @dataclass(frozen=True)
@@ -139,19 +145,42 @@ def close_hand(hand: PlannerHand, sdf: ObjectSdf, X_OH: np.ndarray, q: np.ndarra
     fingers = _Fingers(hand)
     link_poses = hand.link_poses(X_OH, q)
     X_OK = link_poses[:, fingers.knuckle].reshape(-1, 4, 4)  # row r = 3 * grasp + finger
-    phase = np.full(3 * B, _PHASE_COUPLED)
-    reasons = np.full(3 * B, _R["iteration_limit"])
-    for it in range(config.max_iterations):
-        rows = np.flatnonzero(phase != _PHASE_DONE)
-        if not len(rows):
-            break
-        _iterate(fingers, sdf, X_OK, q, rows, phase, reasons, hand, config, first=it == 0)
+    if config.compiled:
+        reasons = _close_compiled(fingers, sdf, X_OK, q, hand, config)
+    else:
+        phase = np.full(3 * B, _PHASE_COUPLED)
+        reasons = np.full(3 * B, _R["iteration_limit"])
+        for it in range(config.max_iterations):
+            rows = np.flatnonzero(phase != _PHASE_DONE)
+            if not len(rows):
+                break
+            _iterate(fingers, sdf, X_OK, q, rows, phase, reasons, hand, config, first=it == 0)
     reasons = reasons.reshape(B, 3)
     closed = sample_distances(hand, sdf, hand.link_poses(X_OH, q), 0.0)
     penetration = np.maximum(0.0, -closed.minimum.min(axis=1))
     started_in = np.any(reasons == _R["start_in_collision"], axis=1)
     success = (penetration <= config.penetration_tolerance) & ~started_in
     return CloseHandResult(q, reasons, penetration, success)
+
+
+def _close_compiled(f: _Fingers, sdf: ObjectSdf, X_OK: np.ndarray, q: np.ndarray,
+                    hand: PlannerHand, cfg: CloseHandConfig) -> np.ndarray:
+    """The sweep of every finger row by the compiled kernel; writes q, returns the reasons."""
+    B = len(q)
+    k = np.tile(np.arange(3), B)
+    b = np.repeat(np.arange(B), 3)
+    grid = np.ascontiguousarray(np.asarray(sdf.values, dtype=float))
+    qp, qd, reasons = close_hand_kernel.close_fingers(
+        np.ascontiguousarray(X_OK), k, q[b, 1 + k].copy(), q[b, 4 + k].copy(),
+        hand.q_upper[1:4].copy(), hand.q_upper[4:7].copy(), f.coupling, f.X_PJ[0],
+        f.axis[0], f.X_JC[0], f.X_PJ[1], f.axis[1], f.X_JC[1], f.prox_centres, f.prox_radius,
+        f.prox_lever, f.prox_member, f.prox_pts, f.r_prox, f.dist_centres, f.dist_radius,
+        f.dist_lever, f.dist_lever_about_prox, f.dist_member, f.dist_pts, f.r_dist,
+        f.r_dist_about_prox, grid, np.asarray(sdf.origin, dtype=float), float(sdf.spacing),
+        np.array([cfg.stop_distance, cfg.penetration_tolerance, cfg.max_step,
+                  cfg.max_iterations, cfg.fine_margin]))
+    q[b, 1 + k], q[b, 4 + k] = qp, qd
+    return reasons
 
 
 def _iterate(f: _Fingers, sdf: ObjectSdf, X_OK: np.ndarray, q: np.ndarray, rows: np.ndarray,

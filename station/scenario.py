@@ -144,7 +144,10 @@ def _default_directives() -> list[ModelDirective]:
 
 
 def _default_plant_config() -> MultibodyPlantConfig:
-    return MultibodyPlantConfig(time_step=0.002, discrete_contact_approximation="sap",
+    """4 ms SAP steps with hydroelastic contact: SAP is stable at this step for the stiff PD
+    joints and the compliant grasp contacts, and it halves the cost of 2 ms (the grasp outcomes
+    of a fixed set of ten test-split trials were the same at both; docs/architecture.md)."""
+    return MultibodyPlantConfig(time_step=0.004, discrete_contact_approximation="sap",
                                 contact_model="hydroelastic_with_fallback")
 
 

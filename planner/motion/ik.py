@@ -151,7 +151,7 @@ def solve_hand_ik(model: PlanningModel, X_WH, q_seed, q_hand8, hand_object_allow
         if checker.config_free(q_arm):
             return IkResult(True, "ok", q_arm, attempt + 1, time.perf_counter() - start)
         status, colliding = "in_collision", q_arm
-        if _hand_pose_collides(model, checker, q_arm):
+        if hand_pose_collides(model, checker, q_arm):
             break  # the hand's pose alone collides: no other arm configuration can help
     detail = ""
     if status == "in_collision":
@@ -159,7 +159,7 @@ def solve_hand_ik(model: PlanningModel, X_WH, q_seed, q_hand8, hand_object_allow
     return IkResult(False, status, None, attempt + 1, time.perf_counter() - start, detail)
 
 
-def _hand_pose_collides(model: PlanningModel, checker: ArmCollisionChecker, q_arm) -> bool:
+def hand_pose_collides(model: PlanningModel, checker: ArmCollisionChecker, q_arm) -> bool:
     """Whether every colliding pair at ``q_arm`` is a hand link against the scene (object,
     table, board): those depend on the hand's pose and posture only, which IK holds fixed."""
     pairs = checker.colliding_pairs(q_arm)

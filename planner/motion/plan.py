@@ -4,7 +4,9 @@ For a ranked list of grasps (X_OH, pre-grasp hand posture, closed hand posture) 
 ``X_WO``, take the first one whose every phase plans. All candidates are first screened in rank
 order by kinematics alone (reach radius, then IK of the grasp and pre-grasp poses without
 collision constraints, which takes milliseconds); the survivors, in rank order, are planned in
-full with the screen's solutions as IK seeds:
+full with the screen's solutions as IK seeds, each pre-shape only if the hand itself is clear of
+the scene at the screen's solutions (the hand's pose and posture fix where all its bodies are,
+so no arm configuration could clear a hand collision):
 
 1. ``pregrasp``: IK of the pre-grasp pose (the grasp pose backed off along the hand's approach
    axis +z_H by ``pregrasp_distance``) with the hand pre-shaped (the source's posture opened by
@@ -36,7 +38,13 @@ import numpy as np
 from pydrake.math import RigidTransform
 
 from planner.errors import MotionInputError
-from planner.motion.ik import IkConfig, hand_pose_reachable, solve_cartesian_line, solve_hand_ik
+from planner.motion.ik import (
+    IkConfig,
+    hand_pose_collides,
+    hand_pose_reachable,
+    solve_cartesian_line,
+    solve_hand_ik,
+)
 from planner.motion.model import ArmCollisionChecker, PlanningModel, hand_q8, preshape
 from planner.motion.path_planner import PathPlannerConfig, plan_joint_path
 from planner.motion.timing import TimingConfig, time_joint_path
@@ -183,8 +191,10 @@ def _hand_poses(X_WO, cand: GraspCandidate, config) -> tuple[RigidTransform, Rig
     return X_WH, X_WH @ RigidTransform([0.0, 0.0, -config.pregrasp_distance])
 
 
-def _screen(model, q_start, X_WO, cand: GraspCandidate, config, timer) -> np.ndarray:
-    """The arm positions reaching the grasp pose by kinematics alone, or _PhaseFailed."""
+def _screen(model, q_start, X_WO, cand: GraspCandidate, config, timer
+            ) -> tuple[np.ndarray, np.ndarray | None]:
+    """The arm positions reaching the grasp and pre-grasp poses by kinematics alone (the
+    pre-grasp's is None without the screen), or _PhaseFailed."""
     start = time.perf_counter()
     try:
         X_WH, X_WP = _hand_poses(X_WO, cand, config)
@@ -194,7 +204,7 @@ def _screen(model, q_start, X_WO, cand: GraspCandidate, config, timer) -> np.nda
                 raise _PhaseFailed(name, f"out_of_reach ({distance:.2f} m from the shoulder > "
                                          f"{config.reach_radius} m)")
         if not config.screen:
-            return q_start
+            return q_start, None
         hand8 = hand_q8(cand.q_pregrasp)  # the palm frame does not depend on the fingers
         grasp = hand_pose_reachable(model, X_WH, q_start, hand8, config.ik)
         if not grasp.success:
@@ -202,7 +212,26 @@ def _screen(model, q_start, X_WO, cand: GraspCandidate, config, timer) -> np.nda
         pre = hand_pose_reachable(model, X_WP, grasp.q, hand8, config.ik)
         if not pre.success:
             raise _PhaseFailed("pregrasp", "ik: unreachable (kinematics alone)")
-        return grasp.q
+        return grasp.q, pre.q
+    finally:
+        timer.add("screen", start)
+
+
+def _hand_blocked(model, cand: GraspCandidate, opening, q_grasp, q_pre, timer
+                  ) -> _PhaseFailed | None:
+    """Whether the pre-shaped hand itself collides with the scene at the grasp pose (object
+    contact allowed, as in the approach) or at the pre-grasp pose (not allowed), judged at the
+    screen's kinematic solutions. The hand's pose and posture fix where all its bodies are, so
+    no arm configuration can clear such a collision and the pre-shape is skipped without IK."""
+    start = time.perf_counter()
+    try:
+        pre8 = hand_q8(preshape(cand.q_pregrasp, opening))
+        for phase, q_arm, allowed in (("approach", q_grasp, True), ("pregrasp", q_pre, False)):
+            checker = ArmCollisionChecker(model, pre8, allowed)
+            if not checker.config_free(q_arm) and hand_pose_collides(model, checker, q_arm):
+                pairs = ", ".join(f"{a}-{b}" for a, b in checker.colliding_pairs(q_arm)[:4])
+                return _PhaseFailed(phase, f"ik: hand pose in collision ({pairs})")
+        return None
     finally:
         timer.add("screen", start)
 
@@ -275,7 +304,7 @@ def plan_grasp_motion(model: PlanningModel, q_start, X_WO: RigidTransform,
         if planned >= config.max_candidates:
             break
         try:
-            q_seed = _screen(model, q_start, X_WO, candidates[index], config, timer)
+            q_seed, q_pre_seed = _screen(model, q_start, X_WO, candidates[index], config, timer)
         except _PhaseFailed as failure:
             result.attempts.append({"index": index, "opening": None, "phase": failure.phase,
                                     "reason": failure.reason})
@@ -284,6 +313,13 @@ def plan_grasp_motion(model: PlanningModel, q_start, X_WO: RigidTransform,
         planned += 1
         for opening in config.preshape_openings:
             phases = dict.fromkeys(PHASES, False)
+            blocked = None if q_pre_seed is None else _hand_blocked(
+                model, candidates[index], opening, q_seed, q_pre_seed, timer)
+            if blocked is not None:
+                result.attempts.append({"index": index, "opening": opening,
+                                        "phase": blocked.phase, "reason": blocked.reason})
+                result.phases = phases
+                continue
             try:
                 motions, X_WH, X_WP = _plan_candidate(model, q_start, X_WO, candidates[index],
                                                       opening, config, timer, phases, q_seed)

@@ -3,7 +3,7 @@
 # (cameras, model_drivers, lcm_buses) replaces the default map. Load with
 # station.load_scenario("<name>").
 
-# Hydroelastic contact (compliant hand links and object), SAP, 2 ms, D435 camera, cylinder.
+# Hydroelastic contact (compliant hand links and object), SAP, 4 ms, D435 camera, cylinder.
 default: {}
 
 # Point contact everywhere (faster, less accurate contact patches).

@@ -13,6 +13,7 @@ from planner.annealing_energy import GuidedPotentialEnergy, force_epsilon
 from planner.annealing_space import SearchSpaceConfig, random_states, state_to_grasp
 from planner.evaluate import ObjectInfo
 from planner.sdf_grid import ObjectSdf
+from planner.sdf_kernel import sample_points
 from planner.virtual_contacts import barrett_virtual_contacts
 
 
@@ -52,7 +53,7 @@ def test_sdf_sampling_matches_object_sdf(hand, mug_like):
     rng = np.random.default_rng(0)
     points = rng.uniform(sdf.origin - 0.05, sdf.origin + (sdf.shape - 1) * sdf.spacing + 0.05,
                          (5000, 3))
-    out = kernel.sample_points(grid, sdf.origin, sdf.spacing, points)
+    out = sample_points(grid, sdf.origin, sdf.spacing, points)
     d_ref, g_ref = sdf.distance_gradient(points)
     # The reference interpolates in float32; the kernel in float64.
     np.testing.assert_allclose(out[:, 0], d_ref, atol=2e-6)

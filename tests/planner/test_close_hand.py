@@ -124,3 +124,35 @@ def test_evaluation_is_invariant_under_a_rigid_motion_of_object_and_grasp(hand):
     np.testing.assert_allclose(other.epsilon, base.epsilon, rtol=0.05)
     np.testing.assert_allclose(other.q, base.q, atol=0.02)
     np.testing.assert_allclose(other.interpenetration_cm3, base.interpenetration_cm3, atol=0.02)
+
+
+def test_compiled_sweep_equals_numpy_reference(hand):
+    """The compiled kernel (default) and the numpy lockstep sweep close 300 random grasps
+    around a box-and-cylinder object to the same joints and stop reasons, up to the float32
+    rounding of the numpy grid samples."""
+    mesh = trimesh.boolean.union([trimesh.creation.box((0.05, 0.08, 0.1)),
+                                  trimesh.creation.cylinder(0.03, 0.14, sections=48)],
+                                 engine="manifold")
+    sdf = ObjectSdf.from_mesh(mesh)
+    rng = np.random.default_rng(7)
+    n = 300
+    X = np.tile(np.eye(4), (n, 1, 1))
+    for i in range(n):
+        # The palm (+z of H) faces the object's centre from 9-14 cm away, any roll.
+        z = rng.normal(size=3)
+        z /= np.linalg.norm(z)
+        x = np.cross(z, rng.normal(size=3))
+        x /= np.linalg.norm(x)
+        X[i, :3, :3] = np.stack([x, np.cross(z, x), z], axis=1)
+        X[i, :3, 3] = -z * rng.uniform(0.09, 0.14)
+    q = np.zeros((n, 7))
+    q[:, 0] = rng.uniform(0.0, np.pi, n)
+    compiled = close_hand(hand, sdf, X, q, CloseHandConfig(compiled=True))
+    reference = close_hand(hand, sdf, X, q, CloseHandConfig(compiled=False))
+    same = np.all(compiled.stop_reason == reference.stop_reason, axis=1)
+    assert same.mean() >= 0.99
+    close = np.all(np.abs(compiled.q - reference.q) < 1e-4, axis=1)
+    assert close.mean() >= 0.99
+    contact = np.isin(reference.stop_reason, [0, 1]).any(axis=1)
+    assert contact.sum() > 50  # the set exercises contacts, not only open-air closing
+    np.testing.assert_array_equal(compiled.q[:, 0], reference.q[:, 0])  # spread is kept

@@ -148,6 +148,20 @@ def test_unreachable_grasp_is_reported_per_candidate(model):
     assert len(result.attempts) == 3 and all(a["opening"] is not None for a in result.attempts)
 
 
+def test_preshape_whose_hand_is_in_the_table_is_skipped_without_ik(model):
+    # The palm of the top grasp sits at the table's surface (away from the model's cylinder and
+    # the board): reachable by kinematics, but the hand itself intersects the table, whatever
+    # the arm does.
+    in_table = RigidTransform([0.45, 0.25, -0.075 - 0.015])
+    result = plan_grasp_motion(model, model.q_ready, in_table, [_top_grasp()])
+    assert not result.success
+    assert [a["opening"] for a in result.attempts] == list(MotionPlanConfig().preshape_openings)
+    for attempt in result.attempts:
+        assert attempt["reason"].startswith("ik: hand pose in collision (")
+        assert "table" in attempt["reason"]
+    assert result.timings["ik"] == 0.0  # no collision-checked IK was run
+
+
 def test_top_grasp_plan_has_every_phase_and_respects_franka_limits(model):
     candidates = [_top_grasp(height_above_top=-0.30), _top_grasp()]  # first: palm inside
     config = MotionPlanConfig()
