@@ -22,8 +22,12 @@ from planner.interpenetration import InterpenetrationConfig, Primitives, interpe
 from planner.objects import LoadedObject, load_object
 from planner.quality import QualityConfig, QualityResult, contact_wrenches, epsilon_quality
 from planner.sdf_grid import MeshError, ObjectSdf, SdfGridConfig
+from planner.taxonomy import TaxonomyRule, class_vector, label_grasps
 
 __all__ = [
+    "TaxonomyRule",
+    "class_vector",
+    "label_grasps",
     "STOP_REASONS",
     "AnnealingConfig",
     "AnnealingResult",

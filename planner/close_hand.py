@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner import close_hand_kernel
+from planner.errors import GraspInputError
 from planner.hand import PlannerHand, check_grasps
 from planner.proximity import masked_distances, sample_distances, transform_points
 from planner.sdf_grid import ObjectSdf
@@ -137,16 +138,28 @@ class _Fingers:
 
 
 def close_hand(hand: PlannerHand, sdf: ObjectSdf, X_OH: np.ndarray, q: np.ndarray,
-               config: CloseHandConfig = CloseHandConfig()) -> CloseHandResult:
-    """Close all fingers of B grasps on the object; see the module docstring."""
+               config: CloseHandConfig = CloseHandConfig(),
+               obstacle_plane: np.ndarray | None = None) -> CloseHandResult:
+    """Close all fingers of B grasps on the object; see the module docstring.
+
+    obstacle_plane: ``(nx, ny, nz, offset)`` in O (n unit, ``n . p + offset >= 0`` free), e.g.
+    the table: fingers stop on it as on the object (its distance is exact), and the reported
+    penetration is the object's alone."""
     X_OH, q = check_grasps(X_OH, q)
+    plane = None
+    if obstacle_plane is not None:
+        plane = np.asarray(obstacle_plane, dtype=float).reshape(-1)
+        if plane.shape != (4,) or not np.all(np.isfinite(plane)) or \
+                abs(np.linalg.norm(plane[:3]) - 1.0) > 1e-6:
+            raise GraspInputError("obstacle_plane must be 4 finite numbers (nx, ny, nz, offset) "
+                                  f"with a unit normal, got {obstacle_plane!r}.")
     q = np.clip(q, hand.q_lower, hand.q_upper)
     B = len(q)
     fingers = _Fingers(hand)
     link_poses = hand.link_poses(X_OH, q)
     X_OK = link_poses[:, fingers.knuckle].reshape(-1, 4, 4)  # row r = 3 * grasp + finger
     if config.compiled:
-        reasons = _close_compiled(fingers, sdf, X_OK, q, hand, config)
+        reasons = _close_compiled(fingers, sdf, X_OK, q, hand, config, plane)
     else:
         phase = np.full(3 * B, _PHASE_COUPLED)
         reasons = np.full(3 * B, _R["iteration_limit"])
@@ -154,7 +167,8 @@ def close_hand(hand: PlannerHand, sdf: ObjectSdf, X_OH: np.ndarray, q: np.ndarra
             rows = np.flatnonzero(phase != _PHASE_DONE)
             if not len(rows):
                 break
-            _iterate(fingers, sdf, X_OK, q, rows, phase, reasons, hand, config, first=it == 0)
+            _iterate(fingers, sdf, X_OK, q, rows, phase, reasons, hand, config, it == 0,
+                     plane)
     reasons = reasons.reshape(B, 3)
     closed = sample_distances(hand, sdf, hand.link_poses(X_OH, q), 0.0)
     penetration = np.maximum(0.0, -closed.minimum.min(axis=1))
@@ -164,7 +178,8 @@ def close_hand(hand: PlannerHand, sdf: ObjectSdf, X_OH: np.ndarray, q: np.ndarra
 
 
 def _close_compiled(f: _Fingers, sdf: ObjectSdf, X_OK: np.ndarray, q: np.ndarray,
-                    hand: PlannerHand, cfg: CloseHandConfig) -> np.ndarray:
+                    hand: PlannerHand, cfg: CloseHandConfig, plane: np.ndarray | None
+                    ) -> np.ndarray:
     """The sweep of every finger row by the compiled kernel; writes q, returns the reasons."""
     B = len(q)
     k = np.tile(np.arange(3), B)
@@ -177,32 +192,50 @@ def _close_compiled(f: _Fingers, sdf: ObjectSdf, X_OK: np.ndarray, q: np.ndarray
         f.prox_lever, f.prox_member, f.prox_pts, f.r_prox, f.dist_centres, f.dist_radius,
         f.dist_lever, f.dist_lever_about_prox, f.dist_member, f.dist_pts, f.r_dist,
         f.r_dist_about_prox, grid, np.asarray(sdf.origin, dtype=float), float(sdf.spacing),
+        np.zeros(4) if plane is None else plane, plane is not None,
         np.array([cfg.stop_distance, cfg.penetration_tolerance, cfg.max_step,
                   cfg.max_iterations, cfg.fine_margin]))
     q[b, 1 + k], q[b, 4 + k] = qp, qd
     return reasons
 
 
+class _ObstacleField:
+    """The object's grid distance, or the obstacle plane's where nearer (``distance`` only, as
+    ``masked_distances`` needs)."""
+
+    def __init__(self, sdf: ObjectSdf, plane: np.ndarray | None) -> None:
+        self.sdf, self.plane = sdf, plane
+
+    def distance(self, points: np.ndarray) -> np.ndarray:
+        d = self.sdf.distance(points)
+        if self.plane is not None:
+            d = np.minimum(d, points @ self.plane[:3] + self.plane[3])
+        return d
+
+
 def _iterate(f: _Fingers, sdf: ObjectSdf, X_OK: np.ndarray, q: np.ndarray, rows: np.ndarray,
              phase: np.ndarray, reasons: np.ndarray, hand: PlannerHand, cfg: CloseHandConfig,
-             first: bool) -> None:
+             first: bool, plane: np.ndarray | None = None) -> None:
     b, k = rows // 3, rows % 3
     ip, idd = 1 + k, 4 + k
     n = len(rows)
     T_prox, T_dist = f.poses(X_OK[rows], k, q[b, ip], q[b, idd])
     target = 0.5 * cfg.stop_distance
     # Coarse level: cluster bounds of both links; fine level: the samples of near clusters.
-    dc_p = sdf.distance(transform_points(T_prox, f.prox_centres[k]).reshape(-1, 3)).reshape(n, -1)
-    dc_d = sdf.distance(transform_points(T_dist, f.dist_centres[k]).reshape(-1, 3)).reshape(n, -1)
+    field = _ObstacleField(sdf, plane)
+    dc_p = field.distance(transform_points(T_prox, f.prox_centres[k]).reshape(-1, 3)).reshape(n,
+                                                                                             -1)
+    dc_d = field.distance(transform_points(T_dist, f.dist_centres[k]).reshape(-1, 3)).reshape(n,
+                                                                                             -1)
     gap_p, gap_d = dc_p - f.prox_radius[k], dc_d - f.dist_radius[k]
     near_p = gap_p <= cfg.stop_distance + cfg.fine_margin
     near_d = gap_d <= cfg.stop_distance + cfg.fine_margin
     # Only fingers with a near cluster have samples to query.
     fine = np.flatnonzero(near_p.any(1) | near_d.any(1))
     kf, rf = k[fine], np.arange(len(fine))[:, None]
-    d_prox = masked_distances(sdf, T_prox[fine], f.prox_pts[kf],
+    d_prox = masked_distances(field, T_prox[fine], f.prox_pts[kf],
                               near_p[fine][rf, f.prox_member[kf]])
-    d_dist = masked_distances(sdf, T_dist[fine], f.dist_pts[kf],
+    d_dist = masked_distances(field, T_dist[fine], f.dist_pts[kf],
                               near_d[fine][rf, f.dist_member[kf]])
     d_prox_min, d_dist_min = np.full(n, np.inf), np.full(n, np.inf)
     if len(fine):

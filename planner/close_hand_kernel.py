@@ -61,18 +61,22 @@ def _finger_poses(X_OK, X_PJ0, axis0, X_JC0, X_PJ1, axis1, X_JC1, qp, qd, T_prox
 
 
 @njit(cache=True, inline="always")
-def _point_distance(T, p, grid, origin, spacing):
+def _point_distance(T, p, grid, origin, spacing, plane, use_plane):
+    """Distance of link point p (posed by T) to the object, or to the plane when nearer."""
     x = T[0, 0] * p[0] + T[0, 1] * p[1] + T[0, 2] * p[2] + T[0, 3]
     y = T[1, 0] * p[0] + T[1, 1] * p[1] + T[1, 2] * p[2] + T[1, 3]
     z = T[2, 0] * p[0] + T[2, 1] * p[1] + T[2, 2] * p[2] + T[2, 3]
-    return distance_at(grid, origin, spacing, x, y, z)
+    d = distance_at(grid, origin, spacing, x, y, z)
+    if use_plane:
+        d = min(d, plane[0] * x + plane[1] * y + plane[2] * z + plane[3])
+    return d
 
 
 @njit(cache=True)
 def _close_one(X_OK, qp, qd, up_p, up_d, coupling, X_PJ0, axis0, X_JC0, X_PJ1, axis1, X_JC1,
                pc, prad, plever, pmember, ppts, r_p, dc, drad, dlever, dlever_p, dmember, dpts,
-               r_d, r_dp, grid, origin, spacing, stop, pen_tol, max_step, max_iterations,
-               fine_margin):
+               r_d, r_dp, grid, origin, spacing, plane, use_plane, stop, pen_tol, max_step,
+               max_iterations, fine_margin):
     """One finger's sweep (``close_hand._iterate`` for a single row): (qp, qd, reason)."""
     T_prox = np.empty((4, 4))
     T_dist = np.empty((4, 4))
@@ -93,22 +97,24 @@ def _close_one(X_OK, qp, qd, up_p, up_d, coupling, X_PJ0, axis0, X_JC0, X_PJ1, a
                       R, A, B)
         any_near = False
         for c in range(Kp):
-            gap_p[c] = _point_distance(T_prox, pc[c], grid, origin, spacing) - prad[c]
+            gap_p[c] = _point_distance(T_prox, pc[c], grid, origin, spacing, plane,
+                                       use_plane) - prad[c]
             near_p[c] = gap_p[c] <= stop + fine_margin
             any_near |= near_p[c]
         for c in range(Kd):
-            gap_d[c] = _point_distance(T_dist, dc[c], grid, origin, spacing) - drad[c]
+            gap_d[c] = _point_distance(T_dist, dc[c], grid, origin, spacing, plane,
+                                       use_plane) - drad[c]
             near_d[c] = gap_d[c] <= stop + fine_margin
             any_near |= near_d[c]
         dp_min, dd_min = np.inf, np.inf
         if any_near:
             for s in range(len(ppts)):
-                d_p[s] = (_point_distance(T_prox, ppts[s], grid, origin, spacing)
-                          if near_p[pmember[s]] else np.inf)
+                d_p[s] = (_point_distance(T_prox, ppts[s], grid, origin, spacing, plane,
+                                          use_plane) if near_p[pmember[s]] else np.inf)
                 dp_min = min(dp_min, d_p[s])
             for s in range(len(dpts)):
-                d_d[s] = (_point_distance(T_dist, dpts[s], grid, origin, spacing)
-                          if near_d[dmember[s]] else np.inf)
+                d_d[s] = (_point_distance(T_dist, dpts[s], grid, origin, spacing, plane,
+                                          use_plane) if near_d[dmember[s]] else np.inf)
                 dd_min = min(dd_min, d_d[s])
         coupled = phase == _COUPLED
         moving_min = min(dp_min, dd_min) if coupled else dd_min
@@ -157,11 +163,12 @@ def _close_one(X_OK, qp, qd, up_p, up_d, coupling, X_PJ0, axis0, X_JC0, X_PJ1, a
 @njit(cache=True)
 def close_fingers(X_OK, finger, qp, qd, up_p, up_d, coupling, X_PJ0, axis0, X_JC0, X_PJ1,
                   axis1, X_JC1, pc, prad, plever, pmember, ppts, r_p, dc, drad, dlever, dlever_p,
-                  dmember, dpts, r_d, r_dp, grid, origin, spacing, config):
+                  dmember, dpts, r_d, r_dp, grid, origin, spacing, plane, use_plane, config):
     """All N finger rows (X_OK: N x 4 x 4 knuckle poses, finger: N indices 0-2, qp / qd: N
-    start joints; per-finger tables stacked finger first, as ``close_hand._Fingers``): closed
-    (qp, qd) and stop reasons. config: stop distance, penetration tolerance, max step, max
-    iterations, fine margin."""
+    start joints; per-finger tables stacked finger first, as ``close_hand._Fingers``; with
+    ``use_plane`` the half-space below ``plane`` stops fingers too): closed (qp, qd) and stop
+    reasons. config: stop distance, penetration tolerance, max step, max iterations, fine
+    margin."""
     N = len(finger)
     out_p, out_d = np.empty(N), np.empty(N)
     reasons = np.empty(N, dtype=np.int64)
@@ -171,6 +178,6 @@ def close_fingers(X_OK, finger, qp, qd, up_p, up_d, coupling, X_PJ0, axis0, X_JC
             X_OK[r], qp[r], qd[r], up_p[k], up_d[k], coupling[k], X_PJ0[k], axis0[k], X_JC0[k],
             X_PJ1[k], axis1[k], X_JC1[k], pc[k], prad[k], plever[k], pmember[k], ppts[k],
             r_p[k], dc[k], drad[k], dlever[k], dlever_p[k], dmember[k], dpts[k], r_d[k],
-            r_dp[k], grid, origin, spacing, config[0], config[1], config[2], int(config[3]),
-            config[4])
+            r_dp[k], grid, origin, spacing, plane, use_plane, config[0], config[1], config[2],
+            int(config[3]), config[4])
     return out_p, out_d, reasons

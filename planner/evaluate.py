@@ -75,13 +75,16 @@ class GraspEvaluation:
 
 
 def evaluate_grasps(hand: PlannerHand, obj: ObjectInfo, X_OH: np.ndarray, q: np.ndarray,
-                    config: EvaluationConfig = EvaluationConfig()) -> GraspEvaluation:
+                    config: EvaluationConfig = EvaluationConfig(),
+                    obstacle_plane: np.ndarray | None = None) -> GraspEvaluation:
+    """Evaluate N grasps (module docstring); ``obstacle_plane`` (e.g. the table, in O) stops
+    the closing fingers too (``close_hand``); contacts and scores are the object's alone."""
     X_OH, q = check_grasps(X_OH, q)
     timings: dict[str, float] = {}
     start = time.perf_counter()
     closed = None
     if config.close_hand:
-        closed = close_hand(hand, obj.sdf, X_OH, q, config.close)
+        closed = close_hand(hand, obj.sdf, X_OH, q, config.close, obstacle_plane)
         q = closed.q
     timings["close_hand"] = time.perf_counter() - start
     t = time.perf_counter()

@@ -15,10 +15,11 @@ from typing import Any
 
 import numpy as np
 
+from cell.taxonomy import GRASP_CLASSES
 from planner.errors import GraspInputError
 
 SCHEMA = "multifingan.grasps/1"
-N_CLASSES = 7
+N_CLASSES = len(GRASP_CLASSES)
 
 
 class GraspFileError(GraspInputError):

@@ -156,3 +156,28 @@ def test_compiled_sweep_equals_numpy_reference(hand):
     contact = np.isin(reference.stop_reason, [0, 1]).any(axis=1)
     assert contact.sum() > 50  # the set exercises contacts, not only open-air closing
     np.testing.assert_array_equal(compiled.q[:, 0], reference.q[:, 0])  # spread is kept
+
+
+def test_obstacle_plane_stops_the_fingers(hand, cylinder):
+    """With nothing in reach the fingers close to their limits; a plane across the way finger
+    3's tip moves stops it on the plane, in both sweeps, with none of its samples beyond it."""
+    X, q = pose(SIDE_GRASP, [0.3, 0.0, 0.0]), np.zeros(7)
+    free = close_hand(hand, cylinder, X, q)
+    f3 = hand.fingers[2]
+
+    def samples(qq, links=(f3.proximal, f3.distal)):
+        poses = hand.link_poses(X, qq)[0]
+        return np.vstack([hand.link_points(li) @ poses[li, :3, :3].T + poses[li, :3, 3]
+                          for li in links])
+
+    open_tip = samples(q, (f3.distal,)).mean(axis=0)
+    closed_tip = samples(free.q[0], (f3.distal,)).mean(axis=0)
+    n = -(closed_tip - open_tip) / np.linalg.norm(closed_tip - open_tip)
+    plane = np.r_[n, 0.01 - (samples(q) @ n).min()]  # 1 cm ahead of the open finger
+    assert closed_tip @ n + plane[3] < -0.02  # the free finger ends well beyond it
+    for compiled in (True, False):
+        blocked = close_hand(hand, cylinder, X, q, CloseHandConfig(compiled=compiled), plane)
+        assert (samples(blocked.q[0]) @ plane[:3] + plane[3]).min() >= -1e-6
+        assert blocked.q[0, 3] < free.q[0, 3] - 0.05  # finger 3's proximal joint
+    with pytest.raises(GraspInputError):
+        close_hand(hand, cylinder, X, q, obstacle_plane=[0.0, 0.0, 2.0, 0.0])

@@ -1,0 +1,92 @@
+"""The dataset card ``<out>/README.md`` and its class histogram, from the object summaries."""
+
+from __future__ import annotations
+
+import json
+import platform
+from pathlib import Path
+
+import numpy as np
+
+from cell.taxonomy import GRASP_CLASSES
+from grasp_data.grasps import SOURCES
+from grasp_data.store import complete_objects, objects_dir
+
+
+def split_summaries(out: Path, split: str) -> list[dict]:
+    return [json.loads((objects_dir(out, split) / n / "object.json").read_text())
+            for n in complete_objects(out, split)]
+
+
+def _versions() -> dict[str, str]:
+    from importlib.metadata import PackageNotFoundError, version
+
+    from trial.log_io import code_revision
+
+    out = {"python": platform.python_version()}
+    for package in ("numpy", "torch", "numba", "drake", "trimesh"):
+        try:
+            out[package] = version(package)
+        except PackageNotFoundError:
+            out[package] = "not installed"
+    out["code"] = code_revision()
+    return out
+
+
+def write_card(out: Path, command: str, run_wall_s: dict[str, float], seed: int) -> Path:
+    """Write ``README.md`` and ``class_histogram.png`` for every split under ``out``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    splits = [s for s in ("train", "val", "test") if complete_objects(out, s)]
+    lines = ["# Multi-FinGAN training data", "",
+             "Made by `apps/make_grasp_data.py` (views: the twin's D435 and the trial's "
+             "perception; grasps: sampler and simulated annealing, closed, evaluated, force "
+             "closure only; classes: `planner.taxonomy`). Layout: `grasp_data/store.py`.", "",
+             f"Command: `{command}`", "", f"Seed: {seed}", "",
+             "Versions: " + ", ".join(f"{k} {v}" for k, v in _versions().items()), ""]
+    fig, ax = plt.subplots(figsize=(8, 4))
+    width = 0.8 / max(len(splits), 1)
+    for si, split in enumerate(splits):
+        rows = split_summaries(out, split)
+        per_class = np.array([[r["grasps_per_class"][c] for c in GRASP_CLASSES] for r in rows])
+        total = per_class.sum(axis=0)
+        kept = {s: sum(r["kept_by_source"].get(s, 0) for r in rows) for s in SOURCES}
+        grasps = np.array([r["grasps"] for r in rows])
+        views_ok = sum(r["views_ok"] for r in rows)
+        views = sum(r["views"] for r in rows)
+        wall = sum(r["timings_s"]["total"] for r in rows)
+        short = [r["name"] for r in rows if r["grasps"] < r["grasps_target"]]
+        lines += [f"## {split}", "",
+                  f"- objects: {len(rows)} ({', '.join(sorted({r['set'] for r in rows}))})",
+                  f"- views: {views_ok} usable of {views}",
+                  f"- grasps: {int(grasps.sum())} (per object median {np.median(grasps):.0f}, "
+                  f"min {grasps.min()}, max {grasps.max()}); "
+                  f"{len(short)} objects below the target"
+                  + (f": {', '.join(short[:20])}" + (" ..." if len(short) > 20 else "")
+                     if short else ""),
+                  "- source mix: " + ", ".join(f"{s} {n}" for s, n in kept.items()),
+                  f"- object time (sum over objects): {wall / 60:.1f} min; this run's wall "
+                  f"time: {run_wall_s.get(split, 0.0) / 60:.1f} min", "",
+                  "| class | grasps | share | objects with it |", "|---|---|---|---|"]
+        for ci, name in enumerate(GRASP_CLASSES):
+            share = total[ci] / max(total.sum(), 1)
+            with_it = int(sum(r["class_vector"][ci] for r in rows))
+            lines.append(f"| {name} | {int(total[ci])} | {share:.1%} | {with_it} |")
+        lines.append("")
+        ax.bar(np.arange(len(GRASP_CLASSES)) + si * width, total, width, label=split)
+    ax.set_xticks(np.arange(len(GRASP_CLASSES)) + width * (len(splits) - 1) / 2)
+    ax.set_xticklabels(GRASP_CLASSES, rotation=30, ha="right")
+    ax.set_ylabel("grasps")
+    ax.set_title("grasps per taxonomy class")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / "class_histogram.png", dpi=100)
+    plt.close(fig)
+    lines += ["![grasps per class](class_histogram.png)", ""]
+    path = out / "README.md"
+    path.write_text("\n".join(lines))
+    return path

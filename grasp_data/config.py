@@ -1,0 +1,73 @@
+"""Settings of the Multi-FinGAN training data (``grasp_data``), with units."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from cell.barrett import PAD_FRICTION
+from grasp_data.errors import GraspDataError
+
+
+@dataclass(frozen=True)
+class GraspSearchConfig:
+    """How each object's grasps are found and kept.
+
+    Sources: ``sampler`` batches of ``batch`` candidates (palm facing an area-uniform surface
+    point along its inward normal, random roll, the spread of a random taxonomy class's average
+    posture +- ``spread_jitter`` [rad], fingers open; a ``palm_fraction`` of them with the palm
+    ``palm_standoff`` [m] from the surface, so that it touches as in power grasps, the others
+    ``standoff`` [m] away, as in precision grasps), until
+    ``target`` grasps are kept or ``max_batches`` were tried; and ``sa_runs`` runs of the
+    simulated-annealing baseline (``sa_iterations`` each, None: GraspIt!'s full schedule).
+    Kept: force closure after close-hand at friction ``mu`` [-], interpenetration at most
+    ``max_interpenetration_cm3`` [cm^3], every hand sample at least ``table_clearance`` [m] above
+    the table plane of the object's upright resting pose, and pairwise at least
+    ``min_translation`` [m] or ``min_rotation_deg`` [deg] apart from every grasp kept before it
+    (in order of falling epsilon)."""
+
+    target: int = 120
+    batch: int = 550
+    max_batches: int = 10
+    standoff: tuple[float, float] = (0.005, 0.03)
+    palm_standoff: tuple[float, float] = (0.0, 0.0015)
+    palm_fraction: float = 0.4
+    spread_jitter: float = 0.15
+    sa_runs: int = 1
+    sa_iterations: int | None = None
+    mu: float = PAD_FRICTION
+    max_interpenetration_cm3: float = 0.5
+    table_clearance: float = 0.002
+    min_translation: float = 0.01
+    min_rotation_deg: float = 15.0
+
+    def __post_init__(self) -> None:
+        if self.target < 1 or self.batch < 1 or self.max_batches < 0 or self.sa_runs < 0:
+            raise GraspDataError("target and batch must be >= 1, max_batches and sa_runs >= 0.")
+        if self.sa_iterations is not None and self.sa_iterations < 1:
+            raise GraspDataError(f"sa_iterations must be >= 1 (or None for the full schedule), "
+                                 f"got {self.sa_iterations}.")
+        if not 0.0 <= self.palm_fraction <= 1.0:
+            raise GraspDataError(f"palm_fraction must be in [0, 1], got {self.palm_fraction}.")
+        if not 0.0 < self.mu:
+            raise GraspDataError(f"mu must be > 0, got {self.mu}.")
+
+
+@dataclass(frozen=True)
+class ViewConfig:
+    """Rendered views: ``count`` per object; the twin's D435 looks at the object from
+    ``distance`` [m] at ``elevation_deg`` [deg] above the table and a uniform azimuth in
+    ``azimuth_deg`` [deg] about the vertical, measured from the world's -y axis towards +x (the
+    default camera's side and the side facing the robot; the robot's base side, where the arm
+    hides the object, is left out), the object at a random upright resting pose."""
+
+    count: int = 20
+    distance: tuple[float, float] = (0.55, 0.85)
+    elevation_deg: tuple[float, float] = (30.0, 60.0)
+    azimuth_deg: tuple[float, float] = (-60.0, 120.0)
+
+    def __post_init__(self) -> None:
+        if self.count < 1:
+            raise GraspDataError(f"views must be >= 1, got {self.count}.")
+        if not 0.0 < self.elevation_deg[0] <= self.elevation_deg[1] < 90.0:
+            raise GraspDataError(f"elevation_deg must be within (0, 90), got "
+                                 f"{self.elevation_deg}.")

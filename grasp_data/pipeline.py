@@ -1,0 +1,151 @@
+"""Making the training data of one object and of a whole split (``apps/make_grasp_data.py``).
+
+Each object is one task, seeded by (seed, object name) so its data do not depend on which
+worker runs it or in which order; a worker process builds the hand model and the shape completer
+once. Tasks run on local processes (``multiprocessing``, spawned: the children start clean of
+the parent's rendering and threads). A finished object is written atomically
+(``grasp_data.store``), so a killed run is resumed by skipping the complete objects.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import multiprocessing
+import time
+import zlib
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from cell.taxonomy import GRASP_CLASSES
+from grasp_data.config import GraspSearchConfig, ViewConfig
+from grasp_data.errors import GraspDataError
+from grasp_data.grasps import SOURCES, find_object_grasps
+from grasp_data.store import write_object
+from grasp_data.views import render_view
+from planner.taxonomy import class_vector
+
+_log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class ObjectTask:
+    """One object to make: its set, name and split, where to write, the settings, the seed and
+    the object-set root."""
+
+    set: str
+    name: str
+    split: str
+    out: str
+    views: ViewConfig = field(default_factory=ViewConfig)
+    search: GraspSearchConfig = field(default_factory=GraspSearchConfig)
+    seed: int = 0
+    objects_root: str = "data/objects"
+    completion: str | None = None
+
+
+def task_rng(seed: int, name: str) -> np.random.Generator:
+    """The generator of one object's task: the same for a seed and name wherever it runs."""
+    return np.random.default_rng([int(seed), zlib.crc32(name.encode())])
+
+
+class _Tools:
+    """Per process: the planner's hand model and the shape completer (built on first use)."""
+
+    hand = None
+    completers: dict = {}
+
+    @classmethod
+    def get(cls, completion: str | None):
+        from models.shape_completion.baselines import make_completer
+        from planner.hand import PlannerHand
+
+        if cls.hand is None:
+            cls.hand = PlannerHand()
+        if completion not in cls.completers:
+            cls.completers[completion] = (make_completer() if completion is None
+                                          else make_completer(completion))
+        return cls.hand, cls.completers[completion]
+
+
+def make_object(task: ObjectTask) -> dict:
+    """Views and grasps of one object, written to its folder; returns its summary."""
+    from planner.evaluate import ObjectInfo
+    from planner.sdf_grid import ObjectSdf
+    from station.scenario import ObjectConfig, Scenario
+    from trial.perception_stage import true_object_mesh
+    from trial.setup import ObjectChoice
+
+    start = time.perf_counter()
+    hand, completer = _Tools.get(task.completion)
+    rng = task_rng(task.seed, task.name)
+    base = Scenario()
+    base = dataclasses.replace(base, object=ObjectConfig(set=task.set, name=task.name,
+                                                         root=task.objects_root))
+    mesh = true_object_mesh(base.object)
+    choice = ObjectChoice(task.set, task.name, task.split)
+    t = time.perf_counter()
+    views = [render_view(base, choice, completer, rng, task.views)
+             for _ in range(task.views.count)]
+    view_time = time.perf_counter() - t
+    t = time.perf_counter()
+    info = ObjectInfo.from_sdf(ObjectSdf.from_mesh(mesh))
+    grasps = find_object_grasps(hand, info, mesh, task.search, rng)
+    grasp_time = time.perf_counter() - t
+    per_class = np.bincount(grasps.grasp_class, minlength=len(GRASP_CLASSES))
+    summary = {
+        "name": task.name, "set": task.set, "split": task.split, "seed": task.seed,
+        "views": len(views), "views_ok": int(sum(v.ok for v in views)),
+        "view_status": sorted({v.status for v in views}),
+        "grasps": len(grasps), "grasps_target": task.search.target,
+        "grasps_per_class": {c: int(n) for c, n in zip(GRASP_CLASSES, per_class, strict=True)},
+        "class_vector": class_vector(grasps.grasp_class).astype(int).tolist(),
+        "candidates": grasps.candidates, "kept_by_source": grasps.kept_by_source,
+        "epsilon_median": float(np.median(grasps.epsilon)) if len(grasps) else None,
+        "timings_s": {"views": view_time, "grasps": grasp_time, **grasps.timings,
+                      "total": time.perf_counter() - start},
+        "mu": task.search.mu,
+    }
+    write_object(Path(task.out), task.split, task.name, views, grasps, mesh, hand.link_names,
+                 task.search.mu, summary)
+    _log.info("%s: %d/%d views, %d grasps in %.0f s", task.name, summary["views_ok"],
+              len(views), len(grasps), summary["timings_s"]["total"])
+    return summary
+
+
+def _run_one(task: ObjectTask) -> dict:
+    try:
+        return make_object(task)
+    except Exception as error:  # reported per object; the run goes on
+        _log.exception("object %s failed", task.name)
+        return {"name": task.name, "error": f"{type(error).__name__}: {error}"}
+
+
+def run_tasks(tasks: list[ObjectTask], workers: int = 1,
+              on_done: Callable[[dict], None] | None = None) -> list[dict]:
+    """Run the tasks on ``workers`` local processes (1: in this process); ``on_done`` is
+    called with each summary as it finishes (progress)."""
+    if workers < 1:
+        raise GraspDataError(f"workers must be >= 1, got {workers}.")
+    results = []
+    iterator: Iterable[dict]
+    if workers == 1 or len(tasks) <= 1:
+        iterator = (_run_one(t) for t in tasks)
+        for r in iterator:
+            results.append(r)
+            if on_done:
+                on_done(r)
+        return results
+    context = multiprocessing.get_context("spawn")
+    with context.Pool(workers) as pool:
+        for r in pool.imap_unordered(_run_one, tasks):
+            results.append(r)
+            if on_done:
+                on_done(r)
+    return results
+
+
+__all__ = ["SOURCES", "ObjectTask", "make_object", "run_tasks", "task_rng"]
