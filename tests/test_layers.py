@@ -15,7 +15,7 @@ LAYERS: dict[str, int] = {
     "cell": 0, "objects": 0,
     "station": 1,
     "models": 2, "perception": 2, "planner": 2, "calibration": 2,
-    "trial": 3,
+    "trial": 3, "grasp_data": 3,
     "apps": 4, "benchmarks": 4,
 }
 """Rank of each top-level package (and of the program folders ``apps``, ``benchmarks``)."""

@@ -1,0 +1,158 @@
+"""The training-data pipeline on one primitive: stored views are what the trial's perception
+produces, stored grasps re-evaluate to their stored epsilon, follow the taxonomy rule, are
+distinct and above the table; a resumed run gives the same dataset as a clean one."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from grasp_data.config import GraspSearchConfig, ViewConfig
+from grasp_data.grasps import upright_table_plane
+from grasp_data.pipeline import ObjectTask, make_object, task_rng
+from grasp_data.store import complete_objects, load_object_grasps, objects_dir
+from grasp_data.views import render_view
+from planner.evaluate import EvaluationConfig, ObjectInfo, evaluate_grasps
+from planner.grasp_io import load_grasps
+from planner.hand import PlannerHand
+from planner.quality import QualityConfig
+from planner.sdf_grid import ObjectSdf
+from planner.taxonomy import label_grasps
+
+SEARCH = GraspSearchConfig(target=8, batch=250, max_batches=3, sa_runs=0)
+VIEWS = ViewConfig(count=2)
+BOX = ("primitives", "box_5x5x5", "train")
+
+
+@pytest.fixture(scope="module")
+def made(tmp_path_factory):
+    out = tmp_path_factory.mktemp("grasps")
+    task = ObjectTask(*BOX, str(out), VIEWS, SEARCH, seed=3)
+    summary = make_object(task)
+    return task, summary, objects_dir(out, "train") / "box_5x5x5"
+
+
+@pytest.fixture(scope="module")
+def box_mesh():
+    from station.scenario import ObjectConfig
+    from trial.perception_stage import true_object_mesh
+
+    return true_object_mesh(ObjectConfig(set="primitives", name="box_5x5x5"))
+
+
+def test_views_are_the_trial_perception_of_the_twin(made):
+    from models.shape_completion.baselines import make_completer
+    from station.scenario import ObjectConfig, Scenario
+    from trial.setup import ObjectChoice
+
+    task, summary, folder = made
+    assert summary["views_ok"] == 2
+    with np.load(folder / "views.npz") as v:
+        crop, ok, X_WC, X_WO = v["crop"], v["ok"], v["X_WC"], v["X_WO"]
+        mask = np.unpackbits(v["mask"], axis=-1)[..., :int(v["mask_shape"][1])].astype(bool)
+        points, offsets = v["points"], v["points_offset"]
+    assert ok.all() and crop.shape == (2, 256, 256, 4)
+    # The same seed renders the same first view through render_view (perception's code path).
+    base = Scenario()
+    base.object = ObjectConfig(set="primitives", name="box_5x5x5")
+    again = render_view(base, ObjectChoice(*BOX), make_completer(), task_rng(3, "box_5x5x5"),
+                        VIEWS)
+    np.testing.assert_allclose(crop[0].astype(float), np.nan_to_num(again.crop, posinf=0.0),
+                               atol=2e-3)
+    assert np.array_equal(mask[0], again.mask)
+    np.testing.assert_allclose(X_WC[0], again.X_WC)
+    np.testing.assert_allclose(X_WO[0], again.X_WO)
+    np.testing.assert_allclose(points[offsets[0]:offsets[1]], again.points_W, atol=1e-6)
+    # The object's true position is where the segmented points are.
+    assert np.linalg.norm(points[offsets[0]:offsets[1]].mean(0) - X_WO[0][:3, 3]) < 0.03
+
+
+def test_grasps_reevaluate_to_their_stored_epsilon(made, box_mesh):
+    _, summary, folder = made
+    g = load_object_grasps(folder)
+    assert 1 <= len(g["epsilon"]) == summary["grasps"]
+    hand = PlannerHand()
+    info = ObjectInfo.from_sdf(ObjectSdf.from_mesh(box_mesh))
+    plane = upright_table_plane(box_mesh.vertices)
+    raised = plane - np.array([0, 0, 0, SEARCH.table_clearance])
+    config = EvaluationConfig(close_hand=True, quality=QualityConfig(mu=SEARCH.mu))
+    ev = evaluate_grasps(hand, info, g["X_OH"], g["q_pregrasp"], config, raised)
+    np.testing.assert_allclose(ev.epsilon, g["epsilon"], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(ev.q, g["q"], atol=1e-12)
+    assert ev.force_closure.all()
+    assert np.all(ev.interpenetration_cm3 <= SEARCH.max_interpenetration_cm3)
+    surface = hand.surface_points(hand.link_poses(g["X_OH"], g["q"]))
+    assert (surface @ plane[:3] + plane[3]).min() > 0.0
+    # Labels follow the rule; the grasp file says the same and loads.
+    assert np.array_equal(label_grasps(g["q"], g["palm_contact"]), g["grasp_class"])
+    grasp_set = load_grasps(folder / "grasps.json")
+    assert [x.grasp_class for x in grasp_set.grasps] == g["grasp_class"].tolist()
+    assert json.loads((folder / "object.json").read_text())["class_vector"] == \
+        np.isin(np.arange(7), g["grasp_class"]).astype(int).tolist()
+
+
+def test_kept_grasps_are_distinct(made):
+    g = load_object_grasps(made[2])
+    X = g["X_OH"]
+    for i in range(len(X)):
+        for j in range(i):
+            far = np.linalg.norm(X[i, :3, 3] - X[j, :3, 3]) >= SEARCH.min_translation
+            cos = (np.trace(X[i, :3, :3].T @ X[j, :3, :3]) - 1) / 2
+            turned = np.degrees(np.arccos(np.clip(cos, -1, 1))) >= SEARCH.min_rotation_deg
+            assert far or turned
+
+
+def _app(args):
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "apps"))
+    import make_grasp_data
+
+    return make_grasp_data.main(args)
+
+
+def _arrays(folder: Path) -> dict:
+    out = {}
+    for name in ("grasps.npz", "views.npz"):
+        with np.load(folder / name) as data:
+            out.update({f"{name}:{k}": data[k] for k in data.files})
+    return out
+
+
+def test_resume_after_a_partial_run_equals_a_clean_run(tmp_path, capsys):
+    args = ["--split", "train", "--sets", "primitives", "--views", "1", "--grasps", "3",
+            "--sa-runs", "0", "--workers", "1", "--seed", "5"]
+    clean = tmp_path / "clean"
+    assert _app([*args, "--objects", "box_5x5x5,box_6x6x12", "--out", str(clean)]) == 0
+    partial = tmp_path / "partial"
+    assert _app([*args, "--objects", "box_5x5x5", "--out", str(partial)]) == 0
+    # A killed run leaves a temporary folder; it is not an object and is cleaned up.
+    (objects_dir(partial, "train") / ".box_6x6x12.tmp123").mkdir()
+    assert complete_objects(partial, "train") == ["box_5x5x5"]
+    assert _app([*args, "--objects", "box_5x5x5,box_6x6x12", "--out", str(partial)]) == 2
+    assert "--resume" in capsys.readouterr().err
+    assert _app([*args, "--objects", "box_5x5x5,box_6x6x12", "--out", str(partial),
+                 "--resume"]) == 0
+    assert complete_objects(partial, "train") == complete_objects(clean, "train")
+    assert not list(objects_dir(partial, "train").glob(".*"))
+    for name in complete_objects(clean, "train"):
+        a = _arrays(objects_dir(clean, "train") / name)
+        b = _arrays(objects_dir(partial, "train") / name)
+        assert a.keys() == b.keys()
+        for key in a:
+            assert np.array_equal(a[key], b[key]), key
+    index = json.loads((partial / "train" / "index.json").read_text())["rows"]
+    assert {r["object"] for r in index} == {"box_5x5x5", "box_6x6x12"}
+    assert (partial / "README.md").is_file() and (partial / "class_histogram.png").is_file()
+
+
+def test_bad_options_stop_before_any_work(tmp_path, capsys):
+    base = ["--split", "train", "--sets", "primitives", "--out", str(tmp_path)]
+    assert _app([*base, "--objects", "no_such_object"]) == 2
+    assert "unknown object" in capsys.readouterr().err
+    assert _app([*base, "--objects", "sphere_r3"]) == 2  # a val object in the train split
+    assert "not in split" in capsys.readouterr().err
+    assert _app([*base, "--views", "0"]) == 2
+    assert not any(tmp_path.iterdir())
