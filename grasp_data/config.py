@@ -58,12 +58,14 @@ class ViewConfig:
     ``distance`` [m] at ``elevation_deg`` [deg] above the table and a uniform azimuth in
     ``azimuth_deg`` [deg] about the vertical, measured from the world's -y axis towards +x (the
     default camera's side and the side facing the robot; the robot's base side, where the arm
-    hides the object, is left out), the object at a random upright resting pose."""
+    hides the object, is left out), the object at a random upright resting pose (redrawn up to
+    ``placement_attempts`` times while it collides with the board)."""
 
     count: int = 20
     distance: tuple[float, float] = (0.55, 0.85)
     elevation_deg: tuple[float, float] = (30.0, 60.0)
     azimuth_deg: tuple[float, float] = (-60.0, 120.0)
+    placement_attempts: int = 20
 
     def __post_init__(self) -> None:
         if self.count < 1:

@@ -92,14 +92,22 @@ def render_view(base: Scenario, choice: ObjectChoice, completer, rng: np.random.
                 placement: PlacementConfig = PlacementConfig()) -> View:
     """One view (module docstring) of ``choice``; ``completer`` a shape completer."""
     from station.runner import StationSimulation
+    from station.scene_object import ObjectPlacementError
 
-    scenario = place_object(base, choice, rng, placement)
-    X_WO = scenario.object.X_WO.GetDeterministicValue()
-    target = X_WO.translation()
-    X_WB = camera_body_pose(target, rng.uniform(*config.distance),
-                            np.radians(rng.uniform(*config.elevation_deg)),
-                            np.radians(rng.uniform(*config.azimuth_deg)))
-    sim = StationSimulation(with_camera_pose(scenario, X_WB))
+    for attempt in range(config.placement_attempts):
+        scenario = place_object(base, choice, rng, placement)
+        X_WO = scenario.object.X_WO.GetDeterministicValue()
+        X_WB = camera_body_pose(X_WO.translation(), rng.uniform(*config.distance),
+                                np.radians(rng.uniform(*config.elevation_deg)),
+                                np.radians(rng.uniform(*config.azimuth_deg)))
+        try:
+            sim = StationSimulation(with_camera_pose(scenario, X_WB))
+            break
+        except ObjectPlacementError as error:  # e.g. a large object over the board's edge
+            if attempt + 1 == config.placement_attempts:
+                raise
+            _log.debug("%s: placement %d collides (%s); drawing another", choice.name,
+                       attempt + 1, error)
     sim.advance(RENDER_TIME)
     capture = capture_frame(sim)
     estimate = estimate_object(capture, completer)
