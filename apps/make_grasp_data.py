@@ -2,7 +2,7 @@
 
     .venv/bin/python apps/make_grasp_data.py --split train [--out data/grasps]
         [--objects N | NAME,NAME,...] [--views 20] [--grasps 120] [--sa-runs 1]
-        [--workers 2] [--seed 0] [--resume]
+        [--workers 2 | --ray-address ADDR] [--seed 0] [--resume]
 
 Per object of the split (family-wise splits of `make objects`; primitives need no files): V
 views through the twin's D435 and the trial's own perception, and grasps from the sampler and
@@ -46,7 +46,11 @@ def _parse(argv):
                    help="grasps to keep per object (the sampler stops there)")
     p.add_argument("--sa-runs", type=int, default=GraspSearchConfig().sa_runs,
                    help="simulated-annealing runs per object (GraspIt!'s full schedule each)")
-    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--workers", type=int, default=2,
+                   help="local processes (with --ray-address local: the CPUs Ray starts with)")
+    p.add_argument("--ray-address", default=None,
+                   help="run each object as a Ray task on this cluster ('local': start one "
+                        "here); needs `pip install ray` and an output folder every node sees")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--resume", action="store_true",
                    help="keep the objects already made under --out and make the rest")
@@ -137,7 +141,7 @@ def main(argv=None) -> int:
                            f"({summary['timings_s']['total']:.0f} s)")
             bar.update(1)
         try:
-            run_tasks(tasks, args.workers, on_done)
+            run_tasks(tasks, args.workers, on_done, args.ray_address)
         except KeyboardInterrupt:
             print("interrupted: the objects finished so far are kept; rerun with --resume")
             return 130

@@ -3,7 +3,8 @@
 Each object is one task, seeded by (seed, object name) so its data do not depend on which
 worker runs it or in which order; a worker process builds the hand model and the shape completer
 once. Tasks run on local processes (``multiprocessing``, spawned: the children start clean of
-the parent's rendering and threads). A finished object is written atomically
+the parent's rendering and threads), or as Ray tasks on a cluster (``ray_address``; every node
+needs this project installed and the output folder shared). A finished object is written atomically
 (``grasp_data.store``), so a killed run is resumed by skipping the complete objects.
 """
 
@@ -125,11 +126,15 @@ def _run_one(task: ObjectTask) -> dict:
 
 
 def run_tasks(tasks: list[ObjectTask], workers: int = 1,
-              on_done: Callable[[dict], None] | None = None) -> list[dict]:
-    """Run the tasks on ``workers`` local processes (1: in this process); ``on_done`` is
-    called with each summary as it finishes (progress)."""
+              on_done: Callable[[dict], None] | None = None,
+              ray_address: str | None = None) -> list[dict]:
+    """Run the tasks on ``workers`` local processes (1: in this process), or with
+    ``ray_address`` as Ray tasks on that cluster (``"local"``: a Ray instance started here
+    with ``workers`` CPUs); ``on_done`` is called with each summary as it finishes."""
     if workers < 1:
         raise GraspDataError(f"workers must be >= 1, got {workers}.")
+    if ray_address is not None:
+        return _run_on_ray(tasks, workers, on_done, ray_address)
     results = []
     iterator: Iterable[dict]
     if workers == 1 or len(tasks) <= 1:
@@ -146,6 +151,37 @@ def run_tasks(tasks: list[ObjectTask], workers: int = 1,
             if on_done:
                 on_done(r)
     return results
+
+
+def _run_on_ray(tasks: list[ObjectTask], workers: int,
+                on_done: Callable[[dict], None] | None, address: str) -> list[dict]:
+    """Each task a Ray task of one CPU; the output folder must be shared by the nodes."""
+    try:
+        import ray
+    except ImportError as error:
+        raise GraspDataError("--ray-address needs Ray: .venv/bin/pip install 'ray>=2.40'") \
+            from error
+    started = not ray.is_initialized()
+    if started:
+        if address == "local":
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        else:
+            ray.init(address=address, log_to_driver=False)
+    try:
+        remote = ray.remote(num_cpus=1)(_run_one)
+        pending = [remote.remote(t) for t in tasks]
+        results = []
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            for ref in done:
+                r = ray.get(ref)
+                results.append(r)
+                if on_done:
+                    on_done(r)
+        return results
+    finally:
+        if started:
+            ray.shutdown()
 
 
 __all__ = ["SOURCES", "ObjectTask", "make_object", "run_tasks", "task_rng"]

@@ -156,3 +156,20 @@ def test_bad_options_stop_before_any_work(tmp_path, capsys):
     assert "not in split" in capsys.readouterr().err
     assert _app([*base, "--views", "0"]) == 2
     assert not any(tmp_path.iterdir())
+
+
+def test_ray_tasks_make_the_same_object_as_local_processes(tmp_path):
+    pytest.importorskip("ray")
+    from grasp_data.pipeline import run_tasks
+
+    search = GraspSearchConfig(target=3, batch=200, max_batches=2, sa_runs=0)
+    tasks = [ObjectTask(*BOX, str(tmp_path / where), ViewConfig(count=1), search, seed=9)
+             for where in ("local", "ray")]
+    local = run_tasks(tasks[:1], workers=1)
+    remote = run_tasks(tasks[1:], workers=1, ray_address="local")
+    assert "error" not in remote[0], remote[0]
+    assert remote[0]["grasps"] == local[0]["grasps"]
+    a = _arrays(objects_dir(tmp_path / "local", "train") / "box_5x5x5")
+    b = _arrays(objects_dir(tmp_path / "ray", "train") / "box_5x5x5")
+    for key in a:
+        assert np.array_equal(a[key], b[key]), key
