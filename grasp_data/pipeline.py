@@ -2,8 +2,9 @@
 
 Each object is one task, seeded by (seed, object name) so its data do not depend on which
 worker runs it or in which order; a worker process builds the hand model and the shape completer
-once. Tasks run on local processes (``multiprocessing``, spawned: the children start clean of
-the parent's rendering and threads), or as Ray tasks on a cluster (``ray_address``; every node
+once. Tasks run on local processes (spawned: the children start clean of the parent's rendering
+and threads; one process per object, since the views' stations leak memory that only a process
+exit returns), or as Ray tasks on a cluster (``ray_address``; every node
 needs this project installed and the output folder shared). A finished object is written atomically
 (``grasp_data.store``), so a killed run is resumed by skipping the complete objects.
 """
@@ -15,7 +16,9 @@ import logging
 import multiprocessing
 import time
 import zlib
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -136,17 +139,23 @@ def run_tasks(tasks: list[ObjectTask], workers: int = 1,
     if ray_address is not None:
         return _run_on_ray(tasks, workers, on_done, ray_address)
     results = []
-    iterator: Iterable[dict]
-    if workers == 1 or len(tasks) <= 1:
-        iterator = (_run_one(t) for t in tasks)
-        for r in iterator:
-            results.append(r)
+    if workers == 1:  # in this process (tests, a few objects: the leak below accumulates here)
+        for t in tasks:
+            results.append(_run_one(t))
             if on_done:
-                on_done(r)
+                on_done(results[-1])
         return results
+    # A fresh process per object: building a station per view leaks about 30 MB (measured) that
+    # only the process's exit returns. A worker that dies (e.g. out of memory) fails its
+    # object instead of hanging the run.
     context = multiprocessing.get_context("spawn")
-    with context.Pool(workers) as pool:
-        for r in pool.imap_unordered(_run_one, tasks):
+    with ProcessPoolExecutor(workers, mp_context=context, max_tasks_per_child=1) as pool:
+        futures = {pool.submit(_run_one, t): t for t in tasks}
+        for future in as_completed(futures):
+            try:
+                r = future.result()
+            except BrokenProcessPool as error:
+                r = {"name": futures[future].name, "error": f"worker died ({error})"}
             results.append(r)
             if on_done:
                 on_done(r)
