@@ -142,7 +142,13 @@ def test_resume_after_a_partial_run_equals_a_clean_run(tmp_path, capsys):
         b = _arrays(objects_dir(partial, "train") / name)
         assert a.keys() == b.keys()
         for key in a:
-            assert np.array_equal(a[key], b[key]), key
+            # Floats to the last bit but one: numba's freshly compiled kernels and the same
+            # kernels loaded from its cache can round differently (1 ulp measured on a clean
+            # clone); everything else exactly.
+            if a[key].dtype.kind == "f":
+                np.testing.assert_allclose(a[key], b[key], rtol=0, atol=1e-12, err_msg=key)
+            else:
+                assert np.array_equal(a[key], b[key]), key
     index = json.loads((partial / "train" / "index.json").read_text())["rows"]
     assert {r["object"] for r in index} == {"box_5x5x5", "box_6x6x12"}
     assert (partial / "README.md").is_file() and (partial / "class_histogram.png").is_file()
@@ -172,4 +178,7 @@ def test_ray_tasks_make_the_same_object_as_local_processes(tmp_path):
     a = _arrays(objects_dir(tmp_path / "local", "train") / "box_5x5x5")
     b = _arrays(objects_dir(tmp_path / "ray", "train") / "box_5x5x5")
     for key in a:
-        assert np.array_equal(a[key], b[key]), key
+        if a[key].dtype.kind == "f":  # as in the resume test
+            np.testing.assert_allclose(a[key], b[key], rtol=0, atol=1e-12, err_msg=key)
+        else:
+            assert np.array_equal(a[key], b[key]), key
