@@ -13,7 +13,6 @@ comes from ``planner.taxonomy.label_grasps`` on the closed posture and its palm 
 from __future__ import annotations
 
 import logging
-import multiprocessing
 import time
 from dataclasses import dataclass, field, replace
 
@@ -128,10 +127,9 @@ class _Collector:
     def __init__(self, hand: PlannerHand, obj: ObjectInfo, plane: np.ndarray,
                  config: GraspSearchConfig) -> None:
         self.hand, self.obj, self.plane, self.config = hand, obj, plane, config
-        # Inside a pool worker (daemonic) epsilon cannot start processes of its own: the
-        # pipeline already runs one object per core.
-        workers = 1 if multiprocessing.current_process().daemon else EvaluationConfig().workers
-        self.evaluation = EvaluationConfig(close_hand=True, workers=workers,
+        # Epsilon on this process only: the pipeline already runs one object per core, and a
+        # worker that forked processes of its own could deadlock (threads of torch and Drake).
+        self.evaluation = EvaluationConfig(close_hand=True, workers=1,
                                            quality=replace(QualityConfig(), mu=config.mu))
         self.palm = hand.link_names.index(HAND_BASE_LINK)
         self.rows: list[dict] = []
