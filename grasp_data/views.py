@@ -21,6 +21,7 @@ from pydrake.common.schema import Rotation, Transform
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
 from grasp_data.config import ViewConfig
+from grasp_data.errors import GraspDataError
 from perception.twin import RENDER_TIME
 from station.scenario import Scenario
 from trial.perception_stage import capture_frame, estimate_object
@@ -81,7 +82,6 @@ def with_camera_pose(scenario: Scenario, X_WB: RigidTransform) -> Scenario:
             found = True
         directives.append(d)
     if not found:
-        from grasp_data.errors import GraspDataError
         raise GraspDataError(f"The scenario welds no {CAMERA_BODY}; views need the twin's "
                              "D435 (the default scenario's directives).")
     return dataclasses.replace(scenario, directives=directives)

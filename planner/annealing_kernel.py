@@ -27,6 +27,7 @@ from numba import njit, objmode
 
 from planner.annealing_energy import force_epsilon
 from planner.sdf_kernel import distance_at, sample_into
+from planner.transform_kernel import compose
 
 
 @njit(cache=True)
@@ -65,16 +66,6 @@ def _state_to_grasp(s, center, origin_spread, origin_fingers, distal, q_lo, q_hi
         q[4 + f] = min(max(q[1 + f] * distal[f], q_lo[4 + f]), q_hi[4 + f])
 
 
-@njit(cache=True, inline="always")
-def _compose(A, B, out):
-    """out = A B for rigid 4 x 4 transforms (last row 0 0 0 1)."""
-    for a in range(3):
-        for b in range(4):
-            out[a, b] = A[a, 0] * B[0, b] + A[a, 1] * B[1, b] + A[a, 2] * B[2, b]
-        out[a, 3] += A[a, 3]
-    out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
-
-
 @njit(cache=True)
 def _link_poses(X_OH, q, q_lo, q_hi, coupling, offset, K, K2, X_PJ, X_JC, X_HB, root, parent,
                 child, out):
@@ -82,7 +73,7 @@ def _link_poses(X_OH, q, q_lo, q_hi, coupling, offset, K, K2, X_PJ, X_JC, X_HB, 
     qc = np.empty(len(q))
     for i in range(len(q)):
         qc[i] = min(max(q[i], q_lo[i]), q_hi[i])
-    _compose(X_OH, X_HB, out[root])
+    compose(X_OH, X_HB, out[root])
     Xq = np.eye(4)
     A = np.empty((4, 4))
     B = np.empty((4, 4))
@@ -94,9 +85,9 @@ def _link_poses(X_OH, q, q_lo, q_hi, coupling, offset, K, K2, X_PJ, X_JC, X_HB, 
         for a in range(3):
             for b in range(3):
                 Xq[a, b] = (1.0 if a == b else 0.0) + s * K[j, a, b] + (1.0 - c) * K2[j, a, b]
-        _compose(X_PJ[j], Xq, A)
-        _compose(A, X_JC[j], B)
-        _compose(out[parent[j]], B, out[child[j]])
+        compose(X_PJ[j], Xq, A)
+        compose(A, X_JC[j], B)
+        compose(out[parent[j]], B, out[child[j]])
 
 
 @njit(cache=True)

@@ -15,21 +15,12 @@ import numpy as np
 from numba import njit
 
 from planner.sdf_kernel import distance_at
+from planner.transform_kernel import compose
 
 _COUPLED, _DISTAL, _DONE = 0, 1, 2
 # Indices into close_hand.STOP_REASONS.
 _DISTAL_CONTACT, _BREAKAWAY_CONTACT, _BREAKAWAY_LIMIT, _JOINT_LIMIT, _START_IN, _ITER_LIMIT = \
     0, 1, 2, 3, 4, 5
-
-
-@njit(cache=True, inline="always")
-def _compose(A, B, out):
-    """out = A B for rigid 4 x 4 transforms."""
-    for a in range(3):
-        for b in range(4):
-            out[a, b] = A[a, 0] * B[0, b] + A[a, 1] * B[1, b] + A[a, 2] * B[2, b]
-        out[a, 3] += A[a, 3]
-    out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
 @njit(cache=True)
@@ -50,14 +41,14 @@ def _rotation(axis, angle, out):
 def _finger_poses(X_OK, X_PJ0, axis0, X_JC0, X_PJ1, axis1, X_JC1, qp, qd, T_prox, T_dist,
                   R, A, B):
     """Proximal and distal link poses at joints (qp, qd); R, A, B: 4 x 4 work arrays."""
-    _compose(X_OK, X_PJ0, A)
+    compose(X_OK, X_PJ0, A)
     _rotation(axis0, qp, R)
-    _compose(A, R, B)
-    _compose(B, X_JC0, T_prox)
-    _compose(T_prox, X_PJ1, A)
+    compose(A, R, B)
+    compose(B, X_JC0, T_prox)
+    compose(T_prox, X_PJ1, A)
     _rotation(axis1, qd, R)
-    _compose(A, R, B)
-    _compose(B, X_JC1, T_dist)
+    compose(A, R, B)
+    compose(B, X_JC1, T_dist)
 
 
 @njit(cache=True, inline="always")
