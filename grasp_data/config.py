@@ -12,12 +12,18 @@ from grasp_data.errors import GraspDataError
 class GraspSearchConfig:
     """How each object's grasps are found and kept.
 
-    Sources: ``sampler`` batches of ``batch`` candidates (palm facing an area-uniform surface
-    point along its inward normal, random roll, the spread of a random taxonomy class's average
-    posture +- ``spread_jitter`` [rad], fingers open; a ``palm_fraction`` of them with the palm
-    ``palm_standoff`` [m] from the surface, so that it touches as in power grasps, the others
-    ``standoff`` [m] away, as in precision grasps), until
-    ``target`` grasps are kept or ``max_batches`` were tried; and ``sa_runs`` runs of the
+    Sources: ``sampler`` batches of ``batch`` candidates, each the palm facing an area-uniform
+    surface point along its inward normal with a random roll and the spread of a random
+    taxonomy class's average posture +- ``spread_jitter`` [rad], in three kinds:
+    a ``palm_fraction`` with open fingers and the palm ``palm_standoff`` [m] from the surface,
+    so that it touches as in power grasps; a ``contact_fraction`` with the proximal joints
+    pre-flexed by a uniform angle up to ``preflex_max`` [rad], backed off along the approach
+    axis to the first of ``approach_step`` [m] steps (up to ``approach_max``) where the hand is
+    ``approach_gap`` [m] clear of the object and clear of the table (GraspIt!'s "approach until
+    contact"), then a further uniform 0 to ``approach_extra`` [m]; the rest with open fingers
+    and the palm a uniform ``standoff`` [m] away, so the fingertips close on the object as in
+    precision grasps. Batches run until ``target`` grasps are kept or ``max_batches`` were
+    tried; and ``sa_runs`` runs of the
     simulated-annealing baseline (``sa_iterations`` each, None: GraspIt!'s full schedule).
     Kept: force closure after close-hand at friction ``mu`` [-], interpenetration at most
     ``max_interpenetration_cm3`` [cm^3], every hand sample at least ``table_clearance`` [m] above
@@ -28,9 +34,15 @@ class GraspSearchConfig:
     target: int = 120
     batch: int = 550
     max_batches: int = 10
-    standoff: tuple[float, float] = (0.005, 0.03)
+    standoff: tuple[float, float] = (0.03, 0.11)
     palm_standoff: tuple[float, float] = (0.0, 0.0015)
-    palm_fraction: float = 0.4
+    palm_fraction: float = 0.2
+    contact_fraction: float = 0.4
+    preflex_max: float = 0.8
+    approach_step: float = 0.005
+    approach_max: float = 0.15
+    approach_gap: float = 0.003
+    approach_extra: float = 0.01
     spread_jitter: float = 0.15
     sa_runs: int = 1
     sa_iterations: int | None = None
@@ -46,8 +58,14 @@ class GraspSearchConfig:
         if self.sa_iterations is not None and self.sa_iterations < 1:
             raise GraspDataError(f"sa_iterations must be >= 1 (or None for the full schedule), "
                                  f"got {self.sa_iterations}.")
-        if not 0.0 <= self.palm_fraction <= 1.0:
-            raise GraspDataError(f"palm_fraction must be in [0, 1], got {self.palm_fraction}.")
+        if not (0.0 <= self.palm_fraction and 0.0 <= self.contact_fraction
+                and self.palm_fraction + self.contact_fraction <= 1.0):
+            raise GraspDataError(f"palm_fraction and contact_fraction must be >= 0 with a sum "
+                                 f"<= 1, got {self.palm_fraction}, {self.contact_fraction}.")
+        if not (0.0 < self.approach_step <= self.approach_max and self.approach_gap >= 0.0
+                and self.approach_extra >= 0.0 and self.preflex_max >= 0.0):
+            raise GraspDataError("approach_step must be in (0, approach_max]; approach_gap, "
+                                 "approach_extra and preflex_max >= 0.")
         if not 0.0 < self.mu:
             raise GraspDataError(f"mu must be > 0, got {self.mu}.")
 

@@ -1,7 +1,8 @@
 """Good Barrett grasps of one object, labelled with their taxonomy class.
 
 Candidates come from two sources (``GraspSearchConfig``): the surface-approach sampler with the
-spread of a random class's average posture (so every class's hand shape is tried) and the
+spread of a random class's average posture (so every class's hand shape is tried), with the palm
+on the surface, backed off to first contact with pre-flexed fingers, or further away, and the
 simulated-annealing baseline. Every candidate is closed and evaluated by
 ``planner.evaluate_grasps`` (close-hand, contacts, 6-D epsilon at mu, interpenetration); a grasp
 is kept when it is force closure, interpenetrates at most the limit, stays above the table of
@@ -27,6 +28,7 @@ from planner.contacts import GraspContacts
 from planner.evaluate import EvaluationConfig, ObjectInfo, evaluate_grasps
 from planner.grasp_io import Grasp, GraspSet
 from planner.hand import PlannerHand
+from planner.proximity import sample_distances
 from planner.quality import QualityConfig
 from planner.sampling import ApproachSamplerConfig, surface_approach_grasps
 from planner.taxonomy import label_grasps
@@ -178,18 +180,73 @@ class _Collector:
                             [r["contacts"] for r in rows], dict(self.candidates), kept, timings)
 
 
-def _clear_candidates(hand: PlannerHand, mesh, plane: np.ndarray, config: GraspSearchConfig,
-                      rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """Up to ``config.batch`` sampler candidates whose open hand is clear of the table (drawn
-    in rounds of a batch, at most 8): approaches from below the table cannot be grasps."""
+def table_gap(hand: PlannerHand, link_poses: np.ndarray, plane: np.ndarray) -> np.ndarray:
+    """B lower bounds [m] of the posed hands' height above ``plane`` (each link's cluster
+    centres less their radii: no surface sample is lower)."""
+    gap = np.full(link_poses.shape[0], np.inf)
+    for clusters, centres in zip(hand.clusters, hand.cluster_centres(link_poses), strict=True):
+        gap = np.minimum(gap, (centres @ plane[:3] + plane[3] - clusters.radius).min(axis=1))
+    return gap
+
+
+def approach_to_contact(hand: PlannerHand, sdf, plane: np.ndarray, X_OH: np.ndarray,
+                        q: np.ndarray, config: GraspSearchConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Back each hand off along its approach axis (-z of H) in ``approach_step`` steps to the
+    first pose where it is ``approach_gap`` clear of the object and ``table_clearance`` clear
+    of the table; hands with no such pose within ``approach_max`` are dropped. Returns the
+    moved poses and their postures."""
+    offsets = np.arange(0.0, config.approach_max + 1e-9, config.approach_step)
+    chosen = np.full(len(X_OH), np.nan)
+    todo = np.arange(len(X_OH))
+    for offset in offsets:
+        if len(todo) == 0:
+            break
+        X = X_OH[todo].copy()
+        X[:, :3, 3] -= offset * X[:, :3, 2]
+        poses = hand.link_poses(X, q[todo])
+        clear = ((sample_distances(hand, sdf, poses, config.approach_gap).minimum.min(axis=1)
+                  >= config.approach_gap)
+                 & (table_gap(hand, poses, plane) >= config.table_clearance))
+        chosen[todo[clear]] = offset
+        todo = todo[~clear]
+    found = np.isfinite(chosen)
+    X = X_OH[found].copy()
+    X[:, :3, 3] -= chosen[found, None] * X[:, :3, 2]
+    return X, q[found]
+
+
+def _sampler_round(hand: PlannerHand, mesh, sdf, config: GraspSearchConfig,
+                   rng: np.random.Generator, plane: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One round of ``config.batch`` candidates of the three kinds (GraspSearchConfig)."""
     n_palm = int(round(config.palm_fraction * config.batch))
+    n_contact = int(round(config.contact_fraction * config.batch))
+    n_far = config.batch - n_palm - n_contact
+    X_parts, q_parts = [], []
+    for n, standoff in ((n_palm, config.palm_standoff), (n_far, config.standoff)):
+        if n > 0:
+            X_parts.append(surface_approach_grasps(
+                mesh, n, rng, ApproachSamplerConfig(standoff=standoff))[0])
+            q_parts.append(class_preshapes(n, rng, config.spread_jitter))
+    if n_contact > 0:
+        X = surface_approach_grasps(mesh, n_contact, rng,
+                                    ApproachSamplerConfig(standoff=(0.0, 0.0)))[0]
+        q = class_preshapes(n_contact, rng, config.spread_jitter)
+        q[:, 1:4] = rng.uniform(0.0, config.preflex_max, (n_contact, 1))
+        X, q = approach_to_contact(hand, sdf, plane, X, q, config)
+        X[:, :3, 3] -= rng.uniform(0.0, config.approach_extra, (len(X), 1)) * X[:, :3, 2]
+        X_parts.append(X)
+        q_parts.append(q)
+    return np.concatenate(X_parts), np.concatenate(q_parts)
+
+
+def _clear_candidates(hand: PlannerHand, mesh, sdf, plane: np.ndarray,
+                      config: GraspSearchConfig, rng: np.random.Generator
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Up to ``config.batch`` sampler candidates whose starting hand is clear of the table
+    (drawn in rounds of a batch, at most 8): approaches from below the table cannot be grasps."""
     X_all, q_all = [], []
     for _ in range(8):
-        X = np.concatenate([
-            surface_approach_grasps(mesh, n, rng, ApproachSamplerConfig(standoff=standoff))[0]
-            for n, standoff in ((n_palm, config.palm_standoff),
-                                (config.batch - n_palm, config.standoff)) if n > 0])
-        q = class_preshapes(len(X), rng, config.spread_jitter)
+        X, q = _sampler_round(hand, mesh, sdf, config, rng, plane)
         surface = hand.surface_points(hand.link_poses(X, q))
         clear = (surface @ plane[:3] + plane[3]).min(axis=1) >= config.table_clearance
         X_all.append(X[clear])
@@ -222,7 +279,7 @@ def find_object_grasps(hand: PlannerHand, obj: ObjectInfo, mesh, config: GraspSe
     for _ in range(config.max_batches):
         if len(collector.rows) >= config.target:
             break
-        X, q = _clear_candidates(hand, mesh, plane, config, rng)
+        X, q = _clear_candidates(hand, mesh, obj.sdf, plane, config, rng)
         collector.add(X, q, "sampler")
     timings["sampler"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - start

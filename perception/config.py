@@ -1,9 +1,10 @@
 """Configuration of the object segmentation: every threshold with its unit.
 
 Defaults fit the simulated twin (D435 colour frame, 640x480, ~0.85 m from the table centre,
-noise-free depth) and the cell of ``station.scenario`` (table top = world z = 0, ChArUco board at
-x 0.20..0.48, y -0.20..0.00 m, Panda base at the origin). On hardware, raise
-``table_margin`` and ``ransac.threshold`` to the sensor's depth noise (D435 at 0.8 m: ~2-4 mm).
+with the D435's depth noise of ``station.depth_noise``: ~2-4 mm RMS at 0.8-1.1 m) and the cell of
+``station.scenario`` (table top = world z = 0, ChArUco board at x 0.20..0.48, y -0.20..0.00 m,
+Panda base at the origin). ``table_margin`` and ``ransac.refine_threshold`` follow the depth
+noise (about twice its RMS on the table): a noisier sensor needs them raised.
 """
 
 from __future__ import annotations
@@ -108,8 +109,9 @@ class RansacConfig:
     threshold: float = 0.0025
     """[m] inlier distance (MSAC truncation) while scoring candidates; below the board's 5 mm
     thickness, so a plane between table and board does not score."""
-    refine_threshold: float = 0.0015
-    """[m] inlier distance of the least-squares refits around the best candidate."""
+    refine_threshold: float = 0.003
+    """[m] inlier distance of the least-squares refits around the best candidate (about the
+    depth noise's RMS on the table, so the refit keeps most of the table's points)."""
     refits: int = 3
     """Least-squares refits at ``refine_threshold``."""
     score_points: int = 4000
@@ -217,8 +219,10 @@ class SegmentationConfig:
     """[m] valid depth; NaN, inf, <= 0 and values outside are ignored (D435 z16 range)."""
     workspace: AxisAlignedBox = field(default_factory=_default_workspace)
     """World-frame box the table plane is fitted in and the object must lie in."""
-    table_margin: float = 0.003
-    """[m] points less than this above the fitted table plane are table."""
+    table_margin: float = 0.005
+    """[m] points less than this above the fitted table plane are table (about twice the depth
+    noise's RMS: at 3 mm, table pixels next to the object leaked into its mask, precision 0.965
+    on the 5 cm box; at 5 mm, >= 0.997 on the primitives and 4 EGAD objects)."""
     max_outside_points: int = 20000
     """Points outside the workspace that the explanation of a ``no_object`` clusters at most
     (a random subset, seeded by ``seed``)."""

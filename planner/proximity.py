@@ -67,7 +67,7 @@ def sample_distances(hand: PlannerHand, sdf: ObjectSdf, link_poses: np.ndarray,
     links = []
     for li, (clusters, centres) in enumerate(zip(hand.clusters, hand.cluster_centres(link_poses),
                                                       strict=True)):
-        gap = sdf.distance(centres.reshape(-1, 3)).reshape(B, -1) - clusters.radius
+        gap = sdf.distance(centres.reshape(-1, 3)).reshape(B, centres.shape[1]) - clusters.radius
         minimum[:, li] = gap.min(axis=1)
         rows = np.flatnonzero(minimum[:, li] <= threshold)
         near = gap[rows] <= threshold

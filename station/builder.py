@@ -116,7 +116,8 @@ def MakeStation(scenario: Scenario | None = None, meshcat=None, hardware: bool =
         builder.Connect(plant.get_body_poses_output_port(), selector.get_input_port())
         ports["sim.object_pose"] = selector.get_output_port()
     for camera in scenario.cameras.values():
-        ports.update(add_camera(builder, plant, scene_graph, camera))
+        ports.update(add_camera(builder, plant, scene_graph, camera, scenario.depth_noise,
+                                scenario.random_seed))
     if meshcat is not None:
         ApplyVisualizationConfig(scenario.visualization, builder, plant=plant,
                                  scene_graph=scene_graph, meshcat=meshcat,

@@ -16,6 +16,7 @@ from pydrake.multibody.tree import ScopedName
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.sensors import RgbdSensor
 
+from station.depth_noise import DepthNoise, DepthNoiseConfig
 from station.errors import StationError
 
 __all__ = ["CameraConfigError", "add_camera"]
@@ -38,8 +39,12 @@ def _parent_frame(plant, name: str | None):
     return plant.GetFrameByName(scoped.get_element(), instance)
 
 
-def add_camera(builder, plant, scene_graph, config) -> dict:
-    """Add one camera; returns its ports ``{port name: OutputPort}`` (see station.ports)."""
+def add_camera(builder, plant, scene_graph, config, depth_noise: DepthNoiseConfig | None = None,
+               random_seed: int = 0) -> dict:
+    """Add one camera; returns its ports ``{port name: OutputPort}`` (see station.ports).
+
+    ``depth_noise`` (enabled): the depth port carries the D435 noise of
+    :mod:`station.depth_noise`, seeded by its own seed and ``random_seed``."""
     if config.renderer_class not in ("", "RenderEngineVtk"):
         raise CameraConfigError(f"camera {config.name!r}: renderer_class "
                                 f"{config.renderer_class!r} unsupported; valid: RenderEngineVtk")
@@ -56,7 +61,15 @@ def add_camera(builder, plant, scene_graph, config) -> dict:
     ports = {f"{config.name}.rgb_image": sensor.color_image_output_port(),
              f"{config.name}.X_WC": sensor.body_pose_in_world_output_port()}
     if config.depth:
-        ports[f"{config.name}.depth_image_32f"] = sensor.depth_image_32F_output_port()
+        depth_port = sensor.depth_image_32F_output_port()
+        if depth_noise is not None and depth_noise.enabled:
+            seeded = DepthNoiseConfig(**{**vars(depth_noise),
+                                         "seed": depth_noise.seed * 1_000_003 + random_seed})
+            noise = builder.AddNamedSystem(f"{config.name}.depth_noise",
+                                           DepthNoise(config.name, seeded))
+            builder.Connect(depth_port, noise.get_input_port())
+            depth_port = noise.get_output_port()
+        ports[f"{config.name}.depth_image_32f"] = depth_port
     if config.label:
         ports[f"sim.{config.name}.label_image"] = sensor.label_image_output_port()
     info = builder.AddNamedSystem(f"{config.name}.info", CameraInfoSource(

@@ -27,6 +27,7 @@ from pydrake.visualization import VisualizationConfig
 from cell.barrett import HAND_MODEL, PAD_FRICTION
 from cell.panda import PANDA_MODEL
 from cell.paths import REPO_ROOT, package_uri
+from station.depth_noise import DepthNoiseConfig
 from station.drivers_config import BarrettHandDriver, PandaDriver
 from station.errors import StationError
 
@@ -170,6 +171,8 @@ class Scenario:
     cameras: dict[str, CameraConfig] = field(
         default_factory=lambda: {"camera0": d435_camera_config("camera0")})
     """Cameras by port prefix; each config's ``name`` must equal its key."""
+    depth_noise: DepthNoiseConfig = field(default_factory=DepthNoiseConfig)
+    """D435 depth noise on every simulated depth image (``enabled: false``: exact depth)."""
     board: BoardConfig = field(default_factory=BoardConfig)
     object: ObjectConfig | None = field(default_factory=ObjectConfig)
     lcm_buses: dict[str, DrakeLcmParams] = field(
@@ -193,6 +196,10 @@ class Scenario:
             if camera.name != key:
                 raise ScenarioError(f"cameras[{key!r}].name is {camera.name!r}; it must equal "
                                     "its key (the port prefix)")
+        try:
+            self.depth_noise.validate()
+        except StationError as exc:
+            raise ScenarioError(str(exc)) from exc
         kinds = [type(d).__name__ for d in self.model_drivers.values()]
         for kind in ("PandaDriver", "BarrettHandDriver"):
             if kinds.count(kind) != 1:

@@ -81,7 +81,7 @@ def test_grasps_reevaluate_to_their_stored_epsilon(made, box_mesh):
     raised = plane - np.array([0, 0, 0, SEARCH.table_clearance])
     config = EvaluationConfig(close_hand=True, quality=QualityConfig(mu=SEARCH.mu))
     ev = evaluate_grasps(hand, info, g["X_OH"], g["q_pregrasp"], config, raised)
-    np.testing.assert_allclose(ev.epsilon, g["epsilon"], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(ev.epsilon, g["epsilon"], rtol=EPSILON_RTOL, atol=1e-12)
     np.testing.assert_allclose(ev.q, g["q"], atol=1e-12)
     assert ev.force_closure.all()
     assert np.all(ev.interpenetration_cm3 <= SEARCH.max_interpenetration_cm3)
@@ -121,6 +121,27 @@ def _arrays(folder: Path) -> dict:
     return out
 
 
+EPSILON_RTOL = 1e-7
+"""Epsilon is the radius of a qhull hull of the contact wrenches, and qhull's facet merging
+turns 1 ulp of input into up to 1.7e-8 relative change of it (measured): it is compared
+relatively."""
+
+
+def _assert_same_arrays(a: dict, b: dict) -> None:
+    """Same keys; floats to the last bits (numba's freshly compiled kernels and the same kernels
+    loaded from its cache, and numpy's reductions on differently aligned arrays, can round
+    differently: 1 ulp of q measured), epsilon to EPSILON_RTOL, everything else exactly."""
+    assert a.keys() == b.keys()
+    for key in a:
+        if key.endswith("epsilon"):
+            np.testing.assert_allclose(a[key], b[key], rtol=EPSILON_RTOL, atol=1e-12,
+                                       err_msg=key)
+        elif a[key].dtype.kind == "f":
+            np.testing.assert_allclose(a[key], b[key], rtol=0, atol=1e-12, err_msg=key)
+        else:
+            assert np.array_equal(a[key], b[key]), key
+
+
 def test_resume_after_a_partial_run_equals_a_clean_run(tmp_path, capsys):
     args = ["--split", "train", "--sets", "primitives", "--views", "1", "--grasps", "3",
             "--sa-runs", "0", "--workers", "1", "--seed", "5"]
@@ -140,15 +161,7 @@ def test_resume_after_a_partial_run_equals_a_clean_run(tmp_path, capsys):
     for name in complete_objects(clean, "train"):
         a = _arrays(objects_dir(clean, "train") / name)
         b = _arrays(objects_dir(partial, "train") / name)
-        assert a.keys() == b.keys()
-        for key in a:
-            # Floats to the last bit but one: numba's freshly compiled kernels and the same
-            # kernels loaded from its cache can round differently (1 ulp measured on a clean
-            # clone); everything else exactly.
-            if a[key].dtype.kind == "f":
-                np.testing.assert_allclose(a[key], b[key], rtol=0, atol=1e-12, err_msg=key)
-            else:
-                assert np.array_equal(a[key], b[key]), key
+        _assert_same_arrays(a, b)
     index = json.loads((partial / "train" / "index.json").read_text())["rows"]
     assert {r["object"] for r in index} == {"box_5x5x5", "box_6x6x12"}
     assert (partial / "README.md").is_file() and (partial / "class_histogram.png").is_file()
@@ -177,8 +190,4 @@ def test_ray_tasks_make_the_same_object_as_local_processes(tmp_path):
     assert remote[0]["grasps"] == local[0]["grasps"]
     a = _arrays(objects_dir(tmp_path / "local", "train") / "box_5x5x5")
     b = _arrays(objects_dir(tmp_path / "ray", "train") / "box_5x5x5")
-    for key in a:
-        if a[key].dtype.kind == "f":  # as in the resume test
-            np.testing.assert_allclose(a[key], b[key], rtol=0, atol=1e-12, err_msg=key)
-        else:
-            assert np.array_equal(a[key], b[key]), key
+    _assert_same_arrays(a, b)

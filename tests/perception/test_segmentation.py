@@ -235,7 +235,11 @@ def test_segmentation_is_seeded_and_deterministic(default_frame):
                            dataclasses.replace(CONFIG, seed=seed)) for seed in (0, 0, 1)]
     np.testing.assert_array_equal(runs[0].pixel_mask, runs[1].pixel_mask)
     np.testing.assert_array_equal(runs[0].plane.normal, runs[1].plane.normal)
-    np.testing.assert_allclose(runs[0].plane.normal, runs[2].plane.normal, atol=1e-4)
+    # Another seed refits on another random subset of the table's noisy points: the normal of a
+    # least-squares plane through N = 20000 points with the depth noise's RMS s ~ 3 mm over a
+    # table extent L ~ 0.5 m has a standard error ~ s sqrt(12) / (L sqrt(N)) ~ 1.5e-4, so two
+    # subsets differ by ~ 2e-4; 6e-4 is three times that.
+    np.testing.assert_allclose(runs[0].plane.normal, runs[2].plane.normal, atol=6e-4)
     assert abs(runs[0].plane.offset - runs[2].plane.offset) < 1e-4
 
 

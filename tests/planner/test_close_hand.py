@@ -181,3 +181,13 @@ def test_obstacle_plane_stops_the_fingers(hand, cylinder):
         assert blocked.q[0, 3] < free.q[0, 3] - 0.05  # finger 3's proximal joint
     with pytest.raises(GraspInputError):
         close_hand(hand, cylinder, X, q, obstacle_plane=[0.0, 0.0, 2.0, 0.0])
+
+
+def test_an_empty_batch_evaluates_to_empty_results(hand, cylinder):
+    info = ObjectInfo.from_sdf(cylinder)
+    for compiled in (True, False):
+        ev = evaluate_grasps(hand, info, np.zeros((0, 4, 4)), np.zeros((0, 7)),
+                             EvaluationConfig(close_hand=True, workers=1,
+                                              close=CloseHandConfig(compiled=compiled)))
+        assert ev.q.shape == (0, 7) and ev.epsilon.shape == (0,) and len(ev.contacts) == 0
+        assert ev.close.stop_reason.shape == (0, 3) and ev.interpenetration_cm3.shape == (0,)

@@ -1,4 +1,5 @@
-"""The simulated D435 sees the object and the board; its depth is the true distance."""
+"""The simulated D435 sees the object and the board; its exact depth (noise off) is the true
+distance. The depth noise itself: tests/station/test_depth_noise.py."""
 
 from __future__ import annotations
 
@@ -32,6 +33,7 @@ def _ray_cylinder(origin, direction, radius, half_height) -> np.ndarray:
 
 def test_camera_sees_object_and_board_with_true_depth():
     scenario = load_scenario("default")
+    scenario.depth_noise.enabled = False
     sim = StationSimulation(scenario)
     sim.advance(0.15)
     label = np.asarray(sim.read("sim.camera0.label_image").data[:, :, 0])
