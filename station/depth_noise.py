@@ -31,8 +31,7 @@ from pydrake.systems.framework import LeafSystem
 from pydrake.systems.sensors import ImageDepth32F
 from scipy import ndimage
 
-from cell.d435 import (D435_BASELINE_M, D435_DEPTH_UNIT_M, D435_SUBPIXEL_RMS_PX,
-                       d435_depth_focal_px)
+from cell.d435 import D435_BASELINE_M, D435_DEPTH_UNIT_M, D435_SUBPIXEL_RMS_PX, d435_depth_focal_px
 from station.errors import StationError
 
 __all__ = ["DepthNoise", "DepthNoiseConfig", "DepthNoiseConfigError", "apply_depth_noise",

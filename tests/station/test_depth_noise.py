@@ -7,8 +7,12 @@ import numpy as np
 import pytest
 
 from cell.d435 import D435_DEPTH_UNIT_M
-from station.depth_noise import (DepthNoiseConfig, DepthNoiseConfigError, apply_depth_noise,
-                                 depth_rms_m)
+from station.depth_noise import (
+    DepthNoiseConfig,
+    DepthNoiseConfigError,
+    apply_depth_noise,
+    depth_rms_m,
+)
 from station.runner import StationSimulation
 from station.scenario import ScenarioError, load_scenario
 

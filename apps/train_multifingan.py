@@ -1,0 +1,173 @@
+"""Train Multi-FinGAN on the grasp data and write its checkpoint with a record of the training.
+
+Example (the default CPU model; the data from apps/make_grasp_data.py)::
+
+    python apps/train_multifingan.py --data data/grasps --minutes 110
+    python apps/train_multifingan.py --minutes 60 --resume      # go on where it stopped
+
+Every epoch: a CSV row of every loss (``--csv``), a validation on the val split's objects
+(top-10 epsilon and interpenetration with the project's metrics, force-closure share, the
+classifier's F1), the full state (``--state``, not committed) and the half-precision checkpoint
+``--out`` with its record ``<out>.json`` and loss curves ``<csv>.png``. Switch a loss off for
+the ablation with its weight, e.g. ``--w-contact 0``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from grasp_data.errors import GraspDataError
+from grasp_data.training_set import load_training_set
+from grasp_data.validation import multifingan_validator
+from models.multifingan import (
+    DEFAULT_CHECKPOINT,
+    LossWeights,
+    MultiFinGan,
+    MultiFinGanConfig,
+    MultiFinGanConfigError,
+    NetworkConfig,
+    TrainingConfig,
+    train,
+)
+
+_log = logging.getLogger("train_multifingan")
+
+
+def _parse_args(argv):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--data", type=Path, default=Path("data/grasps"))
+    p.add_argument("--train-split", default="train")
+    p.add_argument("--val-split", default="val", help="'none' to skip validation")
+    p.add_argument("--objects", type=int, default=None, help="use only the first N objects")
+    p.add_argument("--out", type=Path, default=DEFAULT_CHECKPOINT)
+    p.add_argument("--state", type=Path, default=Path("data/multifingan/train_state.pt"))
+    p.add_argument("--csv", type=Path, default=Path("results/multifingan/train_log.csv"))
+    p.add_argument("--epochs", type=int, default=TrainingConfig.epochs)
+    p.add_argument("--constant-epochs", type=int, default=None,
+                   help="epochs at the full learning rate before the linear decay "
+                        "(default: half of --epochs)")
+    p.add_argument("--batch-size", type=int, default=TrainingConfig.batch_size)
+    p.add_argument("--lr", type=float, default=TrainingConfig.learning_rate)
+    p.add_argument("--minutes", type=float, default=None, help="wall-time budget of this run")
+    p.add_argument("--encoder", choices=("small", "resnet50"), default="small")
+    p.add_argument("--val-objects", type=int, default=TrainingConfig.val_objects)
+    p.add_argument("--val-grasps", type=int, default=TrainingConfig.val_grasps)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--threads", type=int, default=2)
+    for name in LossWeights.__dataclass_fields__:
+        p.add_argument(f"--w-{name.replace('_', '-')}", type=float,
+                       default=getattr(LossWeights(), name), help=f"weight of the {name} loss")
+    p.add_argument("--resume", action="store_true", help="go on from --state")
+    return p.parse_args(argv)
+
+
+def _config(args) -> MultiFinGanConfig:
+    weights = LossWeights(**{n: getattr(args, f"w_{n}") for n in LossWeights.__dataclass_fields__})
+    constant = args.epochs // 2 if args.constant_epochs is None else args.constant_epochs
+    training = TrainingConfig(
+        epochs=args.epochs, constant_epochs=constant, batch_size=args.batch_size,
+        learning_rate=args.lr, val_objects=args.val_objects, val_grasps=args.val_grasps,
+        seed=args.seed, threads=args.threads,
+        time_limit_s=None if args.minutes is None else 60.0 * args.minutes)
+    return MultiFinGanConfig(network=NetworkConfig(encoder=args.encoder), losses=weights,
+                             training=training)
+
+
+def _curves(csv_path: Path) -> Path | None:
+    try:
+        import csv
+
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return None
+    rows = list(csv.DictReader(csv_path.open()))
+    if not rows:
+        return None
+    keys = [k for k in rows[0] if k not in ("epoch", "lr", "seconds", "val_objects")
+            and rows[0][k] not in ("", None)]
+    rows_of_plots = int(np.ceil(len(keys) / 4))
+    fig, axes = plt.subplots(rows_of_plots, 4, figsize=(16, 3 * rows_of_plots), squeeze=False)
+    epochs = [int(r["epoch"]) for r in rows]
+    for ax, key in zip(axes.flat, keys, strict=False):
+        ax.plot(epochs, [float(r[key]) if r[key] else np.nan for r in rows])
+        ax.set_title(key)
+        ax.set_xlabel("epoch")
+    for ax in list(axes.flat)[len(keys):]:
+        ax.axis("off")
+    fig.tight_layout()
+    out = csv_path.with_suffix(".png")
+    fig.savefig(out, dpi=80)
+    plt.close(fig)
+    return out
+
+
+def _data_record(root: Path, split: str, data) -> dict:
+    card = root / "README.md"
+    return {"root": str(root), "split": split, "objects": len(data.names),
+            "views": data.num_views, "grasps": int(len(data.grasp_q)),
+            "card_modified": time.strftime("%Y-%m-%d %H:%M:%S",
+                                           time.gmtime(card.stat().st_mtime))
+            if card.is_file() else None}
+
+
+def main(argv=None) -> int:
+    args = _parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    try:
+        config = _config(args)
+        if args.resume and not args.state.is_file():
+            raise MultiFinGanConfigError(f"--resume: no training state at {args.state}")
+        if not args.resume and args.state.is_file():
+            raise MultiFinGanConfigError(f"{args.state} exists: pass --resume to go on from "
+                                         "it, or delete it to start afresh")
+        train_set = load_training_set(args.data, args.train_split, args.objects,
+                                      config.network.depth_scale)
+        val_set = None if args.val_split == "none" else load_training_set(
+            args.data, args.val_split, None, config.network.depth_scale)
+    except (GraspDataError, MultiFinGanConfigError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    model = MultiFinGan(config)
+    args.state.parent.mkdir(parents=True, exist_ok=True)
+    bar = tqdm(total=None, unit="batch", desc="train")
+
+    def progress(epoch, batch, batches):
+        if bar.total != batches:
+            bar.reset(total=batches)
+        bar.set_description(f"epoch {epoch + 1}/{config.training.epochs}")
+        bar.update(1)
+
+    start = time.perf_counter()
+    validator = None if val_set is None else multifingan_validator(val_set, args.seed)
+    record = train(model, train_set, validator, args.state, args.csv, args.resume, progress)
+    bar.close()
+    record.update({"command": "python " + " ".join(["apps/train_multifingan.py", *sys.argv[1:]])
+                   if argv is None else "apps/train_multifingan.py " + " ".join(argv),
+                   "train_data": _data_record(args.data, args.train_split, train_set),
+                   "val_data": None if val_set is None else _data_record(
+                       args.data, args.val_split, val_set),
+                   "machine": platform.machine(), "this_run_s": time.perf_counter() - start,
+                   "contact_vertices": int(len(model.contact_index))})
+    model.record = record
+    model.save(args.out, record)
+    args.out.with_suffix(".json").write_text(json.dumps(record, indent=1) + "\n")
+    curves = _curves(args.csv)
+    print(f"checkpoint {args.out} ({args.out.stat().st_size / 1e6:.1f} MB), "
+          f"{record['epochs_run']} epochs in all, log {args.csv}"
+          + (f", curves {curves}" if curves else ""))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

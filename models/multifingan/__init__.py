@@ -1,0 +1,31 @@
+"""Multi-FinGAN (``models.multifingan``): from an RGB-D crop of an object, a multi-label
+taxonomy classifier, a generator of Barrett hand poses and spreads, the parameter-free finger
+refinement layer on the differentiable kinematics and the object's SDF, and the WGAN critic;
+trained with classification, adversarial, contact, interpenetration and orientation losses
+(``training``). ``MultiFinGan.load()`` reads the committed checkpoint."""
+
+from models.multifingan.config import (
+                                       LossWeights,
+                                       MultiFinGanConfig,
+                                       MultiFinGanConfigError,
+                                       NetworkConfig,
+                                       RefinementConfig,
+                                       TrainingConfig,
+)
+from models.multifingan.data import TrainingSet, prepare_image, view_context
+from models.multifingan.model import (
+                                       DEFAULT_CHECKPOINT,
+                                       MultiFinGan,
+                                       MultiFinGanCheckpointError,
+                                       SampledGrasps,
+                                       sphere_rotations,
+)
+from models.multifingan.refinement import FingerRefinement
+from models.multifingan.training import Validator, train
+from models.multifingan.volumes import SdfVolumes
+
+__all__ = ["DEFAULT_CHECKPOINT", "FingerRefinement", "LossWeights", "MultiFinGan",
+           "MultiFinGanCheckpointError", "MultiFinGanConfig", "MultiFinGanConfigError",
+           "NetworkConfig", "RefinementConfig", "SampledGrasps", "SdfVolumes", "TrainingConfig",
+           "TrainingSet", "Validator", "prepare_image", "sphere_rotations", "train",
+           "view_context"]

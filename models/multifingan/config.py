@@ -1,0 +1,137 @@
+"""Settings of Multi-FinGAN (``models.multifingan``), with units; the loss weights and the
+training schedule follow the paper (classification 1, adversarial 1 with gradient penalty 10,
+contact 100, interpenetration 100, orientation 1; the generator updated every 5th batch;
+Adam at 1e-4 with a linear decay)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+from cell.barrett import DISTAL_MAX, PROXIMAL_MAX
+from models.errors import ModelsError
+
+__all__ = ["LossWeights", "MultiFinGanConfig", "MultiFinGanConfigError", "NetworkConfig",
+           "RefinementConfig", "TrainingConfig"]
+
+
+class MultiFinGanConfigError(ModelsError):
+    """A Multi-FinGAN setting is out of its range."""
+
+
+@dataclass(frozen=True)
+class RefinementConfig:
+    """The parameter-free finger refinement: the proximal joints sweep from open to
+    ``proximal_max`` [rad] in ``proximal_steps`` steps, then the distal joints from their start
+    to ``distal_max`` [rad] in ``distal_steps`` steps; each finger stops at the first step where
+    a sample of its moving links is within ``offset`` [m] of the object (the step is small
+    enough that the finger cannot pass through ``offset`` in one step: 0.05 rad moves a
+    fingertip ~ 6 mm). ``points_per_link``: samples of each finger link used by the sweep."""
+
+    offset: float = 0.005
+    proximal_max: float = PROXIMAL_MAX
+    proximal_steps: int = 49
+    distal_max: float = DISTAL_MAX
+    distal_steps: int = 17
+    points_per_link: int = 40
+    pregrasp_backoff: float = 0.1
+    """[rad] the pre-grasp posture handed to close-hand: the refined finger joints opened by
+    this much, so that close-hand starts clear of the object."""
+
+    def __post_init__(self) -> None:
+        if self.offset <= 0 or self.proximal_steps < 2 or self.distal_steps < 2 \
+                or self.points_per_link < 1:
+            raise MultiFinGanConfigError("refinement needs offset > 0 m, >= 2 steps per sweep "
+                                         "and >= 1 point per link")
+
+
+@dataclass(frozen=True)
+class NetworkConfig:
+    """encoder: ``small`` (a CNN that trains on a CPU) or ``resnet50`` (torchvision's, from
+    scratch); ``image_channels``: RGB, relative depth and mask; ``feature``: the image code
+    the classifier and the generator read; ``generator_hidden`` / ``discriminator_hidden``:
+    widths of the two MLPs; ``rotation_noise`` [rad]: per-component std of the axis-angle
+    noise that makes a training grasp's initial rotation; ``standoff`` [m]: the generator's
+    translation starts this far beyond the object's half extent, against the approach."""
+
+    encoder: str = "small"
+    encoder_channels: tuple[int, ...] = (32, 64, 128, 256, 256)
+    image_channels: int = 5
+    feature: int = 128
+    generator_hidden: tuple[int, ...] = (256, 256, 256)
+    discriminator_hidden: tuple[int, ...] = (48, 32, 16)
+    rotation_noise: float = 0.2
+    standoff: float = 0.04
+    depth_scale: float = 0.05
+
+    def __post_init__(self) -> None:
+        if self.encoder not in ("small", "resnet50"):
+            raise MultiFinGanConfigError(f"encoder must be 'small' or 'resnet50', got "
+                                         f"{self.encoder!r}")
+
+
+@dataclass(frozen=True)
+class LossWeights:
+    """Weight of each loss; 0 switches it off (the ablation)."""
+
+    classification: float = 1.0
+    adversarial: float = 1.0
+    gradient_penalty: float = 10.0
+    contact: float = 100.0
+    interpenetration: float = 100.0
+    orientation: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name, value in asdict(self).items():
+            if value < 0:
+                raise MultiFinGanConfigError(f"loss weight {name} must be >= 0, got {value}")
+
+
+@dataclass(frozen=True)
+class TrainingConfig:
+    """``epochs`` in all, the learning rate constant for the first ``constant_epochs`` and then
+    decaying linearly to 0; ``generator_every``: the generator (and the encoder through it)
+    steps every n-th batch, the discriminator and the classifier every batch;
+    ``contact_distance`` [m] / ``contact_fraction``: a hand vertex is a contact vertex when it
+    is that close to the object in at least that fraction of the training grasps; validation on
+    ``val_objects`` objects (one view each) with ``val_grasps`` grasps, scored by the mean
+    epsilon and interpenetration of the ``top_k`` best."""
+
+    epochs: int = 60
+    constant_epochs: int = 30
+    batch_size: int = 32
+    learning_rate: float = 1e-4
+    betas: tuple[float, float] = (0.5, 0.999)
+    generator_every: int = 5
+    contact_distance: float = 0.005
+    contact_fraction: float = 0.08
+    val_objects: int = 12
+    val_grasps: int = 110
+    top_k: int = 10
+    seed: int = 0
+    threads: int = 2
+    time_limit_s: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.epochs < 1 or not 0 <= self.constant_epochs <= self.epochs \
+                or self.batch_size < 2 or self.generator_every < 1:
+            raise MultiFinGanConfigError("epochs >= 1, 0 <= constant_epochs <= epochs, "
+                                         "batch_size >= 2, generator_every >= 1")
+
+
+@dataclass(frozen=True)
+class MultiFinGanConfig:
+    network: NetworkConfig = field(default_factory=NetworkConfig)
+    refinement: RefinementConfig = field(default_factory=RefinementConfig)
+    losses: LossWeights = field(default_factory=LossWeights)
+    training: TrainingConfig = field(default_factory=TrainingConfig)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> MultiFinGanConfig:
+        def tup(d: dict) -> dict:
+            return {k: tuple(v) if isinstance(v, list) else v for k, v in d.items()}
+        return cls(NetworkConfig(**tup(data["network"])),
+                   RefinementConfig(**tup(data["refinement"])),
+                   LossWeights(**tup(data["losses"])), TrainingConfig(**tup(data["training"])))

@@ -1,0 +1,230 @@
+"""Training Multi-FinGAN (``train``), resumable from its state file, with a CSV row of every
+loss per epoch and a validation of each epoch by a ``Validator`` (the app passes
+``grasp_data.validation``'s: the project's grasp metrics on held-out objects)."""
+
+from __future__ import annotations
+
+import csv
+import logging
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import torch
+
+from models.kinematics import axis_angle_to_matrix
+from models.multifingan.config import MultiFinGanConfig
+from models.multifingan.data import TrainingSet
+from models.multifingan.losses import (
+    contact_loss,
+    contact_vertices,
+    gradient_penalty,
+    interpenetration_loss,
+    orientation_loss,
+)
+from models.multifingan.model import MultiFinGan
+from models.multifingan.network import Discriminator
+
+__all__ = ["CSV_FIELDS", "Validator", "compute_contact_vertices", "train"]
+
+_log = logging.getLogger(__name__)
+
+CSV_FIELDS = ("epoch", "lr", "classification", "adversarial_g", "critic", "gradient_penalty",
+              "contact", "interpenetration", "orientation", "val_top_epsilon",
+              "val_top_interpenetration_cm3", "val_force_closure", "val_class_f1", "seconds")
+
+
+def compute_contact_vertices(model: MultiFinGan, data: TrainingSet, near: float,
+                             fraction: float, grasps: int = 2000, seed: int = 0) -> torch.Tensor:
+    """Hand vertices within ``near`` of the object in >= ``fraction`` of (up to ``grasps``
+    random) training grasps, at their stored closed postures."""
+    g = torch.Generator().manual_seed(seed)
+    rows = torch.randperm(len(data.grasp_q), generator=g)[:grasps]
+    obj = torch.searchsorted(data.grasp_start, rows, right=True) - 1
+    distances = []
+    with torch.no_grad():
+        for chunk in torch.split(torch.arange(len(rows)), 200):
+            X = data.grasp_X_OH[rows[chunk]].float()
+            hand = model.kinematics(data.grasp_q[rows[chunk]].float(), X[:, :3, 3], X[:, :3, :3])
+            distances.append(data.volumes.distance(hand.points.contiguous(), obj[chunk]))
+    index = contact_vertices(torch.cat(distances), near, fraction)
+    _log.info("contact vertices: %d of %d hand samples", len(index), model.kinematics.num_points)
+    return index
+
+
+def _class_pos_weight(data: TrainingSet) -> torch.Tensor:
+    positive = data.class_vector.float().sum(0).clamp(min=1.0)
+    return ((len(data.class_vector) - positive) / positive).clamp(0.5, 20.0)
+
+
+def _view_batch(data: TrainingSet, views: torch.Tensor, g: torch.Generator, noise: float):
+    grasps = data.sample_grasps(views, g)
+    X_VO = torch.linalg.inv(data.X_OV[views])
+    X_VH = X_VO @ data.grasp_X_OH[grasps]
+    R_gt, T_gt = X_VH[:, :3, :3].float(), X_VH[:, :3, 3].float()
+    spread_gt = data.grasp_q[grasps, 0].float()
+    R0 = axis_angle_to_matrix(noise * torch.randn(len(views), 3, generator=g)) @ R_gt
+    return grasps, R_gt, T_gt, spread_gt, R0
+
+
+def _lr_factor(config: MultiFinGanConfig, epoch: int) -> float:
+    t = config.training
+    if epoch < t.constant_epochs:
+        return 1.0
+    # Decay epochs constant .. epochs-1 step down linearly towards 0 (the last one above it).
+    return (t.epochs - epoch) / (t.epochs - t.constant_epochs + 1)
+
+
+Validator = Callable[[MultiFinGan], dict]
+"""Scores the model after each epoch (``grasp_data.validation.multifingan_validator``: the
+project's grasp metrics on held-out objects); its dict joins the epoch's CSV row."""
+
+
+def train(model: MultiFinGan, data: TrainingSet, validator: Validator | None, state_path: Path,
+          csv_path: Path, resume: bool = False, progress=None) -> dict:
+    """Train for ``config.training.epochs`` (or until ``time_limit_s``); the state file holds
+    everything to go on (``resume``); ``validator`` scores each epoch. Returns the record:
+    config, epochs run, per-epoch rows."""
+    config = model.config
+    t = config.training
+    torch.set_num_threads(t.threads)
+    net = model.net
+    g_params = [*net.encoder.parameters(), *net.classifier.parameters(),
+                *net.generator.parameters()]
+    opt_g = torch.optim.Adam(g_params, lr=t.learning_rate, betas=t.betas)
+    opt_d = torch.optim.Adam(net.discriminator.parameters(), lr=t.learning_rate, betas=t.betas)
+    rows: list[dict] = []
+    epoch0 = 0
+    gen = torch.Generator().manual_seed(t.seed)
+    if resume and state_path.is_file():
+        state = torch.load(state_path, map_location="cpu", weights_only=False)
+        net.load_state_dict(state["net"])
+        opt_g.load_state_dict(state["opt_g"])
+        opt_d.load_state_dict(state["opt_d"])
+        model.contact_index = state["contact_index"]
+        rows, epoch0 = state["rows"], state["epoch"]
+        gen.set_state(state["generator"])
+        _log.info("resumed at epoch %d from %s", epoch0, state_path)
+    else:
+        model.contact_index = compute_contact_vertices(model, data, t.contact_distance,
+                                                       t.contact_fraction, seed=t.seed)
+    pos_weight = _class_pos_weight(data)
+    area = model.kinematics.point_area.float()
+    w = config.losses
+    started = time.perf_counter()
+    csv_path.parent.mkdir(parents=True, exist_ok=True)
+    for epoch in range(epoch0, t.epochs):
+        if t.time_limit_s is not None and time.perf_counter() - started > t.time_limit_s:
+            _log.info("time limit reached before epoch %d", epoch + 1)
+            break
+        factor = _lr_factor(config, epoch)
+        for opt in (opt_g, opt_d):
+            for group in opt.param_groups:
+                group["lr"] = t.learning_rate * factor
+        net.train()
+        epoch_start = time.perf_counter()
+        means = _Means()
+        add = means.add
+
+        order = torch.randperm(data.num_views, generator=gen)
+        batches = [order[i:i + t.batch_size] for i in range(0, len(order), t.batch_size)
+                   if len(order[i:i + t.batch_size]) >= 2]
+        for b, views in enumerate(batches):
+            obj = data.view_object[views]
+            _, R_gt, T_gt, spread_gt, R0 = _view_batch(data, views, gen,
+                                                       config.network.rotation_noise)
+            grasp_class = data.grasp_class[data.sample_grasps(views, gen)]
+            images = data.images[views].float()
+            centre, extent = data.centre_C[views].float(), data.extent[views].float()
+            generator_step = (b % t.generator_every) == 0
+            # critic
+            feature = net.encoder(images)
+            with torch.no_grad():
+                R_f, T_f, s_f = net.generator(feature.detach(), grasp_class, R0, centre, extent)
+            real = Discriminator.features(R_gt, T_gt, spread_gt)
+            fake = Discriminator.features(R_f, T_f, s_f)
+            if w.adversarial > 0:
+                critic = net.discriminator(fake).mean() - net.discriminator(real).mean()
+                gp = gradient_penalty(net.discriminator, real, fake, gen)
+                opt_d.zero_grad()
+                (critic + w.gradient_penalty * gp).backward()
+                opt_d.step()
+                add("critic", critic.item())
+                add("gradient_penalty", gp.item())
+            # classifier every batch, generator every n-th
+            logits = net.classifier(feature)
+            loss = w.classification * torch.nn.functional.binary_cross_entropy_with_logits(
+                logits, data.class_vector[obj].float(), pos_weight=pos_weight)
+            add("classification", loss.item() / max(w.classification, 1e-12))
+            if generator_step:
+                R, T, spread = net.generator(feature, grasp_class, R0, centre, extent)
+                X_OV = data.X_OV[views].float()
+                q0 = torch.zeros(len(views), 7)
+                q0[:, 0] = spread
+                q = model.refinement(q0, R, T, data.volumes, obj, X_OV)
+                hand = model.kinematics(q, T, R)
+                points = hand.points @ X_OV[:, :3, :3].transpose(1, 2) + X_OV[:, None, :3, 3]
+                d = data.volumes.distance(points, obj)
+                terms = {
+                    "adversarial_g": -net.discriminator(
+                        Discriminator.features(R, T, spread)).mean(),
+                    "contact": contact_loss(d, model.contact_index).mean(),
+                    "interpenetration": interpenetration_loss(d, area).mean(),
+                    "orientation": orientation_loss(R, T, torch.zeros_like(T)).mean()}
+                weights = {"adversarial_g": w.adversarial, "contact": w.contact,
+                           "interpenetration": w.interpenetration,
+                           "orientation": w.orientation}
+                for name, value in terms.items():
+                    add(name, value.item())
+                    if weights[name] > 0:
+                        loss = loss + weights[name] * value
+            opt_g.zero_grad()
+            loss.backward()
+            opt_g.step()
+            if progress is not None:
+                progress(epoch, b, len(batches))
+        row = {"epoch": epoch + 1, "lr": t.learning_rate * factor,
+               **means.values()}
+        if validator is not None:
+            row.update(validator(model))
+        row["seconds"] = time.perf_counter() - epoch_start
+        rows.append(row)
+        _log.info("epoch %d: %s", epoch + 1, {k: round(v, 5) if isinstance(v, float) else v
+                                              for k, v in row.items()})
+        _write_csv(csv_path, rows)
+        tmp = state_path.with_suffix(".tmp")
+        torch.save({"net": net.state_dict(), "opt_g": opt_g.state_dict(),
+                    "opt_d": opt_d.state_dict(), "contact_index": model.contact_index,
+                    "rows": rows, "epoch": epoch + 1, "generator": gen.get_state(),
+                    "config": config.to_dict()}, tmp)
+        tmp.replace(state_path)
+    return {"config": config.to_dict(), "epochs": rows, "epochs_run": len(rows),
+            "torch": torch.__version__}
+
+
+class _Means:
+    """Running means of named losses over an epoch."""
+
+    def __init__(self) -> None:
+        self.sums: dict[str, float] = {}
+        self.counts: dict[str, int] = {}
+
+    def add(self, name: str, value: float) -> None:
+        self.sums[name] = self.sums.get(name, 0.0) + float(value)
+        self.counts[name] = self.counts.get(name, 0) + 1
+
+    def values(self) -> dict[str, float]:
+        return {k: self.sums[k] / self.counts[k] for k in self.sums}
+
+
+def _write_csv(path: Path, rows: list[dict]) -> None:
+    tmp = path.with_suffix(".tmp")
+    with tmp.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=[*CSV_FIELDS, "val_objects"],
+                                extrasaction="ignore")
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v)
+                             for k, v in row.items()})
+    tmp.replace(path)
+

@@ -1,0 +1,108 @@
+"""Made grasp data as Multi-FinGAN's training set, and training on it: the CSV log, the
+checkpoint with its record, and a resumed run that equals an uninterrupted one."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from grasp_data.config import GraspSearchConfig, ViewConfig
+from grasp_data.pipeline import ObjectTask, make_object
+from grasp_data.store import build_index
+from grasp_data.training_set import VOLUME_FILE, load_training_set
+from grasp_data.validation import multifingan_validator
+from models.multifingan import MultiFinGan, MultiFinGanConfig, TrainingConfig, train
+
+SEARCH = GraspSearchConfig(target=8, batch=250, max_batches=3, sa_runs=0)
+
+
+@pytest.fixture(scope="module")
+def data_root(tmp_path_factory):
+    out = tmp_path_factory.mktemp("grasps")
+    make_object(ObjectTask("primitives", "box_5x5x5", "train", str(out), ViewConfig(count=2),
+                           SEARCH, seed=3))
+    build_index(out, "train")
+    return out
+
+
+def test_training_set_holds_views_in_their_frames(data_root):
+    data = load_training_set(data_root, "train")
+    assert data.names == ["box_5x5x5"] and data.num_views == 2
+    assert data.images.shape == (2, 5, 256, 256) and data.images.dtype == torch.float16
+    assert (data_root / "train" / "objects" / "box_5x5x5" / VOLUME_FILE).is_file()
+    # V has the camera's axes at the estimated centre, which is near the true object's origin
+    # (the box's centroid): X_OV's rotation is orthonormal and its translation small.
+    R = data.X_OV[:, :3, :3].numpy()
+    np.testing.assert_allclose(R @ R.transpose(0, 2, 1), np.tile(np.eye(3), (2, 1, 1)),
+                               atol=1e-9)
+    assert np.all(np.linalg.norm(data.X_OV[:, :3, 3].numpy(), axis=1) < 0.01)
+    assert np.all(data.centre_C[:, 2].numpy() > 0.3)  # in front of the camera
+    # Every stored grasp of the box is near it: its palm within reach of the surface.
+    d = data.volumes.distance(data.grasp_X_OH[:, :3, 3].float()[None])[0]
+    assert torch.all(d < 0.2) and len(data.grasp_q) >= 1
+    assert data.class_vector.shape == (1, 7) and data.class_vector.sum() >= 1
+
+
+def _config(epochs: int) -> MultiFinGanConfig:
+    return MultiFinGanConfig(training=TrainingConfig(
+        epochs=epochs, constant_epochs=1, batch_size=2, generator_every=1, val_objects=1,
+        val_grasps=8))
+
+
+def test_training_logs_every_loss_and_resumes_exactly(data_root, tmp_path):
+    data = load_training_set(data_root, "train")
+    whole = MultiFinGan(_config(2))
+    record = train(whole, data, multifingan_validator(data), tmp_path / "a.pt",
+                   tmp_path / "a.csv")
+    assert record["epochs_run"] == 2
+    rows = list(csv.DictReader((tmp_path / "a.csv").open()))
+    assert [r["epoch"] for r in rows] == ["1", "2"]
+    for key in ("classification", "critic", "gradient_penalty", "contact", "interpenetration",
+                "orientation", "adversarial_g", "val_top_epsilon", "val_force_closure"):
+        assert rows[0][key] not in ("", None), key
+    assert float(rows[1]["lr"]) < float(rows[0]["lr"])  # linear decay after constant_epochs
+    first = MultiFinGan(_config(1))
+    train(first, data, multifingan_validator(data), tmp_path / "b.pt", tmp_path / "b.csv")
+    resumed = MultiFinGan(_config(2))
+    train(resumed, data, multifingan_validator(data), tmp_path / "b.pt", tmp_path / "b.csv",
+          resume=True)
+    for (name, a), (_, b) in zip(whole.net.state_dict().items(),
+                                 resumed.net.state_dict().items(), strict=True):
+        torch.testing.assert_close(a, b, rtol=0, atol=1e-6, msg=name)
+    assert (tmp_path / "b.csv").read_text() .count("\n") == 3
+
+
+def test_a_loss_switched_off_does_not_train_its_term(data_root, tmp_path):
+    data = load_training_set(data_root, "train")
+    config = _config(1)
+    off = MultiFinGanConfig(network=config.network, refinement=config.refinement,
+                            losses=type(config.losses)(adversarial=0.0, gradient_penalty=0.0),
+                            training=config.training)
+    model = MultiFinGan(off)
+    before = {k: v.clone() for k, v in model.net.discriminator.state_dict().items()}
+    train(model, data, None, tmp_path / "s.pt", tmp_path / "s.csv")
+    for k, v in model.net.discriminator.state_dict().items():
+        assert torch.equal(v, before[k]), k  # no critic steps without the adversarial loss
+
+
+def test_app_trains_writes_checkpoint_and_record_and_refuses_bad_input(data_root, tmp_path,
+                                                                        capsys):
+    import apps.train_multifingan as app
+    out = tmp_path / "m.pt"
+    base = ["--data", str(data_root), "--val-split", "train", "--val-objects", "1",
+            "--val-grasps", "8", "--batch-size", "2", "--out", str(out),
+            "--state", str(tmp_path / "state.pt"), "--csv", str(tmp_path / "log.csv")]
+    assert app.main([*base, "--epochs", "1"]) == 0
+    record = json.loads(out.with_suffix(".json").read_text())
+    assert record["epochs_run"] == 1 and record["train_data"]["views"] == 2
+    assert "apps/train_multifingan.py" in record["command"]
+    assert MultiFinGan.load(out).record["epochs_run"] == 1
+    assert app.main([*base, "--epochs", "1"]) == 2  # the state exists: --resume or delete
+    assert "--resume" in capsys.readouterr().err
+    assert app.main([*base[:-4], "--state", str(tmp_path / "none.pt"), "--resume"]) == 2
+    assert app.main(["--data", str(tmp_path / "nothing")]) == 2
+    assert "make_grasp_data" in capsys.readouterr().err
