@@ -54,7 +54,12 @@ def _parse(argv):
                    help="object pose: the scenario's, or a seeded random upright pose "
                         "(default: random when --object is given)")
     p.add_argument("--grasp-source", default="sa",
-                   help="a registered grasp source: sa ('multifingan' is not built yet)")
+                   help="a registered grasp source: sa (the annealing baseline) or multifingan")
+    p.add_argument("--checkpoint", default=None,
+                   help="Multi-FinGAN checkpoint of the multifingan source (default: "
+                        "models/checkpoints/multifingan.pt)")
+    p.add_argument("--grasps", type=int, default=None,
+                   help="grasps the multifingan source samples per trial (default 550)")
     p.add_argument("--sa-steps", type=int, default=None,
                    help="annealing iterations of the sa source (default: GraspIt!'s full "
                         "schedule, 40000)")
@@ -150,7 +155,8 @@ def main(argv=None) -> int:
                           args.split, random_pose,
                           args.trials, args.seed,
                           TrialConfig(grasp_source=args.grasp_source, sa_steps=args.sa_steps,
-                                      oracle_perception=args.oracle_perception),
+                                      oracle_perception=args.oracle_perception,
+                                      checkpoint=args.checkpoint, grasps=args.grasps),
                           args.record, args.artifacts)
     try:
         base = load_scenario(args.scenario)
@@ -158,7 +164,8 @@ def main(argv=None) -> int:
             raise StationError(f"scenario {args.scenario!r} has no object to grasp")
         if own_mesh:
             base = _with_own_mesh(base, args)
-        make_grasp_source(args.grasp_source)  # fail early on an unknown source
+        # Fail early on an unknown source or an unreadable checkpoint.
+        make_grasp_source(args.grasp_source, checkpoint=args.checkpoint, grasps=args.grasps)
         completer = None
         if not args.oracle_perception:
             from models.shape_completion import DEFAULT_COMPLETION, make_completer

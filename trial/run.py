@@ -36,7 +36,7 @@ from trial.evaluation import (
     table_plane_in_object,
 )
 from trial.execute import ExecutionConfig, ExecutionResult, execute_plan
-from trial.grasp_sources import CandidateSet, make_grasp_source
+from trial.grasp_sources import CandidateSet, SourceView, make_grasp_source
 from trial.judge import Judge, JudgeConfig, JudgeResult, SimJudge
 from trial.log import TrialRecord
 from trial.perception_stage import (
@@ -60,6 +60,10 @@ class TrialConfig:
     sa_steps: int | None = None
     """Annealing iterations of the ``sa`` source (None: GraspIt!'s full schedule,
     ``planner.annealing.FULL_ITERATIONS``)."""
+    checkpoint: str | None = None
+    """Checkpoint of a learned grasp source (``multifingan``; None: the committed one)."""
+    grasps: int | None = None
+    """Grasps a learned source samples (None: its default, 550 for ``multifingan``)."""
     seed: int = 0
     oracle_perception: bool = False
     camera: str = "camera0"
@@ -153,7 +157,7 @@ class _Trial:
         config = self.config
         mu = self.ctx.scenario.contact.mu_grasp
         source = make_grasp_source(config.grasp_source, config.seed, config.sa_steps,
-                                   self.ctx.hand, mu)
+                                   self.ctx.hand, mu, config.checkpoint, config.grasps)
         self.ctx.hand = source.hand
 
         plane = None if estimate.segmentation is None else estimate.segmentation.plane
@@ -163,9 +167,13 @@ class _Trial:
         table_O = table_plane_in_object(X_WO, plane)
         table_O[3] -= config.table_clearance  # n . p + offset >= clearance
 
+        seg = estimate.segmentation
+        view = None if seg is None or seg.crop_rgbd is None else SourceView(
+            seg.crop_rgbd, seg.crop_mask, self.out.capture.X_WC, X_WO)
+
         def generate():
             info = object_info(estimate.mesh_O)
-            return info, source.generate(info, table_O)
+            return info, source.generate(info, table_O, view=view)
 
         info, candidates = self._stage("grasp_source", generate)
         self.out.candidates = candidates

@@ -141,8 +141,8 @@ class MultiFinGan:
         v_t = torch.as_tensor(view)
         R, T, spread = self.net.generator(
             feature[v_t], torch.as_tensor(classes), torch.as_tensor(R0, dtype=torch.float32),
-            torch.as_tensor(np.asarray(centre_C), dtype=torch.float32)[v_t],
-            torch.as_tensor(np.asarray(extent), dtype=torch.float32)[v_t])
+            torch.as_tensor(np.array(centre_C), dtype=torch.float32)[v_t],
+            torch.as_tensor(np.array(extent), dtype=torch.float32)[v_t])
         t_generate = time.perf_counter() - start - t_encode
         X_OV_t = torch.as_tensor(np.asarray(X_OV), dtype=torch.float32)[v_t]
         q0 = torch.zeros(len(view), 7)

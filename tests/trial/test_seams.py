@@ -47,7 +47,7 @@ class _Fixed:
     def __init__(self, options):
         self.hand, self.seed = options.hand, options.seed
 
-    def generate(self, obj, table_plane_O=None) -> CandidateSet:
+    def generate(self, obj, table_plane_O=None, view=None) -> CandidateSet:
         return CandidateSet(True, "ok", np.eye(4)[None], np.zeros((1, 7)))
 
 
@@ -55,13 +55,13 @@ def test_a_registered_source_is_made_by_name(monkeypatch):
     monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
     assert isinstance(make_grasp_source("sa", seed=1), SaGraspSource)
     register_grasp_source("fixed", _Fixed)
-    assert grasp_source_names() == ("fixed", "sa")
+    assert grasp_source_names() == ("fixed", "multifingan", "sa")
     source = make_grasp_source("fixed", seed=7)
     assert isinstance(source, GraspSource) and source.seed == 7
     assert source.generate(None).success
     with pytest.raises(GraspSourceError, match="registered twice"):
         register_grasp_source("fixed", lambda options: None)
-    with pytest.raises(GraspSourceError, match="valid: fixed, sa"):
+    with pytest.raises(GraspSourceError, match="valid: fixed, multifingan, sa"):
         make_grasp_source("graspit")
 
 

@@ -194,11 +194,11 @@ def test_judge_fails_the_first_phase_that_does_not_hold(change, message):
     assert result.failed_phase == "return" and message in result.status, result.status
 
 
-def test_grasp_sources():
+def test_grasp_sources(tmp_path):
     assert make_grasp_source("sa", seed=3, sa_steps=100).config.seed == 3
-    with pytest.raises(GraspSourceError, match="not built yet"):
-        make_grasp_source("multifingan")
-    with pytest.raises(GraspSourceError, match="valid: sa"):
+    with pytest.raises(GraspSourceError, match="train_multifingan"):
+        make_grasp_source("multifingan", checkpoint=str(tmp_path / "missing.pt"))
+    with pytest.raises(GraspSourceError, match="valid: multifingan, sa"):
         make_grasp_source("graspit")
 
 
@@ -265,3 +265,23 @@ def test_app_refuses_an_own_mesh_that_is_not_watertight(tmp_path):
                          capture_output=True, text=True, timeout=300)
     assert run.returncode == 2, run.stderr
     assert "not watertight" in run.stderr and "--repair" in run.stderr
+
+
+def test_multifingan_source_runs_a_trial_end_to_end(tmp_path, completer):
+    """The multifingan source in the twin: the trial's crop and completed mesh -> sampled,
+    refined grasps -> the same evaluation, planning, execution and log as SA. An untrained
+    network (weights from its seed) is enough to exercise the path; its success is not
+    asserted, only that the trial passed the grasp source with the sampled grasps."""
+    from models.multifingan import MultiFinGan
+    checkpoint = MultiFinGan().save(tmp_path / "untrained.pt", {"epochs_run": 0})
+    config = SeriesConfig("default", trials=1, seed=0, trial=TrialConfig(
+        grasp_source="multifingan", checkpoint=str(checkpoint), grasps=60))
+    with TrialLog(tmp_path / "trials.sqlite") as log:
+        (outcome,) = list(run_series(load_scenario("default"), config, log, completer))
+    result = outcome.result
+    assert result.failed_stage not in ("perception", "completion", "grasp_source"), \
+        (result.failed_stage, result.reason)
+    with TrialLog(tmp_path / "trials.sqlite") as log:
+        (row,) = log.trials()
+    assert row.grasp_source == "multifingan" and row.num_candidates == 60
+    assert "grasp_source" in row.stage_times

@@ -21,8 +21,8 @@ from planner.evaluate import ObjectInfo
 from planner.hand import PlannerHand
 from trial.errors import GraspSourceError
 
-__all__ = ["CandidateSet", "GraspSource", "GraspSourceOptions", "grasp_source_names",
-           "make_grasp_source", "register_grasp_source"]
+__all__ = ["CandidateSet", "GraspSource", "GraspSourceOptions", "SourceView",
+           "grasp_source_names", "make_grasp_source", "register_grasp_source"]
 
 
 @dataclass
@@ -39,6 +39,18 @@ class CandidateSet:
     metadata: dict = field(default_factory=dict)
 
 
+@dataclass(frozen=True)
+class SourceView:
+    """The camera view the object was estimated from: the perception stage's S x S x 4 RGB-D
+    crop (RGB in [0, 1], depth [m]) and S x S mask, the camera pose X_WC and the estimated
+    object frame X_WO (4 x 4 each; O is world-aligned at the completed mesh's centroid)."""
+
+    crop_rgbd: np.ndarray
+    crop_mask: np.ndarray
+    X_WC: np.ndarray
+    X_WO: np.ndarray
+
+
 @runtime_checkable
 class GraspSource(Protocol):
     """What the trial needs from a grasp source."""
@@ -47,28 +59,32 @@ class GraspSource(Protocol):
     hand: PlannerHand
     """The hand model the candidates are for (shared with the evaluation)."""
 
-    def generate(self, obj: ObjectInfo, table_plane_O: np.ndarray | None = None
-                 ) -> CandidateSet:
+    def generate(self, obj: ObjectInfo, table_plane_O: np.ndarray | None = None,
+                 view: SourceView | None = None) -> CandidateSet:
         """Candidates on ``obj``; ``table_plane_O``: ``(nx, ny, nz, offset)`` of the table in
-        O (``n . p + offset >= 0`` is above it), or None."""
+        O (``n . p + offset >= 0`` is above it), or None; ``view``: the camera view (None with
+        oracle perception; sources that learn from images need it)."""
         ...
 
 
 @dataclass(frozen=True)
 class GraspSourceOptions:
     """What a factory gets: the trial's seed, the ``sa`` source's iteration count (None: its
-    full schedule), a hand model to share between trials (None: the source makes one) and the
-    hand-object friction ``mu`` [-] the candidates are judged with (the scenario's)."""
+    full schedule), a hand model to share between trials (None: the source makes one), the
+    hand-object friction ``mu`` [-] the candidates are judged with (the scenario's), and for
+    learned sources a checkpoint (None: the committed one) and the number of grasps."""
 
     seed: int = 0
     sa_steps: int | None = None
     hand: PlannerHand | None = None
     mu: float = PAD_FRICTION
+    checkpoint: str | None = None
+    grasps: int | None = None
 
 
 GraspSourceFactory = Callable[[GraspSourceOptions], GraspSource]
 _REGISTRY: dict[str, GraspSourceFactory] = {}
-_ANNOUNCED = {"multifingan": "Multi-FinGAN is not built yet"}
+_ANNOUNCED: dict[str, str] = {}
 """Names users may already try, with the reason they are not available."""
 
 
@@ -85,7 +101,8 @@ def grasp_source_names() -> tuple[str, ...]:
 
 
 def make_grasp_source(name: str, seed: int = 0, sa_steps: int | None = None,
-                      hand: PlannerHand | None = None, mu: float = PAD_FRICTION) -> GraspSource:
+                      hand: PlannerHand | None = None, mu: float = PAD_FRICTION,
+                      checkpoint: str | None = None, grasps: int | None = None) -> GraspSource:
     """The grasp source called ``name`` (one of :func:`grasp_source_names`), seeded, for
     hand-object friction ``mu`` [-]."""
     valid = ", ".join(grasp_source_names())
@@ -93,4 +110,4 @@ def make_grasp_source(name: str, seed: int = 0, sa_steps: int | None = None,
         if name in _ANNOUNCED:
             raise GraspSourceError(f"grasp source {name!r}: {_ANNOUNCED[name]}; valid: {valid}")
         raise GraspSourceError(f"unknown grasp source {name!r}; valid: {valid}")
-    return _REGISTRY[name](GraspSourceOptions(seed, sa_steps, hand, mu))
+    return _REGISTRY[name](GraspSourceOptions(seed, sa_steps, hand, mu, checkpoint, grasps))

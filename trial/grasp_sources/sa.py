@@ -36,9 +36,9 @@ class SaGraspSource:
             config = replace(config, steps=config.k0 + int(options.sa_steps))
         return cls(config, options.hand)
 
-    def generate(self, obj: ObjectInfo, table_plane_O=None) -> CandidateSet:
+    def generate(self, obj: ObjectInfo, table_plane_O=None, view=None) -> CandidateSet:
         """Candidates on ``obj``; ``table_plane_O``: ``(nx, ny, nz, offset)`` of the table in O
-        (an obstacle for the annealer's legality test), or None."""
+        (an obstacle for the annealer's legality test), or None; ``view`` is not used."""
         start = time.perf_counter()
         total = self.config.steps - self.config.k0
 

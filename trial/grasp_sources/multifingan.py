@@ -1,0 +1,78 @@
+"""The ``multifingan`` grasp source: Multi-FinGAN (``models.multifingan``) on the trial's view.
+
+From the perception stage's RGB-D crop and the completed mesh (its SDF, in the estimated object
+frame O) it samples ``grasps`` grasps (default 550 = the paper's 5 views x 110, here all from
+the one trial view), refined by the finger refinement layer onto the completed mesh; the trial
+then evaluates and ranks them exactly as it does SA's. Pre-grasp postures are the refined
+fingers opened by the refinement's back-off, so close-hand starts clear of the object."""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import numpy as np
+
+from models.multifingan import (DEFAULT_CHECKPOINT, MultiFinGan, MultiFinGanCheckpointError,
+                                SdfVolumes, prepare_image, view_context)
+from planner.evaluate import ObjectInfo
+from planner.hand import PlannerHand
+from trial.errors import GraspSourceError
+from trial.grasp_sources.base import (CandidateSet, GraspSourceOptions, SourceView,
+                                      register_grasp_source)
+
+__all__ = ["DEFAULT_GRASPS", "MultiFinGanGraspSource"]
+
+LOGGER = logging.getLogger(__name__)
+
+DEFAULT_GRASPS = 550
+"""Grasps per trial: the paper's 5 views x 110 (the trial has one view)."""
+
+
+class MultiFinGanGraspSource:
+    name = "multifingan"
+
+    def __init__(self, model: MultiFinGan, grasps: int = DEFAULT_GRASPS, seed: int = 0,
+                 hand: PlannerHand | None = None) -> None:
+        if grasps < 1:
+            raise GraspSourceError(f"multifingan: grasps must be >= 1, got {grasps}")
+        self.model, self.grasps, self.seed = model, int(grasps), seed
+        self.hand = hand or PlannerHand()
+
+    @classmethod
+    def from_options(cls, options: GraspSourceOptions) -> MultiFinGanGraspSource:
+        path = options.checkpoint or DEFAULT_CHECKPOINT
+        try:
+            model = MultiFinGan.load(path)
+        except MultiFinGanCheckpointError as exc:
+            raise GraspSourceError(f"multifingan: {exc}") from exc
+        return cls(model, options.grasps or DEFAULT_GRASPS, options.seed, options.hand)
+
+    def generate(self, obj: ObjectInfo, table_plane_O=None,
+                 view: SourceView | None = None) -> CandidateSet:
+        start = time.perf_counter()
+        if view is None:
+            return CandidateSet(False, "multifingan: needs the camera view (oracle perception "
+                                "has none; use --grasp-source sa)")
+        volume = SdfVolumes.from_sdfs([obj.sdf])
+        t_volume = time.perf_counter() - start
+        image = prepare_image(view.crop_rgbd, view.crop_mask,
+                              self.model.config.network.depth_scale)
+        X_WV, centre_C, extent = view_context(np.asarray(view.X_WC), np.asarray(view.X_WO),
+                                              obj.sdf.mesh.extents)
+        X_OV = np.linalg.inv(np.asarray(view.X_WO)) @ X_WV
+        rng = np.random.default_rng(self.seed)
+        sampled = self.model.sample(image[None], centre_C[None], extent[None], X_OV[None],
+                                    volume, self.grasps, rng)
+        timings = {"volume": t_volume, **{f"sample_{k}": v for k, v in sampled.timings.items()},
+                   "total": time.perf_counter() - start}
+        classes = np.bincount(sampled.grasp_class, minlength=7).tolist()
+        meta = {"grasps": len(sampled), "seed": self.seed, "classes": classes,
+                "class_probability": np.round(sampled.class_probability[0], 4).tolist(),
+                "checkpoint_epochs": self.model.record.get("epochs_run")}
+        LOGGER.info("multifingan: %d grasps in %.3f s (classes %s)", len(sampled),
+                    timings["total"], classes)
+        return CandidateSet(True, "ok", sampled.X_OH, sampled.q_pregrasp, timings, meta)
+
+
+register_grasp_source(MultiFinGanGraspSource.name, MultiFinGanGraspSource.from_options)
