@@ -44,6 +44,11 @@ class PlacementConfig:
     """[m] gap between the lowest vertex and the table."""
 
 
+def object_names(object_set: str, split: str | None, root) -> list[str]:
+    """Names of the set's objects in ``split`` (None: all), in manifest order."""
+    return [n for n, _ in _names(object_set, split, root)]
+
+
 def _names(object_set: str, split: str | None, root) -> list[tuple[str, str]]:
     if object_set == "primitives":
         entries = [(spec.name, assign_split("primitives", spec.name)) for spec in PRIMITIVES]

@@ -13,13 +13,23 @@ import time
 
 import numpy as np
 
-from models.multifingan import (DEFAULT_CHECKPOINT, MultiFinGan, MultiFinGanCheckpointError,
-                                SdfVolumes, prepare_image, view_context)
+from models.multifingan import (
+    DEFAULT_CHECKPOINT,
+    MultiFinGan,
+    MultiFinGanCheckpointError,
+    SdfVolumes,
+    prepare_image,
+    view_context,
+)
 from planner.evaluate import ObjectInfo
 from planner.hand import PlannerHand
 from trial.errors import GraspSourceError
-from trial.grasp_sources.base import (CandidateSet, GraspSourceOptions, SourceView,
-                                      register_grasp_source)
+from trial.grasp_sources.base import (
+    CandidateSet,
+    GraspSourceOptions,
+    SourceView,
+    register_grasp_source,
+)
 
 __all__ = ["DEFAULT_GRASPS", "MultiFinGanGraspSource"]
 

@@ -1,0 +1,104 @@
+"""Benchmark (not a test): Multi-FinGAN's speed and quality against the SA baseline.
+
+    .venv/bin/python benchmarks/bench_multifingan.py [--objects 3] [--set ycb] [--split test]
+        [--views 5] [--grasps 110] [--checkpoint PATH] [--sa-steps N] [--out results/...json]
+
+Per object of the split (the first ``--objects``): ``--views`` rendered views through the twin's
+perception; Multi-FinGAN samples and refines ``--grasps`` per view (5 x 110 = 550 by default),
+then all are evaluated (close-hand, 6-D epsilon, interpenetration) on the true mesh; SA runs its
+full schedule on the first view's completed mesh and its kept grasps are evaluated the same way.
+Prints per object and as medians: sampled + refined time, + evaluation, SA time and the ratio,
+and the top-10 epsilon and interpenetration of each source. Run it alone: timings are wall
+times of this machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from grasp_data.config import ViewConfig
+from grasp_data.sampling import sample_on_views
+from grasp_data.views import render_view
+from models.multifingan import DEFAULT_CHECKPOINT, MultiFinGan
+from models.shape_completion.baselines import make_completer
+from planner.evaluate import EvaluationConfig, ObjectInfo, evaluate_grasps
+from planner.hand import PlannerHand
+from planner.sdf_grid import ObjectSdf
+from station.scenario import ObjectConfig, Scenario
+from trial.perception_stage import true_object_mesh
+from trial.setup import choose_object, object_names
+
+
+def _top(ev, k: int = 10) -> tuple[float, float, float]:
+    order = np.argsort(-ev.epsilon)[:k]
+    return (float(np.mean(ev.epsilon[order])), float(np.mean(ev.interpenetration_cm3[order])),
+            float(np.mean(ev.force_closure)))
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--objects", type=int, default=3)
+    p.add_argument("--set", default="ycb", choices=("ycb", "egad", "primitives"))
+    p.add_argument("--split", default="test")
+    p.add_argument("--views", type=int, default=5)
+    p.add_argument("--grasps", type=int, default=110)
+    p.add_argument("--checkpoint", type=Path, default=DEFAULT_CHECKPOINT)
+    p.add_argument("--sa-steps", type=int, default=None)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, default=Path("results/bench_multifingan.json"))
+    args = p.parse_args()
+    model = MultiFinGan.load(args.checkpoint)
+    hand = PlannerHand()
+    completer = make_completer()
+    evaluation = EvaluationConfig(close_hand=True, workers=1)
+    names = object_names(args.set, args.split, Path("data/objects"))[:args.objects]
+    rows = []
+    print(f"{'object':26s} {'MF s+r':>8s} {'MF +eval':>8s} {'SA':>8s} {'ratio':>7s} "
+          f"{'MF eps10':>8s} {'SA eps10':>8s} {'MF int':>7s} {'SA int':>7s}")
+    for name in names:
+        rng = np.random.default_rng(args.seed)
+        choice = choose_object(name, args.set, args.split, Path("data/objects"), rng)
+        base = Scenario()
+        base.object = ObjectConfig(set=choice.set, name=choice.name)
+        views = [render_view(base, choice, completer, rng, ViewConfig(count=args.views))
+                 for _ in range(args.views)]
+        info = ObjectInfo.from_sdf(ObjectSdf.from_mesh(true_object_mesh(base.object)))
+        mf = sample_on_views("multifingan", views, args.grasps, args.seed, model)
+        t = time.perf_counter()
+        mf_ev = evaluate_grasps(hand, info, mf.X_OH, mf.q_pregrasp, evaluation)
+        t_eval = time.perf_counter() - t
+        sa = sample_on_views("sa", views, 0, args.seed, sa_steps=args.sa_steps,
+                             mu=base.contact.mu_grasp, hand=hand)
+        sa_ev = evaluate_grasps(hand, info, sa.X_OH, sa.q_pregrasp, evaluation)
+        row = {"object": name, "views_ok": sum(v.ok for v in views), "mf_grasps": len(mf),
+               "mf_sample_refine_s": mf.timings["sample_and_refine"],
+               "mf_volume_s": mf.timings["volume"],
+               "mf_with_eval_s": mf.timings["sample_and_refine"] + t_eval,
+               "sa_s": sa.timings["sample"], "sa_grasps": len(sa)}
+        row["ratio"] = row["sa_s"] / row["mf_sample_refine_s"]
+        (row["mf_eps10"], row["mf_int10"], row["mf_fc"]) = _top(mf_ev)
+        (row["sa_eps10"], row["sa_int10"], row["sa_fc"]) = _top(sa_ev)
+        rows.append(row)
+        print(f"{name:26s} {row['mf_sample_refine_s']:8.3f} {row['mf_with_eval_s']:8.3f} "
+              f"{row['sa_s']:8.1f} {row['ratio']:7.0f} {row['mf_eps10']:8.4f} "
+              f"{row['sa_eps10']:8.4f} {row['mf_int10']:7.3f} {row['sa_int10']:7.3f}",
+              flush=True)
+    med = {k: statistics.median(r[k] for r in rows) for k in rows[0] if k != "object"}
+    print(f"{'median':26s} {med['mf_sample_refine_s']:8.3f} {med['mf_with_eval_s']:8.3f} "
+          f"{med['sa_s']:8.1f} {med['ratio']:7.0f} {med['mf_eps10']:8.4f} "
+          f"{med['sa_eps10']:8.4f} {med['mf_int10']:7.3f} {med['sa_int10']:7.3f}")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps({"args": {k: str(v) for k, v in vars(args).items()},
+                                    "checkpoint_epochs": model.record.get("epochs_run"),
+                                    "rows": rows, "median": med}, indent=1) + "\n")
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,43 @@
+"""apps/sample_grasps.py: both sources on a primitive seen by the twin, grasps written in the
+object's true frame with timings; bad input stops before any work."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+import apps.sample_grasps as app
+from models.multifingan import MultiFinGan
+from planner.grasp_io import load_grasps
+
+
+def test_both_sources_write_grasps_in_the_true_frame(tmp_path):
+    checkpoint = MultiFinGan().save(tmp_path / "untrained.pt", {"epochs_run": 0})
+    out = tmp_path / "mf.json"
+    assert app.main(["--source", "multifingan", "--checkpoint", str(checkpoint), "--object",
+                     "box_6x6x12", "--views", "1", "--grasps", "12", "--out", str(out)]) == 0
+    grasps = load_grasps(out)
+    X, q = grasps.arrays()
+    assert grasps.source == "multifingan" and X.shape == (12, 4, 4) and q.shape == (12, 7)
+    meta = grasps.metadata
+    assert meta["views_ok"] == 1 and {"views", "sample", "refine"} <= set(meta["timings_s"])
+    # In the box's own frame (centred at its centroid), the palms face the box from outside.
+    reach = np.linalg.norm(X[:, :3, 3], axis=1)
+    assert np.all(reach > 0.03) and np.all(reach < 0.3)
+    out_sa = tmp_path / "sa.json"
+    assert app.main(["--source", "sa", "--sa-steps", "300", "--object", "box_6x6x12",
+                     "--views", "1", "--out", str(out_sa)]) == 0
+    data = json.loads(out_sa.read_text())
+    assert data["source"] == "sa" and data["metadata"]["iterations"] == 300
+
+
+def test_bad_input_exits_2(tmp_path, capsys):
+    assert app.main(["--source", "multifingan", "--checkpoint", str(tmp_path / "none.pt"),
+                     "--object", "box_6x6x12", "--out", str(tmp_path / "g.json")]) == 2
+    assert "train_multifingan" in capsys.readouterr().err
+    assert app.main(["--source", "sa", "--views", "0", "--object", "box_6x6x12",
+                     "--out", str(tmp_path / "g.json")]) == 2
+    assert app.main(["--source", "sa", "--object", "no_such_box",
+                     "--out", str(tmp_path / "g.json")]) == 2
+    assert not (tmp_path / "g.json").exists()
