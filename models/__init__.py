@@ -1,6 +1,6 @@
 """Torch models of the stack: the differentiable Barrett kinematics (``models.kinematics``,
-exported here) and shape completion (``models.shape_completion``: the ``ShapeCompleter`` seam
-and the voxel network ``VoxelShapeCompleter``). Multi-FinGAN's networks are not built yet."""
+exported here), shape completion (``models.shape_completion``: the ``ShapeCompleter`` seam
+and the voxel network ``VoxelShapeCompleter``) and Multi-FinGAN (``models.multifingan``)."""
 
 from models.errors import HandModelError, KinematicsInputError, ModelsError
 from models.kinematics import (
