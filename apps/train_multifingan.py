@@ -121,6 +121,41 @@ def _data_record(root: Path, split: str, data) -> dict:
             if card.is_file() else None}
 
 
+def _cell(row: dict, key: str, fmt: str = "{:.4g}") -> str:
+    return fmt.format(row[key]) if row.get(key) is not None else ""
+
+
+def _record_markdown(path: Path, record: dict, curves: Path | None) -> Path:
+    """``<out>.md``: how the checkpoint was trained and what its last epochs measured."""
+    rows = record["epochs"]
+    cfg = record["config"]
+    lines = [f"# {path.stem}.pt — how it was trained", "",
+             f"Multi-FinGAN of `models.multifingan`, written by `apps/train_multifingan.py`. "
+             f"Machine-readable record: `{path.stem}.json` (also inside the checkpoint).", "",
+             f"* Command: `{record['command']}`",
+             f"* Data: {record['train_data']}",
+             f"* Validation data: {record['val_data']}",
+             f"* Encoder: {cfg['network']['encoder']}; loss weights: {cfg['losses']}",
+             f"* Epochs: {record['epochs_run']} of {cfg['training']['epochs']} "
+             f"(constant lr for {cfg['training']['constant_epochs']}), batch "
+             f"{cfg['training']['batch_size']}, lr {cfg['training']['learning_rate']}",
+             f"* Contact vertices: {record['contact_vertices']}; torch {record['torch']}, "
+             f"{record['machine']}",
+             f"* Curves: `{curves}`" if curves else "* Curves: not written (no matplotlib)", "",
+             "| epoch | lr | class | critic | contact [m] | interp | val top-10 eps | "
+             "val top-10 interp [cm^3] | val FC share | val class F1 | s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        cells = [_cell(r, "lr", "{:.2e}")] + [_cell(r, k) for k in (
+            "classification", "critic", "contact", "interpenetration", "val_top_epsilon",
+            "val_top_interpenetration_cm3", "val_force_closure", "val_class_f1")]
+        lines.append(f"| {r['epoch']} | " + " | ".join(cells)
+                     + f" | {_cell(r, 'seconds', '{:.0f}')} |")
+    out = path.with_suffix(".md")
+    out.write_text("\n".join(lines) + "\n")
+    return out
+
+
 def main(argv=None) -> int:
     args = _parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
@@ -163,6 +198,7 @@ def main(argv=None) -> int:
     model.save(args.out, record)
     args.out.with_suffix(".json").write_text(json.dumps(record, indent=1) + "\n")
     curves = _curves(args.csv)
+    _record_markdown(args.out, record, curves)
     print(f"checkpoint {args.out} ({args.out.stat().st_size / 1e6:.1f} MB), "
           f"{record['epochs_run']} epochs in all, log {args.csv}"
           + (f", curves {curves}" if curves else ""))

@@ -131,9 +131,9 @@ def train(model: MultiFinGan, data: TrainingSet, validator: Validator | None, st
                    if len(order[i:i + t.batch_size]) >= 2]
         for b, views in enumerate(batches):
             obj = data.view_object[views]
-            _, R_gt, T_gt, spread_gt, R0 = _view_batch(data, views, gen,
-                                                       config.network.rotation_noise)
-            grasp_class = data.grasp_class[data.sample_grasps(views, gen)]
+            grasps, R_gt, T_gt, spread_gt, R0 = _view_batch(data, views, gen,
+                                                            config.network.rotation_noise)
+            grasp_class = data.grasp_class[grasps]  # the class of the paired real grasp
             images = data.images[views].float()
             centre, extent = data.centre_C[views].float(), data.extent[views].float()
             generator_step = (b % t.generator_every) == 0
