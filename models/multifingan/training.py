@@ -25,7 +25,7 @@ from models.multifingan.losses import (
 from models.multifingan.model import MultiFinGan
 from models.multifingan.network import Discriminator
 
-__all__ = ["CSV_FIELDS", "Validator", "compute_contact_vertices", "train"]
+__all__ = ["CSV_FIELDS", "Validator", "compute_contact_vertices", "generator_terms", "train"]
 
 _log = logging.getLogger(__name__)
 
@@ -78,6 +78,28 @@ def _lr_factor(config: MultiFinGanConfig, epoch: int) -> float:
 Validator = Callable[[MultiFinGan], dict]
 """Scores the model after each epoch (``grasp_data.validation.multifingan_validator``: the
 project's grasp metrics on held-out objects); its dict joins the epoch's CSV row."""
+
+
+def generator_terms(model: MultiFinGan, data: TrainingSet, views: torch.Tensor,
+                    feature: torch.Tensor, grasp_class: torch.Tensor, R0: torch.Tensor,
+                    centre: torch.Tensor, extent: torch.Tensor, area: torch.Tensor
+                    ) -> dict[str, torch.Tensor]:
+    """The generator's loss terms on a batch of views (unweighted means): generate, refine the
+    fingers onto each view's object, pose the refined hand and score it."""
+    net = model.net
+    obj = data.view_object[views]
+    R, T, spread = net.generator(feature, grasp_class, R0, centre, extent)
+    X_OV = data.X_OV[views].float()
+    q0 = torch.zeros(len(views), 7)
+    q0[:, 0] = spread
+    q = model.refinement(q0, R, T, data.volumes, obj, X_OV)
+    hand = model.kinematics(q, T, R)
+    points = hand.points @ X_OV[:, :3, :3].transpose(1, 2) + X_OV[:, None, :3, 3]
+    d = data.volumes.distance(points, obj)
+    return {"adversarial_g": -net.discriminator(Discriminator.features(R, T, spread)).mean(),
+            "contact": contact_loss(d, model.contact_index).mean(),
+            "interpenetration": interpenetration_loss(d, area).mean(),
+            "orientation": orientation_loss(R, T, torch.zeros_like(T)).mean()}
 
 
 def train(model: MultiFinGan, data: TrainingSet, validator: Validator | None, state_path: Path,
@@ -157,20 +179,8 @@ def train(model: MultiFinGan, data: TrainingSet, validator: Validator | None, st
                 logits, data.class_vector[obj].float(), pos_weight=pos_weight)
             add("classification", loss.item() / max(w.classification, 1e-12))
             if generator_step:
-                R, T, spread = net.generator(feature, grasp_class, R0, centre, extent)
-                X_OV = data.X_OV[views].float()
-                q0 = torch.zeros(len(views), 7)
-                q0[:, 0] = spread
-                q = model.refinement(q0, R, T, data.volumes, obj, X_OV)
-                hand = model.kinematics(q, T, R)
-                points = hand.points @ X_OV[:, :3, :3].transpose(1, 2) + X_OV[:, None, :3, 3]
-                d = data.volumes.distance(points, obj)
-                terms = {
-                    "adversarial_g": -net.discriminator(
-                        Discriminator.features(R, T, spread)).mean(),
-                    "contact": contact_loss(d, model.contact_index).mean(),
-                    "interpenetration": interpenetration_loss(d, area).mean(),
-                    "orientation": orientation_loss(R, T, torch.zeros_like(T)).mean()}
+                terms = generator_terms(model, data, views, feature, grasp_class, R0, centre,
+                                        extent, area)
                 weights = {"adversarial_g": w.adversarial, "contact": w.contact,
                            "interpenetration": w.interpenetration,
                            "orientation": w.orientation}

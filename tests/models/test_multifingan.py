@@ -155,3 +155,118 @@ def test_checkpoint_round_trip_and_errors(tmp_path):
         MultiFinGan.load(tmp_path / "bad.pt")
     with pytest.raises(MultiFinGanConfigError):
         TrainingConfig(epochs=2, constant_epochs=3)
+
+
+@pytest.fixture(scope="module")
+def box():
+    sdf = ObjectSdf.from_mesh(trimesh.creation.box((0.06, 0.06, 0.12)))
+    return sdf, SdfVolumes.from_sdfs([sdf])
+
+
+SIDE = torch.tensor([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # approach +x
+
+
+def test_refinement_stops_half_a_centimetre_from_a_box_face(box, kinematics):
+    _, volume = box
+    refine = FingerRefinement(kinematics, RefinementConfig())
+    T = torch.tensor([[-0.1, 0.0, 0.0]])  # palm 7 cm from the -x face, fingers around the box
+    q0 = torch.zeros(1, 7)
+    q = refine(q0, SIDE[None], T, volume)
+    hand = kinematics(q, T, SIDE[None])
+    d = volume.distance(hand.points.contiguous())[0]
+    touching = 0
+    for finger in (1, 2, 3):
+        mask = kinematics.finger_point_mask(finger, "proximal") | \
+            kinematics.finger_point_mask(finger, "distal")
+        gap = d[mask].min().item()
+        assert gap > -0.002, (finger, gap)  # the sweep's samples keep it off the box
+        touching += gap < RefinementConfig().offset
+    assert touching >= 2  # the fingers that reach the box stop at the offset
+
+
+def test_refined_hand_gradient_matches_finite_differences(sphere, kinematics):
+    _, volume = sphere
+    refine = FingerRefinement(kinematics, RefinementConfig())
+    q0 = torch.zeros(1, 7, dtype=torch.float64)
+    q0[0, 0] = 0.4
+    R = DOWN[None].double()
+    T0 = torch.tensor([[0.004, -0.003, 0.105]], dtype=torch.float64)
+    kin64 = BarrettKinematics.from_sdf(config=HandKinematicsConfig(check_inputs=False))
+    vol64 = SdfVolumes(volume.values.double(), volume.lo.double(), volume.side.double())
+
+    def loss(T, spread):
+        q = refine(torch.cat([spread, q0[:, 1:]], 1), R, T, vol64)
+        points = kin64(q, T, R).points.contiguous()
+        return torch.nn.functional.softplus(vol64.distance(points) * 200.0).mean(), q
+
+    T = T0.clone().requires_grad_(True)
+    spread = q0[:, :1].clone().requires_grad_(True)
+    value, q_ref = loss(T, spread)
+    value.backward()
+    h = 1e-5
+    for i in range(3):
+        step = torch.zeros_like(T0)
+        step[0, i] = h
+        plus, q_plus = loss(T0 + step, q0[:, :1])
+        minus, q_minus = loss(T0 - step, q0[:, :1])
+        assert torch.equal(q_plus[:, 1:], q_ref[:, 1:]) and torch.equal(q_minus[:, 1:],
+                                                                         q_ref[:, 1:])
+        fd = (plus - minus).item() / (2 * h)
+        assert T.grad[0, i].item() == pytest.approx(fd, rel=1e-3, abs=1e-6), i
+    ds = torch.tensor([[h]], dtype=torch.float64)
+    fd_s = (loss(T0, q0[:, :1] + ds)[0] - loss(T0, q0[:, :1] - ds)[0]).item() / (2 * h)
+    assert spread.grad[0, 0].item() == pytest.approx(fd_s, rel=1e-3, abs=1e-6)
+
+
+def _tiny_set(volume, mesh):
+    from models.multifingan import TrainingSet
+    g = torch.Generator().manual_seed(0)
+    X_OH = torch.eye(4, dtype=torch.float64).repeat(3, 1, 1)
+    X_OH[:, :3, :3] = DOWN.double()
+    X_OH[:, 2, 3] = torch.tensor([0.09, 0.1, 0.11], dtype=torch.float64)
+    return TrainingSet(
+        names=["sphere"], images=torch.randn(4, 5, 256, 256, generator=g).half(),
+        view_object=torch.zeros(4, dtype=torch.long),
+        X_OV=torch.eye(4, dtype=torch.float64).repeat(4, 1, 1),
+        centre_C=torch.tensor([[0.0, 0.0, 0.7]] * 4, dtype=torch.float64),
+        extent=torch.full((4, 3), 0.08, dtype=torch.float64), grasp_X_OH=X_OH,
+        grasp_q=torch.zeros(3, 7, dtype=torch.float64), grasp_class=torch.tensor([0, 3, 6]),
+        grasp_start=torch.tensor([0, 3]), class_vector=torch.tensor([[1.0, 0, 0, 1, 0, 0, 1]]),
+        volumes=volume, meshes=[mesh])
+
+
+@pytest.mark.parametrize("term", ["classification", "contact", "interpenetration",
+                                  "orientation"])
+def test_a_training_step_lowers_each_loss_on_a_tiny_batch(sphere, term):
+    from models.kinematics import axis_angle_to_matrix
+    from models.multifingan.training import generator_terms
+    sdf, volume = sphere
+    data = _tiny_set(volume, sdf.mesh)
+    model = MultiFinGan(MultiFinGanConfig())
+    model.contact_index = torch.arange(0, model.kinematics.num_points, 7)
+    net = model.net
+    if term == "orientation":  # start off-centre so that there is something to learn
+        net.generator.head.bias.data[3:6] = torch.tensor([0.03, -0.02, 0.0])
+    if term == "interpenetration":  # start inside the sphere
+        net.generator.head.bias.data[3:6] = torch.tensor([0.0, 0.0, 0.05])
+    views = torch.arange(4)
+    R0 = axis_angle_to_matrix(torch.tensor([[0.3, 0.2, 0.1]] * 4)) @ DOWN
+    area = model.kinematics.point_area.float()
+    optimiser = torch.optim.Adam(net.parameters(), lr=1e-3)
+
+    def value():
+        feature = net.encoder(data.images[views].float())
+        if term == "classification":
+            return torch.nn.functional.binary_cross_entropy_with_logits(
+                net.classifier(feature), data.class_vector[data.view_object[views]])
+        terms = generator_terms(model, data, views, feature, torch.tensor([0, 3, 6, 0]), R0,
+                                data.centre_C[views].float(), data.extent[views].float(), area)
+        return terms[term]
+
+    first = value()
+    for _ in range(8):
+        optimiser.zero_grad()
+        loss = value()
+        loss.backward()
+        optimiser.step()
+    assert value().item() < 0.9 * first.item(), (term, first.item(), value().item())

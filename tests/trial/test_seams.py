@@ -73,3 +73,33 @@ def test_the_scenario_friction_reaches_annealing_and_evaluation():
     from planner.quality import QualityConfig
 
     assert QualityConfig().mu == PAD_FRICTION == load_scenario().contact.mu_grasp
+
+
+def test_multifingan_source_returns_grasps_the_evaluation_accepts(tmp_path):
+    import trimesh
+
+    from models.multifingan import MultiFinGan
+    from planner.evaluate import EvaluationConfig, ObjectInfo, evaluate_grasps
+    from planner.sdf_grid import ObjectSdf
+    from trial.grasp_sources import SourceView
+
+    checkpoint = MultiFinGan().save(tmp_path / "m.pt")
+    source = make_grasp_source("multifingan", seed=2, checkpoint=str(checkpoint), grasps=16)
+    info = ObjectInfo.from_sdf(ObjectSdf.from_mesh(trimesh.creation.box((0.05, 0.05, 0.1))))
+    assert not source.generate(info).success  # no view: says why
+    crop = np.zeros((256, 256, 4), np.float32)
+    crop[..., 3] = 0.7
+    mask = np.zeros((256, 256), bool)
+    mask[90:170, 110:150] = True
+    X_WC = np.eye(4)
+    X_WC[:3, 3] = [0.55, -0.5, 0.5]
+    X_WO = np.eye(4)
+    X_WO[:3, 3] = [0.55, 0.05, 0.05]
+    candidates = source.generate(info, None, view=SourceView(crop, mask, X_WC, X_WO))
+    assert candidates.success and candidates.X_OH.shape == (16, 4, 4)
+    assert candidates.q_pregrasp.shape == (16, 7) and candidates.metadata["grasps"] == 16
+    ev = evaluate_grasps(source.hand, info, candidates.X_OH, candidates.q_pregrasp,
+                         EvaluationConfig(close_hand=True, workers=1))
+    assert ev.epsilon.shape == (16,) and np.all(np.isfinite(ev.epsilon))
+    distance = np.linalg.norm(candidates.X_OH[:, :3, 3], axis=1)
+    assert np.all(distance < 0.25)  # palms around the box, in its frame
