@@ -1,15 +1,18 @@
 """Benchmark (not a test): Multi-FinGAN's speed and quality against the SA baseline.
 
-    .venv/bin/python benchmarks/bench_multifingan.py [--objects 3] [--set ycb] [--split test]
-        [--views 5] [--grasps 110] [--checkpoint PATH] [--sa-steps N] [--out results/...json]
+    .venv/bin/python benchmarks/bench_multifingan.py [--objects 3] [--sets ycb,egad]
+        [--split test] [--views 5] [--grasps 110] [--checkpoint PATH] [--sa-steps N]
+        [--out results/bench_multifingan.json]
 
 Per object of the split (the first ``--objects``): ``--views`` rendered views through the twin's
 perception; Multi-FinGAN samples and refines ``--grasps`` per view (5 x 110 = 550 by default),
 then all are evaluated (close-hand, 6-D epsilon, interpenetration) on the true mesh; SA runs its
 full schedule on the first view's completed mesh and its kept grasps are evaluated the same way.
 Prints per object and as medians: sampled + refined time, + evaluation, SA time and the ratio,
-and the top-10 epsilon and interpenetration of each source. Run it alone: timings are wall
-times of this machine.
+and the top-10 epsilon and interpenetration of each source; per set, one-sided Wilcoxon
+signed-rank tests over the objects (Multi-FinGAN's epsilon greater, its interpenetration
+smaller) and Fig. 5-style histograms (``<out>.png``). ``--objects`` counts per set. Run it
+alone: timings are wall times of this machine.
 """
 
 from __future__ import annotations
@@ -44,7 +47,7 @@ def _top(ev, k: int = 10) -> tuple[float, float, float]:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--objects", type=int, default=3)
-    p.add_argument("--set", default="ycb", choices=("ycb", "egad", "primitives"))
+    p.add_argument("--sets", default="ycb,egad", help="comma-separated: ycb, egad, primitives")
     p.add_argument("--split", default="test")
     p.add_argument("--views", type=int, default=5)
     p.add_argument("--grasps", type=int, default=110)
@@ -57,13 +60,14 @@ def main() -> None:
     hand = PlannerHand()
     completer = make_completer()
     evaluation = EvaluationConfig(close_hand=True, workers=1)
-    names = object_names(args.set, args.split, Path("data/objects"))[:args.objects]
+    names = [(set_name, n) for set_name in args.sets.split(",")
+             for n in object_names(set_name, args.split, Path("data/objects"))[:args.objects]]
     rows = []
     print(f"{'object':26s} {'MF s+r':>8s} {'MF +eval':>8s} {'SA':>8s} {'ratio':>7s} "
           f"{'MF eps10':>8s} {'SA eps10':>8s} {'MF int':>7s} {'SA int':>7s}")
-    for name in names:
+    for set_name, name in names:
         rng = np.random.default_rng(args.seed)
-        choice = choose_object(name, args.set, args.split, Path("data/objects"), rng)
+        choice = choose_object(name, set_name, args.split, Path("data/objects"), rng)
         base = Scenario()
         base.object = ObjectConfig(set=choice.set, name=choice.name)
         views = [render_view(base, choice, completer, rng, ViewConfig(count=args.views))
@@ -76,7 +80,8 @@ def main() -> None:
         sa = sample_on_views("sa", views, 0, args.seed, sa_steps=args.sa_steps,
                              mu=base.contact.mu_grasp, hand=hand)
         sa_ev = evaluate_grasps(hand, info, sa.X_OH, sa.q_pregrasp, evaluation)
-        row = {"object": name, "views_ok": sum(v.ok for v in views), "mf_grasps": len(mf),
+        row = {"object": name, "set": set_name, "views_ok": sum(v.ok for v in views),
+               "mf_grasps": len(mf),
                "mf_sample_refine_s": mf.timings["sample_and_refine"],
                "mf_volume_s": mf.timings["volume"],
                "mf_with_eval_s": mf.timings["sample_and_refine"] + t_eval,
@@ -89,15 +94,80 @@ def main() -> None:
               f"{row['sa_s']:8.1f} {row['ratio']:7.0f} {row['mf_eps10']:8.4f} "
               f"{row['sa_eps10']:8.4f} {row['mf_int10']:7.3f} {row['sa_int10']:7.3f}",
               flush=True)
-    med = {k: statistics.median(r[k] for r in rows) for k in rows[0] if k != "object"}
+    med = {k: statistics.median(r[k] for r in rows) for k in rows[0]
+           if k not in ("object", "set")}
     print(f"{'median':26s} {med['mf_sample_refine_s']:8.3f} {med['mf_with_eval_s']:8.3f} "
           f"{med['sa_s']:8.1f} {med['ratio']:7.0f} {med['mf_eps10']:8.4f} "
           f"{med['sa_eps10']:8.4f} {med['mf_int10']:7.3f} {med['sa_int10']:7.3f}")
+    tests = _table_one(rows)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"args": {k: str(v) for k, v in vars(args).items()},
                                     "checkpoint_epochs": model.record.get("epochs_run"),
-                                    "rows": rows, "median": med}, indent=1) + "\n")
-    print(f"wrote {args.out}")
+                                    "rows": rows, "median": med, "table_one": tests},
+                                   indent=1) + "\n")
+    png = _histograms(rows, args.out.with_suffix(".png"))
+    print(f"wrote {args.out}" + (f" and {png}" if png else ""))
+
+
+def _table_one(rows: list[dict]) -> dict:
+    """Per set: mean +- std of each source's top-10 epsilon and interpenetration, and the
+    one-sided Wilcoxon signed-rank p of MF > SA (epsilon) and MF < SA (interpenetration)."""
+    from scipy.stats import wilcoxon
+    out = {}
+    print(f"{'set':6s} {'n':>3s} {'MF eps':>16s} {'SA eps':>16s} {'p':>7s} "
+          f"{'MF int':>14s} {'SA int':>14s} {'p':>7s}")
+    for set_name in sorted({r["set"] for r in rows}):
+        sub = [r for r in rows if r["set"] == set_name]
+        mf_e, sa_e = (np.array([r[k] for r in sub]) for k in ("mf_eps10", "sa_eps10"))
+        mf_i, sa_i = (np.array([r[k] for r in sub]) for k in ("mf_int10", "sa_int10"))
+
+        def p_value(x, y, alternative):
+            if len(x) < 2 or np.allclose(x, y):
+                return None
+            return float(wilcoxon(x, y, alternative=alternative).pvalue)
+
+        out[set_name] = {
+            "objects": len(sub),
+            "mf_eps": [float(mf_e.mean()), float(mf_e.std())],
+            "sa_eps": [float(sa_e.mean()), float(sa_e.std())],
+            "p_eps_mf_greater": p_value(mf_e, sa_e, "greater"),
+            "mf_int": [float(mf_i.mean()), float(mf_i.std())],
+            "sa_int": [float(sa_i.mean()), float(sa_i.std())],
+            "p_int_mf_less": p_value(mf_i, sa_i, "less")}
+        t = out[set_name]
+
+        def fmt(pair):
+            return f"{pair[0]:.4f} +- {pair[1]:.4f}"
+
+        def pfmt(p):
+            return "   n/a" if p is None else f"{p:7.3g}"
+
+        print(f"{set_name:6s} {len(sub):3d} {fmt(t['mf_eps']):>16s} {fmt(t['sa_eps']):>16s} "
+              f"{pfmt(t['p_eps_mf_greater'])} {fmt(t['mf_int']):>14s} "
+              f"{fmt(t['sa_int']):>14s} {pfmt(t['p_int_mf_less'])}")
+    return out
+
+
+def _histograms(rows: list[dict], path: Path) -> Path | None:
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return None
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
+    for ax, (key, label) in zip(axes, (("eps10", "top-10 epsilon"),
+                                       ("int10", "top-10 interpenetration [cm^3]")),
+                                strict=True):
+        values = [[r[f"mf_{key}"] for r in rows], [r[f"sa_{key}"] for r in rows]]
+        ax.hist(values, bins=10, label=["Multi-FinGAN", "SA"])
+        ax.set_xlabel(label)
+        ax.set_ylabel("objects")
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
 
 
 if __name__ == "__main__":
