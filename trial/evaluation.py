@@ -85,9 +85,12 @@ def evaluate_candidates(hand: PlannerHand, obj: ObjectInfo, candidates: Candidat
                         ) -> RankedCandidates:
     """Close the hand on each candidate, score and rank them (``planner.ranking``); candidates
     whose hand, at the source's posture, reaches below the table at the grasp or the pre-grasp
-    pose are left out of the order (they cannot be reached; the closed posture is not checked:
-    close-hand does not know the table, the real fingers stop on it)."""
-    evaluation = evaluate_grasps(hand, obj, candidates.X_OH, candidates.q_pregrasp, config)
+    pose are left out of the order (they cannot be reached). Close-hand stops the fingers on
+    the table plane as on the object (the real fingers stop on it), so a grasp whose fingers
+    would need to pass through the table is scored with the contacts it can make."""
+    evaluation = evaluate_grasps(hand, obj, candidates.X_OH, candidates.q_pregrasp, config,
+                                 table_plane_in_object(np.asarray(X_WO, dtype=float),
+                                                       table_plane))
     order = rank_grasps(evaluation.interpenetration_cm3, evaluation.epsilon, ranking)
     low = np.minimum(
         hand_heights(hand, candidates.X_OH, candidates.q_pregrasp, X_WO, table_plane),

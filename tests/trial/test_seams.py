@@ -103,3 +103,40 @@ def test_multifingan_source_returns_grasps_the_evaluation_accepts(tmp_path):
     assert ev.epsilon.shape == (16,) and np.all(np.isfinite(ev.epsilon))
     distance = np.linalg.norm(candidates.X_OH[:, :3, 3], axis=1)
     assert np.all(distance < 0.25)  # palms around the box, in its frame
+
+
+def test_ranking_closes_the_fingers_on_the_table_as_on_the_object():
+    """A hand with nothing in reach closes fully; with the table across finger 3's way, the
+    trial's evaluation stops that finger on the table (close-hand with the table plane), as
+    the real finger would."""
+    import trimesh
+
+    from perception.plane import Plane
+    from planner.evaluate import EvaluationConfig, ObjectInfo, evaluate_grasps
+    from planner.hand import PlannerHand
+    from planner.sdf_grid import ObjectSdf
+    from trial.evaluation import evaluate_candidates
+
+    hand = PlannerHand()
+    info = ObjectInfo.from_sdf(ObjectSdf.from_mesh(trimesh.creation.box((0.04, 0.04, 0.03))))
+    X_OH = np.eye(4)
+    X_OH[:3, :3] = np.column_stack([[0, 0, 1], [0, 1, 0], [-1, 0, 0]])
+    X_OH[:3, 3] = [0.3, 0.0, 0.0]  # far from the box: nothing in reach
+    q = np.zeros((1, 7))
+    config = EvaluationConfig(close_hand=True, workers=1)
+    free = evaluate_grasps(hand, info, X_OH[None], q, config)
+    f3 = hand.fingers[2]
+    open_poses = hand.link_poses(X_OH[None], q)[0]
+    closed_poses = hand.link_poses(X_OH[None], free.q)[0]
+    tip = [hand.link_points(f3.distal) @ P[f3.distal, :3, :3].T + P[f3.distal, :3, 3]
+           for P in (open_poses, closed_poses)]
+    n = -(tip[1].mean(0) - tip[0].mean(0))
+    n /= np.linalg.norm(n)
+    lowest = min(float(((hand.link_points(li) @ open_poses[li, :3, :3].T
+                         + open_poses[li, :3, 3]) @ n).min()) for li in (f3.proximal, f3.distal))
+    table = Plane(n, 0.01 - lowest)  # 1 cm ahead of the open finger 3
+    ranked = evaluate_candidates(hand, info, CandidateSet(True, "ok", X_OH[None], q),
+                                 np.eye(4), table, 0.1, config=config)
+    assert ranked.q_grasp[0, 3] < free.q[0, 3] - 0.05  # finger 3 stopped on the table
+    blocked = evaluate_grasps(hand, info, X_OH[None], q, config, np.r_[n, table.offset])
+    np.testing.assert_allclose(ranked.q_grasp, blocked.q)  # the planner's close-hand with it
