@@ -5,6 +5,9 @@ Example (the default CPU model; the data from apps/make_grasp_data.py)::
     python apps/train_multifingan.py --data data/grasps --minutes 110
     python apps/train_multifingan.py --minutes 60 --resume      # go on where it stopped
 
+``--resume`` goes on from ``--state`` when it exists (weights, optimisers, data order), else
+from the checkpoint ``--out`` (weights, contact vertices, epochs of its record; fresh Adam).
+
 Every epoch: a CSV row of every loss (``--csv``), a validation on the val split's objects
 (top-10 epsilon and interpenetration with the project's metrics, force-closure share, the
 classifier's F1), the full state (``--state``, not committed) and the half-precision checkpoint
@@ -66,7 +69,9 @@ def _parse_args(argv):
     for name in LossWeights.__dataclass_fields__:
         p.add_argument(f"--w-{name.replace('_', '-')}", type=float,
                        default=getattr(LossWeights(), name), help=f"weight of the {name} loss")
-    p.add_argument("--resume", action="store_true", help="go on from --state")
+    p.add_argument("--resume", action="store_true",
+                   help="go on from --state, or without it from the checkpoint --out (fresh "
+                        "optimisers)")
     return p.parse_args(argv)
 
 
@@ -161,8 +166,9 @@ def main(argv=None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     try:
         config = _config(args)
-        if args.resume and not args.state.is_file():
-            raise MultiFinGanConfigError(f"--resume: no training state at {args.state}")
+        if args.resume and not args.state.is_file() and not args.out.is_file():
+            raise MultiFinGanConfigError(f"--resume: no training state at {args.state} and no "
+                                         f"checkpoint at {args.out} to go on from")
         if not args.resume and args.state.is_file():
             raise MultiFinGanConfigError(f"{args.state} exists: pass --resume to go on from "
                                          "it, or delete it to start afresh")
@@ -174,6 +180,10 @@ def main(argv=None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     model = MultiFinGan(config)
+    if args.resume and not args.state.is_file():  # a fresh clone: from the checkpoint
+        loaded = MultiFinGan.load(args.out)
+        model.net.load_state_dict(loaded.net.state_dict())
+        model.contact_index, model.record = loaded.contact_index, loaded.record
     args.state.parent.mkdir(parents=True, exist_ok=True)
     bar = tqdm(total=None, unit="batch", desc="train")
 

@@ -105,7 +105,8 @@ def generator_terms(model: MultiFinGan, data: TrainingSet, views: torch.Tensor,
 def train(model: MultiFinGan, data: TrainingSet, validator: Validator | None, state_path: Path,
           csv_path: Path, resume: bool = False, progress=None) -> dict:
     """Train for ``config.training.epochs`` (or until ``time_limit_s``); the state file holds
-    everything to go on (``resume``); ``validator`` scores each epoch. Returns the record:
+    everything to go on (``resume``; without one, ``resume`` goes on from a model loaded from
+    a checkpoint, with fresh optimisers); ``validator`` scores each epoch. Returns the record:
     config, epochs run, per-epoch rows."""
     config = model.config
     t = config.training
@@ -127,6 +128,14 @@ def train(model: MultiFinGan, data: TrainingSet, validator: Validator | None, st
         rows, epoch0 = state["rows"], state["epoch"]
         gen.set_state(state["generator"])
         _log.info("resumed at epoch %d from %s", epoch0, state_path)
+    elif resume and model.record.get("epochs"):
+        # No state (e.g. a fresh clone): go on from the checkpoint's weights, contact vertices
+        # and epoch count; the optimisers start afresh.
+        rows = list(model.record["epochs"])
+        epoch0 = len(rows)
+        gen.manual_seed(t.seed + epoch0)
+        _log.info("no training state at %s: going on from the checkpoint's %d epochs with "
+                  "fresh optimisers", state_path, epoch0)
     else:
         model.contact_index = compute_contact_vertices(model, data, t.contact_distance,
                                                        t.contact_fraction, seed=t.seed)

@@ -103,6 +103,12 @@ def test_app_trains_writes_checkpoint_and_record_and_refuses_bad_input(data_root
     assert MultiFinGan.load(out).record["epochs_run"] == 1
     assert app.main([*base, "--epochs", "1"]) == 2  # the state exists: --resume or delete
     assert "--resume" in capsys.readouterr().err
-    assert app.main([*base[:-4], "--state", str(tmp_path / "none.pt"), "--resume"]) == 2
+    # Without the state (a fresh clone) --resume goes on from the checkpoint's weights.
+    fresh = [*base[:-4], "--state", str(tmp_path / "none.pt"), "--csv", str(tmp_path / "b.csv")]
+    assert app.main([*fresh, "--epochs", "2", "--resume"]) == 0
+    assert [r["epoch"] for r in MultiFinGan.load(out).record["epochs"]] == [1, 2]
+    nothing = [*fresh[:fresh.index("--out")], "--out", str(tmp_path / "no.pt"),
+               "--state", str(tmp_path / "none2.pt")]
+    assert app.main([*nothing, "--resume"]) == 2
     assert app.main(["--data", str(tmp_path / "nothing")]) == 2
     assert "make_grasp_data" in capsys.readouterr().err
