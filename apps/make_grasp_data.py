@@ -24,7 +24,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from grasp_data.card import write_card
+from grasp_data.card import record_run, write_card
 from grasp_data.config import GraspSearchConfig, ViewConfig
 from grasp_data.errors import DatasetExistsError, GraspDataError
 from grasp_data.pipeline import ObjectTask, run_tasks
@@ -149,6 +149,7 @@ def main(argv=None) -> int:
     index = build_index(args.out, args.split)
     command = "apps/make_grasp_data.py " + " ".join(shlex.quote(a) for a in (argv or
                                                                                sys.argv[1:]))
+    record_run(args.out, args.split, command, wall, len(tasks) - len(failed), len(failed))
     card = write_card(args.out, command, {args.split: wall}, args.seed)
     print(f"made {len(tasks) - len(failed)} objects in {wall / 60:.1f} min; index {index}; "
           f"card {card}")

@@ -33,6 +33,41 @@ def _versions() -> dict[str, str]:
     return out
 
 
+RUNS_FILE = "runs.json"
+
+
+def record_run(out: Path, split: str, command: str, wall_s: float, made: int,
+               failed: int) -> list[dict]:
+    """Append one run of the app to ``<out>/<split>/runs.json``; returns every run so far."""
+    import json
+    import time
+    path = Path(out) / split / RUNS_FILE
+    runs = load_runs(out, split)
+    runs.append({"finished": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
+                 "command": command, "wall_s": round(float(wall_s), 1), "made": int(made),
+                 "failed": int(failed)})
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(runs, indent=1) + "\n")
+    tmp.replace(path)
+    return runs
+
+
+def load_runs(out: Path, split: str) -> list[dict]:
+    import json
+    path = Path(out) / split / RUNS_FILE
+    return json.loads(path.read_text()) if path.is_file() else []
+
+
+def _runs_line(runs: list[dict]) -> str:
+    if not runs:
+        return "runs: not recorded"
+    total = sum(r["wall_s"] for r in runs) / 60.0
+    each = "; ".join(f"`{r['command']}` {r['wall_s'] / 60:.1f} min ({r['made']} made, "
+                     f"{r['failed']} failed)" for r in runs)
+    return f"all {len(runs)} runs: {total:.1f} min of wall time ({each})"
+
+
 def write_card(out: Path, command: str, run_wall_s: dict[str, float], seed: int) -> Path:
     """Write ``README.md`` and ``class_histogram.png`` for every split under ``out``."""
     import matplotlib
@@ -70,7 +105,8 @@ def write_card(out: Path, command: str, run_wall_s: dict[str, float], seed: int)
                      if short else ""),
                   "- source mix: " + ", ".join(f"{s} {n}" for s, n in kept.items()),
                   f"- object time (sum over objects): {wall / 60:.1f} min; this run's wall "
-                  f"time: {run_wall_s.get(split, 0.0) / 60:.1f} min", "",
+                  f"time: {run_wall_s.get(split, 0.0) / 60:.1f} min; "
+                  + _runs_line(load_runs(out, split)), "",
                   "| class | grasps | share | objects with it |", "|---|---|---|---|"]
         for ci, name in enumerate(GRASP_CLASSES):
             share = total[ci] / max(total.sum(), 1)

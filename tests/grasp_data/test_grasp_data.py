@@ -165,6 +165,10 @@ def test_resume_after_a_partial_run_equals_a_clean_run(tmp_path, capsys):
     index = json.loads((partial / "train" / "index.json").read_text())["rows"]
     assert {r["object"] for r in index} == {"box_5x5x5", "box_6x6x12"}
     assert (partial / "README.md").is_file() and (partial / "class_histogram.png").is_file()
+    # Both runs that made objects are on the card, with their wall times (the refused one not).
+    runs = json.loads((partial / "train" / "runs.json").read_text())
+    assert [r["made"] for r in runs] == [1, 1]
+    assert "all 2 runs" in (partial / "README.md").read_text()
 
 
 def test_bad_options_stop_before_any_work(tmp_path, capsys):
