@@ -30,51 +30,65 @@ class FingerRefinement(nn.Module):
         self.kinematics, self.config = kinematics, config
         names = kinematics.link_names
         child = list(kinematics._child)
-        self._knuckle, self._joints = [], []
-        self._local: list[torch.Tensor] = []
+        self._knuckle, joints_p, joints_d, local_p, local_d = [], [], [], [], []
         for links in kinematics.config.finger_links:
             knuckle, proximal, distal = (names.index(n) for n in links)
             self._knuckle.append(knuckle)
-            self._joints.append((child.index(proximal), child.index(distal)))
-            parts = []
-            for part in ("proximal", "distal"):
-                idx = torch.nonzero(kinematics.point_link_index ==
-                                    (proximal if part == "proximal" else distal)).view(-1)
+            joints_p.append(child.index(proximal))
+            joints_d.append(child.index(distal))
+            for link, out in ((proximal, local_p), (distal, local_d)):
+                idx = torch.nonzero(kinematics.point_link_index == link).view(-1)
                 stride = max(1, len(idx) // config.points_per_link)
-                parts.append(kinematics.points_link[idx[::stride][:config.points_per_link]])
-            self._local.append(parts)
+                out.append(kinematics.points_link[idx[::stride][:config.points_per_link]])
+        n_p, n_d = min(len(x) for x in local_p), min(len(x) for x in local_d)
+        # Per finger (3 x ...): the moving joints' tables and the sampled link points.
+        self._tables = self._stack_tables(kinematics, joints_p, joints_d)
+        self._local_p = torch.stack([x[:n_p] for x in local_p]).float()
+        self._local_d = torch.stack([x[:n_d] for x in local_d]).float()
         self._coarse_p, self._fine_p = _split(config.proximal_steps)
         self._coarse_d, self._fine_d = _split(config.distal_steps)
 
-    def _joint(self, j: int, values: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """X_PC of SDF joint j at angles ``values`` (n): rotation n x 3 x 3, offset n x 3."""
-        k = self.kinematics
-        K = k.joint_K[j].to(values.dtype)
-        K2 = k.joint_K2[j].to(values.dtype)
-        X_PJ, X_JC = k.joint_X_PJ[j].to(values.dtype), k.joint_X_JC[j].to(values.dtype)
-        s, c = torch.sin(values)[:, None, None], torch.cos(values)[:, None, None]
+    @staticmethod
+    def _stack_tables(kinematics, joints_p, joints_d) -> dict[str, torch.Tensor]:
+        out = {}
+        for suffix, joints in (("p", joints_p), ("d", joints_d)):
+            for name in ("joint_K", "joint_K2", "joint_X_PJ", "joint_X_JC"):
+                out[f"{name}_{suffix}"] = getattr(kinematics, name)[joints].float()
+        return out
+
+    def _joints(self, suffix: str, values: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """X_PC of each finger's proximal ('p') or distal ('d') joint at angles ``values``
+        (n x 3): rotations n x 3 x 3 x 3, offsets n x 3 x 3."""
+        tb = self._tables
+        K, K2 = tb[f"joint_K_{suffix}"], tb[f"joint_K2_{suffix}"]
+        X_PJ, X_JC = tb[f"joint_X_PJ_{suffix}"], tb[f"joint_X_JC_{suffix}"]
+        s, c = torch.sin(values)[..., None, None], torch.cos(values)[..., None, None]
         R_q = torch.eye(3, dtype=values.dtype) + s * K + (1.0 - c) * K2
-        R = X_PJ[:3, :3] @ R_q @ X_JC[:3, :3]
-        t = (X_PJ[:3, :3] @ (R_q @ X_JC[:3, 3:])).squeeze(-1) + X_PJ[:3, 3]
+        R = X_PJ[:, :3, :3] @ R_q @ X_JC[:, :3, :3]
+        t = (X_PJ[:, :3, :3] @ (R_q @ X_JC[:, :3, 3:])).squeeze(-1) + X_PJ[:, :3, 3]
         return R, t
 
-    def _gaps(self, finger: int, R_K, t_K, proximal, distal, volumes, index, X_OF,
+    def _gaps(self, R_K, t_K, proximal, distal, volumes, index, X_OF,
               distal_only: bool) -> torch.Tensor:
-        """Smallest signed distance (n) of one finger's samples at the given joint angles (n);
-        R_K, t_K: the finger's knuckle pose (n) in the hand's frame F."""
-        jp, jd = self._joints[finger]
-        Rp, tp = self._joint(jp, proximal)
-        R1, t1 = R_K @ Rp, (R_K @ tp[..., None]).squeeze(-1) + t_K
-        Rd, td = self._joint(jd, distal)
-        R2, t2 = R1 @ Rd, (R1 @ td[..., None]).squeeze(-1) + t1
-        local_p, local_d = (x.to(proximal.dtype) for x in self._local[finger])
-        points = [torch.einsum("nij,sj->nsi", R2, local_d) + t2[:, None]]
+        """Smallest signed distance (n x 3) of each finger's samples at joint angles (n x 3);
+        R_K (n x 3 x 3 x 3), t_K (n x 3 x 3): the knuckle poses in the hand's frame F."""
+        Rp, tp = self._joints("p", proximal)
+        R1 = R_K @ Rp
+        t1 = (R_K @ tp[..., None]).squeeze(-1) + t_K
+        Rd, td = self._joints("d", distal)
+        R2 = R1 @ Rd
+        t2 = (R1 @ td[..., None]).squeeze(-1) + t1
+        # Straight to the volume's grid coordinates: u = M (R p + t) + m per finger.
+        M, m = volumes.normalizer(len(proximal), index, X_OF)
+        M = M[:, None]
+        parts = [torch.einsum("nfij,fsj->nfsi", M @ R2, self._local_d)
+                 + ((M @ t2[..., None]).squeeze(-1) + m[:, None])[:, :, None]]
         if not distal_only:
-            points.append(torch.einsum("nij,sj->nsi", R1, local_p) + t1[:, None])
-        points = torch.cat(points, dim=1)
-        if X_OF is not None:
-            points = points @ X_OF[:, :3, :3].transpose(1, 2) + X_OF[:, None, :3, 3]
-        return volumes.distance(points, index).amin(dim=1)
+            parts.append(torch.einsum("nfij,fsj->nfsi", M @ R1, self._local_p)
+                         + ((M @ t1[..., None]).squeeze(-1) + m[:, None])[:, :, None])
+        u = torch.cat(parts, dim=2)  # n x 3 fingers x S x 3
+        n, _, S = u.shape[:3]
+        return volumes.sample_normalized(u.reshape(n, 3 * S, 3), index).view(n, 3, S).amin(2)
 
     def _sweep(self, poses, lo: torch.Tensor, hi: torch.Tensor, fixed: torch.Tensor,
                distal: bool, coarse: int, fine: int, volumes, index, X_OF) -> torch.Tensor:
@@ -82,37 +96,31 @@ class FingerRefinement(nn.Module):
         steps, then ``fine`` steps between the last clear coarse step and the first touching
         one; ``hi`` where none touches, ``lo`` where the start already does."""
         B = lo.shape[0]
-        out = torch.empty_like(lo)
-        for f in range(3):
-            R_K = poses[:, self._knuckle[f], :3, :3]
-            t_K = poses[:, self._knuckle[f], :3, 3]
-            a, b = lo[:, f], hi[:, f]
-            for steps, refine in ((coarse, False), (fine, True)):
-                fractions = torch.linspace(0.0, 1.0, steps, dtype=lo.dtype)
-                angles = a[:, None] + fractions[None] * (b - a)[:, None]  # B x steps
-                flat = angles.reshape(-1)
-                other = _repeat(fixed[:, f], steps)
-                gaps = self._gaps(f, _repeat(R_K, steps), _repeat(t_K, steps),
-                                  other if distal else flat, flat if distal else other,
-                                  volumes, _repeat(index, steps), _repeat(X_OF, steps),
-                                  distal).view(B, steps)
-                touching = gaps < self.config.offset
-                any_touch = touching.any(1)
-                first = torch.where(any_touch, touching.float().argmax(1),
-                                    torch.full((B,), steps - 1))
-                if not refine:
-                    start_touch = any_touch & (first == 0)
-                    prev = torch.clamp(first - 1, min=0)
-                    a_new = torch.gather(angles, 1, prev[:, None]).squeeze(1)
-                    b_new = torch.gather(angles, 1, first[:, None]).squeeze(1)
-                    done_hi = ~any_touch
-                    a, b = a_new, b_new
-                else:
-                    chosen = torch.gather(angles, 1, first[:, None]).squeeze(1)
-                    chosen = torch.where(any_touch, chosen, b)
-            out[:, f] = torch.where(start_touch, lo[:, f],
-                                    torch.where(done_hi, hi[:, f], chosen))
-        return out
+        R_K = poses[:, self._knuckle, :3, :3]
+        t_K = poses[:, self._knuckle, :3, 3]
+        a, b = lo, hi
+        for steps, refine in ((coarse, False), (fine, True)):
+            fractions = torch.linspace(0.0, 1.0, steps, dtype=lo.dtype)
+            angles = a[:, None] + fractions[None, :, None] * (b - a)[:, None]  # B x steps x 3
+            flat = angles.reshape(-1, 3)
+            other = _repeat(fixed, steps)
+            gaps = self._gaps(_repeat(R_K, steps), _repeat(t_K, steps),
+                              other if distal else flat, flat if distal else other, volumes,
+                              _repeat(index, steps), _repeat(X_OF, steps),
+                              distal).view(B, steps, 3)
+            touching = gaps < self.config.offset
+            any_touch = touching.any(1)
+            first = torch.where(any_touch, touching.float().argmax(1),
+                                torch.full((B, 3), steps - 1))
+            if not refine:
+                start_touch = any_touch & (first == 0)
+                done_hi = ~any_touch
+                a = torch.gather(angles, 1, torch.clamp(first - 1, min=0)[:, None]).squeeze(1)
+                b = torch.gather(angles, 1, first[:, None]).squeeze(1)
+            else:
+                chosen = torch.where(any_touch,
+                                     torch.gather(angles, 1, first[:, None]).squeeze(1), b)
+        return torch.where(start_touch, lo, torch.where(done_hi, hi, chosen))
 
     def forward(self, q: torch.Tensor, R: torch.Tensor, T: torch.Tensor, volumes: SdfVolumes,
                 index: torch.Tensor | None = None, X_OF: torch.Tensor | None = None
@@ -122,18 +130,17 @@ class FingerRefinement(nn.Module):
         X_OF: B x 4 x 4 from F to the volumes' object frames (None: F is O); index: volume per
         row (None: row b uses volume b, or volume 0 when there is one)."""
         with torch.no_grad():
-            qd = q.detach()
+            qd = q.detach().float()
             zeros = torch.zeros_like(qd[:, 1:4])
             poses = self.kinematics.link_poses(torch.cat([qd[:, :1], zeros, zeros], 1),
-                                               T.detach(), R.detach())
+                                               T.detach().float(), R.detach().float())
+            X = None if X_OF is None else X_OF.float()
             cfg = self.config
-            full_p = torch.full_like(zeros, cfg.proximal_max)
-            proximal = self._sweep(poses, zeros, full_p, zeros, False, self._coarse_p,
-                                   self._fine_p, volumes, index, X_OF)
-            full_d = torch.full_like(zeros, cfg.distal_max)
-            distal = self._sweep(poses, zeros, full_d, proximal, True, self._coarse_d,
-                                 self._fine_d, volumes, index, X_OF)
-        return torch.cat([q[:, :1], proximal, distal], dim=1)
+            proximal = self._sweep(poses, zeros, torch.full_like(zeros, cfg.proximal_max),
+                                   zeros, False, self._coarse_p, self._fine_p, volumes, index, X)
+            distal = self._sweep(poses, zeros, torch.full_like(zeros, cfg.distal_max),
+                                 proximal, True, self._coarse_d, self._fine_d, volumes, index, X)
+        return torch.cat([q[:, :1], proximal.to(q.dtype), distal.to(q.dtype)], dim=1)
 
 
 def _repeat(x: torch.Tensor | None, n: int) -> torch.Tensor | None:

@@ -48,19 +48,44 @@ class SdfVolumes:
         index = torch.as_tensor(index, dtype=torch.long)
         return SdfVolumes(self.values[index], self.lo[index], self.side[index])
 
+    def _index(self, B: int, index: torch.Tensor | None) -> torch.Tensor:
+        if index is None:
+            return torch.zeros(B, dtype=torch.long) if len(self) == 1 else torch.arange(B)
+        return index
+
+    def normalizer(self, B: int, index: torch.Tensor | None = None,
+                   X_OF: torch.Tensor | None = None, dtype=torch.float32
+                   ) -> tuple[torch.Tensor, torch.Tensor]:
+        """(M B x 3 x 3, m B x 3) with ``u = M p + m`` the grid coordinates in [-1, 1] of a
+        point p given in frame F (X_OF: B x 4 x 4 to the objects' frames; None: F is O)."""
+        index = self._index(B, index)
+        scale = (2.0 / self.side[index]).to(dtype)[:, None]
+        lo = self.lo[index].to(dtype)
+        if X_OF is None:
+            M = torch.eye(3, dtype=dtype).expand(B, 3, 3) * scale[:, :, None]
+            return M, -lo * scale - 1.0
+        X = X_OF.to(dtype)
+        return X[:, :3, :3] * scale[:, :, None], (X[:, :3, 3] - lo) * scale - 1.0
+
+    def sample_normalized(self, u: torch.Tensor, index: torch.Tensor | None = None
+                          ) -> torch.Tensor:
+        """Signed distance [m] at grid coordinates u (B x P x 3, from :meth:`normalizer`)."""
+        B, P = u.shape[:2]
+        index = self._index(B, index)
+        volume = self.values[index] if len(self) > 1 or B == 1 else \
+            self.values.expand(B, -1, -1, -1, -1)
+        sampled = F.grid_sample(volume.to(u.dtype), u.view(B, P, 1, 1, 3), mode="bilinear",
+                                padding_mode="border", align_corners=True).view(B, P)
+        excess = (u.abs() - 1.0).clamp(min=0.0)
+        if bool((excess > 0).any()):  # outside a cube: add the distance to it
+            half = (self.side[index].to(u.dtype) / 2.0)[:, None]
+            sampled = sampled + torch.linalg.norm(excess, dim=-1) * half
+        return sampled
+
     def distance(self, points: torch.Tensor, index: torch.Tensor | None = None) -> torch.Tensor:
         """Signed distance [m] of points B x P x 3 (in the objects' frames); row b queries
         object ``index[b]`` (default: object b, or object 0 when there is one)."""
-        B, P = points.shape[:2]
-        if index is None:
-            index = torch.zeros(B, dtype=torch.long) if len(self) == 1 else torch.arange(B)
-        lo = self.lo[index].to(points.dtype)[:, None]
-        side = self.side[index].to(points.dtype)[:, None, None]
-        u = (points - lo) / side * 2.0 - 1.0
-        inside = u.clamp(-1.0, 1.0)
-        volume = self.values[index] if len(self) > 1 or B == 1 else \
-            self.values.expand(B, -1, -1, -1, -1)
-        sampled = F.grid_sample(volume.to(points.dtype), inside.view(B, P, 1, 1, 3),
-                                mode="bilinear", padding_mode="border", align_corners=True)
-        far = torch.linalg.norm((u - inside) * side / 2.0, dim=-1)
-        return sampled.view(B, P) + far
+        B = points.shape[0]
+        M, m = self.normalizer(B, index, dtype=points.dtype)
+        u = points @ M.transpose(1, 2) + m[:, None]
+        return self.sample_normalized(u, index)
