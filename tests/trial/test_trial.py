@@ -204,7 +204,9 @@ def test_grasp_sources(tmp_path):
 
 @pytest.mark.parametrize("args, code, message", [
     (["--hardware"], 3, "not built yet"),
-    (["--grasp-source", "multifingan"], 2, "not built yet"),
+    (["--grasp-source", "multifingan", "--checkpoint", "/nonexistent/m.pt"], 2,
+     "train_multifingan"),
+    (["--grasp-source", "graspit"], 2, "unknown grasp source"),
     (["--object", "no_such_object"], 2, "unknown object"),
     (["--scenario", "no_such_scenario"], 2, "unknown scenario"),
 ])
