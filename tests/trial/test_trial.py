@@ -242,7 +242,7 @@ def test_a_stage_that_raises_ends_the_trial_as_an_error(monkeypatch, tmp_path):
     class _Broken:
         hand = None
 
-        def generate(self, obj, table_plane_O=None):
+        def generate(self, obj, table_plane_O=None, view=None):
             raise RuntimeError("solver crashed")
 
     monkeypatch.setattr(run_module, "make_grasp_source", lambda *args, **kwargs: _Broken())
