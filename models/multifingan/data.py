@@ -81,8 +81,21 @@ class TrainingSet:
         return int(self.images.shape[0])
 
     def sample_grasps(self, views: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
-        """One random grasp row per view (of the view's object)."""
-        obj = self.view_object[views]
-        lo, hi = self.grasp_start[obj], self.grasp_start[obj + 1]
-        u = torch.rand(len(views), generator=generator)
-        return lo + (u * (hi - lo)).long().clamp(max=hi - lo - 1)
+        """One grasp row per view, of the view's object: a class drawn uniformly among the
+        classes the object's grasps have, then one of its grasps of that class. The classes
+        are far from balanced (pinch grasps outnumber wraps 20 to 1 in the data), so drawing
+        grasps uniformly would teach the generator little but pinches."""
+        if not hasattr(self, "_by_class"):
+            self._by_class = []
+            for k in range(len(self.grasp_start) - 1):
+                lo, hi = int(self.grasp_start[k]), int(self.grasp_start[k + 1])
+                classes = self.grasp_class[lo:hi]
+                self._by_class.append([lo + torch.nonzero(classes == c).view(-1)
+                                       for c in torch.unique(classes)])
+        u = torch.rand(len(views), 2, generator=generator)
+        rows = []
+        for i, o in enumerate(self.view_object[views].tolist()):
+            groups = self._by_class[o]
+            group = groups[min(int(u[i, 0] * len(groups)), len(groups) - 1)]
+            rows.append(group[min(int(u[i, 1] * len(group)), len(group) - 1)])
+        return torch.stack(rows)

@@ -270,3 +270,16 @@ def test_a_training_step_lowers_each_loss_on_a_tiny_batch(sphere, term):
         loss.backward()
         optimiser.step()
     assert value().item() < 0.9 * first.item(), (term, first.item(), value().item())
+
+
+def test_training_grasps_are_drawn_class_balanced(sphere):
+    sdf, volume = sphere
+    data = _tiny_set(volume, sdf.mesh)
+    data.grasp_X_OH = data.grasp_X_OH[[0, 0, 0, 0, 0, 0, 0, 0, 1, 2]]
+    data.grasp_q = torch.zeros(10, 7, dtype=torch.float64)
+    data.grasp_class = torch.tensor([6] * 8 + [0, 3])  # 8 pinches, one of two other classes
+    data.grasp_start = torch.tensor([0, 10])
+    rows = data.sample_grasps(torch.zeros(3000, dtype=torch.long), torch.Generator()
+                              .manual_seed(0))
+    share = torch.bincount(data.grasp_class[rows], minlength=7).float() / 3000
+    np.testing.assert_allclose(share[[0, 3, 6]].numpy(), [1 / 3] * 3, atol=0.03)
