@@ -96,8 +96,8 @@ class TrainingConfig:
     ``val_objects`` objects (one view each) with ``val_grasps`` grasps, scored by the mean
     epsilon and interpenetration of the ``top_k`` best."""
 
-    epochs: int = 70
-    constant_epochs: int = 35
+    epochs: int = 200
+    constant_epochs: int = 100
     batch_size: int = 32
     learning_rate: float = 1e-4
     betas: tuple[float, float] = (0.5, 0.999)
