@@ -52,11 +52,16 @@ def main() -> None:
     p.add_argument("--views", type=int, default=5)
     p.add_argument("--grasps", type=int, default=110)
     p.add_argument("--checkpoint", type=Path, default=DEFAULT_CHECKPOINT)
+    p.add_argument("--baseline-checkpoint", type=Path, default=None,
+                   help="also score this Multi-FinGAN checkpoint on the same views (e.g. an "
+                        "untrained one: what training adds to the prior and the refinement)")
     p.add_argument("--sa-steps", type=int, default=None)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, default=Path("results/bench_multifingan.json"))
     args = p.parse_args()
     model = MultiFinGan.load(args.checkpoint)
+    baseline = None if args.baseline_checkpoint is None else \
+        MultiFinGan.load(args.baseline_checkpoint)
     hand = PlannerHand()
     completer = make_completer()
     evaluation = EvaluationConfig(close_hand=True, workers=1)
@@ -89,6 +94,10 @@ def main() -> None:
         row["ratio"] = row["sa_s"] / row["mf_sample_refine_s"]
         (row["mf_eps10"], row["mf_int10"], row["mf_fc"]) = _top(mf_ev)
         (row["sa_eps10"], row["sa_int10"], row["sa_fc"]) = _top(sa_ev)
+        if baseline is not None:
+            base = sample_on_views("multifingan", views, args.grasps, args.seed, baseline)
+            (row["base_eps10"], row["base_int10"], row["base_fc"]) = _top(evaluate_grasps(
+                hand, info, base.X_OH, base.q_pregrasp, evaluation))
         rows.append(row)
         print(f"{name:26s} {row['mf_sample_refine_s']:8.3f} {row['mf_with_eval_s']:8.3f} "
               f"{row['sa_s']:8.1f} {row['ratio']:7.0f} {row['mf_eps10']:8.4f} "
@@ -135,6 +144,12 @@ def _table_one(rows: list[dict]) -> dict:
             "sa_int": [float(sa_i.mean()), float(sa_i.std())],
             "p_int_mf_less": p_value(mf_i, sa_i, "less")}
         t = out[set_name]
+        if "base_eps10" in sub[0]:
+            base_e = np.array([r["base_eps10"] for r in sub])
+            t["baseline_eps"] = [float(base_e.mean()), float(base_e.std())]
+            t["baseline_int"] = [float(np.mean([r["base_int10"] for r in sub])),
+                                 float(np.std([r["base_int10"] for r in sub]))]
+            t["p_eps_mf_greater_than_baseline"] = p_value(mf_e, base_e, "greater")
 
         def fmt(pair):
             return f"{pair[0]:.4f} +- {pair[1]:.4f}"
@@ -145,6 +160,10 @@ def _table_one(rows: list[dict]) -> dict:
         print(f"{set_name:6s} {len(sub):3d} {fmt(t['mf_eps']):>16s} {fmt(t['sa_eps']):>16s} "
               f"{pfmt(t['p_eps_mf_greater'])} {fmt(t['mf_int']):>14s} "
               f"{fmt(t['sa_int']):>14s} {pfmt(t['p_int_mf_less'])}")
+        if "baseline_eps" in t:
+            print(f"{'':10s} baseline checkpoint: eps {fmt(t['baseline_eps'])}, interpenetration "
+                  f"{fmt(t['baseline_int'])}; p(MF eps > baseline) "
+                  f"{pfmt(t['p_eps_mf_greater_than_baseline'])}")
     return out
 
 
