@@ -110,5 +110,6 @@ def test_app_trains_writes_checkpoint_and_record_and_refuses_bad_input(data_root
     nothing = [*fresh[:fresh.index("--out")], "--out", str(tmp_path / "no.pt"),
                "--state", str(tmp_path / "none2.pt")]
     assert app.main([*nothing, "--resume"]) == 2
-    assert app.main(["--data", str(tmp_path / "nothing")]) == 2
+    assert app.main(["--data", str(tmp_path / "nothing"), "--state",
+                     str(tmp_path / "no_state.pt")]) == 2
     assert "make_grasp_data" in capsys.readouterr().err
