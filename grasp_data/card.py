@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import platform
+import time
 from pathlib import Path
 
 import numpy as np
@@ -39,8 +40,6 @@ RUNS_FILE = "runs.json"
 def record_run(out: Path, split: str, command: str, wall_s: float, made: int,
                failed: int) -> list[dict]:
     """Append one run of the app to ``<out>/<split>/runs.json``; returns every run so far."""
-    import json
-    import time
     path = Path(out) / split / RUNS_FILE
     runs = load_runs(out, split)
     runs.append({"finished": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
@@ -54,7 +53,6 @@ def record_run(out: Path, split: str, command: str, wall_s: float, made: int,
 
 
 def load_runs(out: Path, split: str) -> list[dict]:
-    import json
     path = Path(out) / split / RUNS_FILE
     return json.loads(path.read_text()) if path.is_file() else []
 

@@ -10,6 +10,8 @@ a frame of the scene they waited for."""
 
 from __future__ import annotations
 
+import dataclasses
+
 from pydrake.common.value import Value
 from pydrake.geometry import MakeRenderEngineVtk, RenderEngineVtkParams
 from pydrake.multibody.tree import ScopedName
@@ -63,8 +65,8 @@ def add_camera(builder, plant, scene_graph, config, depth_noise: DepthNoiseConfi
     if config.depth:
         depth_port = sensor.depth_image_32F_output_port()
         if depth_noise is not None and depth_noise.enabled:
-            seeded = DepthNoiseConfig(**{**vars(depth_noise),
-                                         "seed": depth_noise.seed * 1_000_003 + random_seed})
+            seeded = dataclasses.replace(depth_noise,
+                                         seed=depth_noise.seed * 1_000_003 + random_seed)
             noise = builder.AddNamedSystem(f"{config.name}.depth_noise",
                                            DepthNoise(config.name, seeded))
             builder.Connect(depth_port, noise.get_input_port())
