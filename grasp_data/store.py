@@ -24,6 +24,7 @@ import shutil
 from pathlib import Path
 
 import numpy as np
+import trimesh
 
 from cell.taxonomy import GRASP_CLASSES
 from grasp_data.grasps import SOURCES, ObjectGrasps
@@ -123,6 +124,15 @@ def _write_meshes(path: Path, meshes: list) -> None:
     np.savez_compressed(path, vertices=np.concatenate(verts).astype(np.float32),
                         faces=np.concatenate(faces).astype(np.int32),
                         vertex_offset=np.array(vo), face_offset=np.array(fo))
+
+
+def load_meshes(path: Path) -> list:
+    """The meshes ``_write_meshes`` stored (trimesh, None where a view had none)."""
+    with np.load(path) as data:
+        v, f = data["vertices"], data["faces"]
+        vo, fo = data["vertex_offset"], data["face_offset"]
+    return [trimesh.Trimesh(v[vo[i]:vo[i + 1]], f[fo[i]:fo[i + 1]], process=False)
+            if vo[i + 1] > vo[i] else None for i in range(len(vo) - 1)]
 
 
 def load_object_grasps(folder: Path) -> dict[str, np.ndarray]:

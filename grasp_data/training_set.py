@@ -15,7 +15,7 @@ import torch
 import trimesh
 
 from grasp_data.errors import GraspDataError
-from grasp_data.store import complete_objects, load_object_grasps, objects_dir
+from grasp_data.store import complete_objects, load_meshes, load_object_grasps, objects_dir
 from models.multifingan.data import TrainingSet, prepare_image, view_context
 from models.multifingan.volumes import SdfVolumes
 
@@ -24,14 +24,6 @@ __all__ = ["load_training_set"]
 _log = logging.getLogger(__name__)
 
 VOLUME_FILE = "sdf_volume.npz"
-
-
-def _meshes(path: Path) -> list[trimesh.Trimesh | None]:
-    with np.load(path) as data:
-        v, f = data["vertices"], data["faces"]
-        vo, fo = data["vertex_offset"], data["face_offset"]
-    return [trimesh.Trimesh(v[vo[i]:vo[i + 1]], f[fo[i]:fo[i + 1]], process=False)
-            if vo[i + 1] > vo[i] else None for i in range(len(vo) - 1)]
 
 
 def _volume(folder: Path, mesh: trimesh.Trimesh, resolution: int, padding: float) -> dict:
@@ -79,7 +71,7 @@ def load_training_set(root: str | Path, split: str, objects: int | None = None,
         with np.load(folder / "views.npz") as v:
             ok, crop, crop_mask = v["ok"], v["crop"], v["crop_mask"]
             X_WC, X_WO, X_WOhat = v["X_WC"], v["X_WO"], v["X_WOhat"]
-        completed = _meshes(folder / "completed.npz")
+        completed = load_meshes(folder / "completed.npz")
         usable = [i for i in range(len(ok)) if ok[i] and completed[i] is not None]
         skipped_views += len(ok) - len(usable)
         if not usable:
