@@ -15,9 +15,14 @@ trial: setup
 	$(PY) apps/run_grasp_trial.py --sim --record results/trial.html
 
 ## Run the test suite (what CI runs).
+# The OMPL/Drake path-planner tests run in a process of their own: after the rest of the suite
+# in one process, test_drake_panda_around_pillar segfaulted in 2 of 3 fresh-clone runs (cause
+# not found yet; alone it passes).
 test: setup
-	@$(PY) -m pytest; rc=$$?; \
-	if [ $$rc -eq 5 ]; then echo "error: pytest collected no tests" >&2; fi; exit $$rc
+	@$(PY) -m pytest --ignore=tests/planner/test_path_planner.py; rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "error: pytest collected no tests" >&2; fi; \
+	[ $$rc -eq 0 ] || exit $$rc; \
+	$(PY) -m pytest tests/planner/test_path_planner.py
 
 ## The simulated station's close-lift-rotate sequence; writes a Meshcat HTML recording.
 demo: setup
