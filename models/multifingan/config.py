@@ -33,9 +33,15 @@ class RefinementConfig:
     distal_max: float = DISTAL_MAX
     distal_steps: int = 17
     points_per_link: int = 40
+    pregrasp_open: bool = True
+    """The pre-grasp posture handed to close-hand (and to the trial's approach): the grasp's
+    spread with the fingers open, as the hand approaches on the robot, so that the fingers close
+    onto the object whatever the completed mesh got wrong. False: the refined fingers opened by
+    ``pregrasp_backoff``, which starts inside the true object wherever the completion is too
+    small (on 6 test objects, 5 views x 110 grasps: top-10 interpenetration 7.0 -> 0.7 cm^3,
+    force-closure share 0.33 -> 0.47, top-10 epsilon 0.134 -> 0.146 with the fingers open)."""
     pregrasp_backoff: float = 0.1
-    """[rad] the pre-grasp posture handed to close-hand: the refined finger joints opened by
-    this much, so that close-hand starts clear of the object."""
+    """[rad] with ``pregrasp_open`` False: the refined finger joints opened by this much."""
 
     def __post_init__(self) -> None:
         if self.offset <= 0 or self.proximal_steps < 2 or self.distal_steps < 2 \

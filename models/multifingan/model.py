@@ -154,7 +154,10 @@ class MultiFinGan:
         X_OH = (X_OV_t @ X_VH).double().numpy()
         q = q.double().numpy()
         pre = q.copy()
-        pre[:, 1:] = np.maximum(0.0, pre[:, 1:] - self.config.refinement.pregrasp_backoff)
+        if self.config.refinement.pregrasp_open:
+            pre[:, 1:] = 0.0
+        else:
+            pre[:, 1:] = np.maximum(0.0, pre[:, 1:] - self.config.refinement.pregrasp_backoff)
         timings = {"encode": t_encode, "generate": t_generate, "refine": t_refine,
                    "total": time.perf_counter() - start}
         return SampledGrasps(X_OH, q, pre, classes, view, probability, timings)

@@ -124,7 +124,17 @@ def test_sampling_gives_grasps_on_the_object_in_its_frame(sphere):
     to_centre = -out.X_OH[:, :3, 3]
     cos = np.sum(approach * to_centre, 1) / np.linalg.norm(to_centre, axis=1)
     assert np.all(cos > 0.9)
-    assert np.all(out.q_pregrasp[:, 1:] <= out.q[:, 1:]) and np.all(out.q_pregrasp >= 0.0)
+    # The pre-grasp: the grasp's spread, fingers open (or, when asked, opened by the back-off).
+    np.testing.assert_array_equal(out.q_pregrasp[:, 0], out.q[:, 0])
+    assert np.all(out.q_pregrasp[:, 1:] == 0.0) and np.any(out.q[:, 1:] > 0.1)
+    import dataclasses
+    model.config = dataclasses.replace(model.config, refinement=dataclasses.replace(
+        model.config.refinement, pregrasp_open=False))
+    backed = model.sample(np.stack([image]), np.array([[0.0, 0.0, 0.8]]),
+                          np.array([[0.08] * 3]), np.stack([X_OV]), volume, 6,
+                          np.random.default_rng(0))
+    np.testing.assert_allclose(backed.q_pregrasp[:, 1:],
+                               np.maximum(0.0, backed.q[:, 1:] - 0.1), atol=1e-12)
     assert set(out.timings) >= {"encode", "generate", "refine", "total"}
     averages = np.array(CLASS_AVERAGE_RAD)
     assert np.all(np.isin(out.grasp_class, np.arange(len(averages))))

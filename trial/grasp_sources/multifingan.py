@@ -3,8 +3,9 @@
 From the perception stage's RGB-D crop and the completed mesh (its SDF, in the estimated object
 frame O) it samples ``grasps`` grasps (default 550 = the paper's 5 views x 110, here all from
 the one trial view), refined by the finger refinement layer onto the completed mesh; the trial
-then evaluates and ranks them exactly as it does SA's. Pre-grasp postures are the refined
-fingers opened by the refinement's back-off, so close-hand starts clear of the object."""
+then evaluates and ranks them exactly as it does SA's. Pre-grasp postures are each grasp's
+spread with the fingers open (``RefinementConfig.pregrasp_open``), so close-hand closes them
+onto the object from outside whatever the completion got wrong."""
 
 from __future__ import annotations
 
