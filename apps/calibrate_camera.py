@@ -9,8 +9,10 @@ Usage (from the repository root):
 board held by the hand (on the twin: welded to the palm), N robot poses, each reached by a
 collision-checked, Franka-limited motion of the planner streamed to ``panda.position``.
 Writes ``<out>/camera_pose.scenario.yaml`` (a scenario fragment) and
-``<out>/report.json`` (reprojection error, per-pose residuals). Exit code 0 on success, 1 when
-calibration failed, 2 when the hardware interface is not built yet.
+``<out>/report.json`` (reprojection error, per-pose residuals); feed the fragment to a trial
+with ``apps/run_grasp_trial.py --scenario default <out>/camera_pose.scenario.yaml``. Exit code 0
+on success, 1 when calibration failed, 2 on bad input (checked before the twin starts) or when
+the hardware interface is not built yet.
 """
 
 from __future__ import annotations
@@ -33,10 +35,12 @@ from calibration import (
     run_board_extrinsics,
     run_eye_to_hand,
 )
+from calibration.hand_eye import HandEyeConfig
 from planner.motion import PlanningModel
 from station.builder import HardwareNotBuiltError, MakeStation
 from station.runner import StationSimulation
-from station.scenario import load_scenario
+from trial import inputs
+from trial.cli import run_app
 
 _log = logging.getLogger("apps.calibrate_camera")
 
@@ -45,7 +49,8 @@ def _parse(argv):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--method", choices=("eye-to-hand", "board"), default="eye-to-hand")
     parser.add_argument("--poses", type=int, default=12, help="robot poses (eye-to-hand)")
-    parser.add_argument("--scenario", default="default")
+    parser.add_argument("--scenario", nargs="+", default=["default"], metavar="NAME|FILE",
+                        help="a named scenario, or YAML files merged over it in order")
     parser.add_argument("--camera", default="camera0")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("results/calibration"))
@@ -68,10 +73,16 @@ def _calibrate(args, scenario):
     return run.X_WC, hand_eye_report(run.result, run.X_WA, reference)
 
 
-def main(argv=None) -> int:
+def _main(argv=None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     args = _parse(argv)
-    scenario = load_scenario(args.scenario)
+    if args.method == "eye-to-hand":
+        least = max(3, HandEyeConfig().min_poses)
+        if args.poses < least:
+            raise inputs.InputError(f"--poses {args.poses}: eye-to-hand calibration needs >= "
+                                    f"{least} robot poses (12 by default)")
+    inputs.check_output("--out", args.out / "report.json")
+    scenario = inputs.check_scenario(args.scenario, camera=args.camera)
     if args.hardware:
         try:
             MakeStation(scenario, hardware=True)
@@ -92,6 +103,11 @@ def main(argv=None) -> int:
               report.get("error_to_reference_mm", float("nan")),
               report.get("error_to_reference_deg", float("nan")), args.out)
     return 0 if report["success"] else 1
+
+
+def main(argv=None) -> int:
+    """The program: its exit status (see the module docstring)."""
+    return run_app(_main, argv)
 
 
 if __name__ == "__main__":

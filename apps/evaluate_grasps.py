@@ -2,6 +2,9 @@
 
     .venv/bin/python apps/evaluate_grasps.py --object 003_cracker_box --grasps in.json \
         --out out.json [--close-hand] [--mu 0.5]
+
+The grasp file must be for this object (its recorded name, and palms within reach of the mesh;
+``--any-object`` skips the name check). Exit status 0 done, 2 bad input.
 """
 
 from __future__ import annotations
@@ -16,17 +19,17 @@ import numpy as np
 
 from cell.barrett import PAD_FRICTION
 from objects import DEFAULT_OUTPUT_ROOT
-from objects.errors import ObjectsError
-from planner.errors import PlannerError
 from planner.evaluate import EvaluationConfig, evaluate_grasps
 from planner.evaluate_io import annotated_grasps
-from planner.grasp_io import load_grasps, save_grasps
+from planner.grasp_io import save_grasps
 from planner.hand import PlannerHand
 from planner.objects import load_object
 from planner.quality import QualityConfig
+from trial import inputs
+from trial.cli import run_app
 
 
-def main(argv: list[str] | None = None) -> int:
+def _main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--object", required=True, help="object-set name or mesh file")
     p.add_argument("--grasps", required=True, type=Path, help="input grasp JSON")
@@ -39,20 +42,23 @@ def main(argv: list[str] | None = None) -> int:
                         "slower; otherwise the output's volume is null)")
     p.add_argument("--objects-root", type=Path, default=DEFAULT_OUTPUT_ROOT)
     p.add_argument("--repair", action="store_true", help="repair a non-watertight mesh")
+    p.add_argument("--scale", type=float, default=1.0,
+                   help="with a mesh file: factor to metres (0.001 for millimetres)")
+    p.add_argument("--any-object", action="store_true",
+                   help="evaluate even when the grasp file names another object")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    try:
-        grasps = load_grasps(args.grasps)
-        obj = load_object(args.object, args.objects_root, repair=args.repair)
-        config = EvaluationConfig(close_hand=args.close_hand,
-                                  quality=replace(QualityConfig(), mu=args.mu,
-                                                  volume=args.volume))
-        hand = PlannerHand()
-        X, q = grasps.arrays()
-        ev = evaluate_grasps(hand, obj.info, X, q, config)
-    except (PlannerError, ObjectsError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+    inputs.check_number("--mu", args.mu, 0, exclusive_minimum=True)
+    inputs.check_number("--scale", args.scale, 0, exclusive_minimum=True)
+    inputs.check_output("--out", args.out)
+    grasps = inputs.check_grasp_file(args.grasps)
+    obj = load_object(args.object, args.objects_root, repair=args.repair, scale=args.scale)
+    inputs.check_grasps_match(grasps, obj.name, obj.mesh, args.any_object)
+    config = EvaluationConfig(close_hand=args.close_hand,
+                              quality=replace(QualityConfig(), mu=args.mu, volume=args.volume))
+    hand = PlannerHand()
+    X, q = grasps.arrays()
+    ev = evaluate_grasps(hand, obj.info, X, q, config)
     out = annotated_grasps(grasps, ev, hand.link_names, config)
     out.object.setdefault("name", obj.name)
     out.object.setdefault("mesh", str(obj.mesh_path))
@@ -65,6 +71,11 @@ def main(argv: list[str] | None = None) -> int:
     print("time [s]: " + ", ".join(f"{k} {v:.3f}" for k, v in ev.timings.items()))
     print(f"wrote {args.out}")
     return 0
+
+
+def main(argv=None) -> int:
+    """The program: its exit status (0 done, 2 bad input: see the module docstring)."""
+    return run_app(_main, argv)
 
 
 if __name__ == "__main__":

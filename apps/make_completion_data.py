@@ -29,6 +29,7 @@ from models.shape_completion import VoxelGridConfig, object_samples, save_sample
 from models.shape_completion.dataset import mesh_samples
 from models.shape_completion.shapes import SHAPE_KINDS, procedural_shape
 from objects import load_manifest
+from trial.cli import run_app
 
 _log = logging.getLogger("make_completion_data")
 
@@ -86,4 +87,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_app(main))

@@ -29,6 +29,7 @@ from grasp_data.config import GraspSearchConfig, ViewConfig
 from grasp_data.errors import DatasetExistsError, GraspDataError
 from grasp_data.pipeline import ObjectTask, run_tasks
 from grasp_data.store import build_index, complete_objects, remove_partial
+from trial.cli import run_app
 
 SETS = ("ycb", "egad", "primitives")
 
@@ -161,4 +162,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_app(main, errors=(GraspDataError,)))

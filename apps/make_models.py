@@ -9,6 +9,7 @@ from pathlib import Path
 
 from cell.authoring.write import stale_models, write_models
 from cell.paths import SDF_DIR
+from trial.cli import run_app
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -31,4 +32,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_app(main))

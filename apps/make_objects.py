@@ -36,6 +36,7 @@ from objects import (
     object_family,
     planned_names,
 )
+from trial.cli import run_app
 
 _log = logging.getLogger("make_objects")
 
@@ -137,4 +138,4 @@ def _list(config: ObjectSetConfig) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_app(main))

@@ -9,23 +9,28 @@ Examples::
     python apps/run_grasp_trial.py --object random --set ycb --split test --trials 20 --seed 0
     python apps/run_grasp_trial.py --object box_6x6x12 --record results/trial.html
     python apps/run_grasp_trial.py --oracle-perception --artifacts results/artifacts
+    python apps/run_grasp_trial.py --scenario default results/calibration/camera_pose.scenario.yaml
+
+Every input is checked before a model loads or the twin starts (``trial.inputs``). Ctrl-C or
+SIGTERM ends the current step (the arm holds), logs the trial as aborted, prints the summary so
+far; ``--resume`` then runs the rest of the same series.
 
 Exit status: 0 when every trial ran to a verdict (success or a failing stage: see the summary),
-2 on bad input (unknown scenario, object, set, source), 3 with ``--hardware`` (not built yet).
+2 on bad input (nothing is logged), 3 with ``--hardware`` (not built yet), 130 / 143 when
+stopped by SIGINT / SIGTERM.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import logging
 import sys
 from pathlib import Path
 
-from models.errors import ModelsError
-from objects.errors import ObjectsError
 from objects.user import is_mesh_path
-from station.errors import StationError
-from trial.errors import TrialError
+from trial import inputs
+from trial.cli import run_app
 
 _log = logging.getLogger("run_grasp_trial")
 DEFAULT_LOG = Path("results/trials.sqlite")
@@ -37,7 +42,12 @@ def _parse(argv):
     mode.add_argument("--sim", action="store_true", default=True,
                       help="run on the simulated twin (default)")
     mode.add_argument("--hardware", action="store_true", help="run on the real cell (not built)")
-    p.add_argument("--scenario", default="default", help="named scenario (default: default)")
+    p.add_argument("--scenario", nargs="+", default=["default"], metavar="NAME|FILE",
+                   help="a named scenario, or YAML files of your own merged over it in order "
+                        "(e.g. default results/calibration/camera_pose.scenario.yaml); "
+                        "FILE:NAME picks a scenario from a file of several (default: default)")
+    p.add_argument("--objects-root", type=Path, default=None,
+                   help="where the object sets are (default: the scenario's, data/objects)")
     p.add_argument("--object", default=None,
                    help="object name, 'random' (drawn from --set/--split per trial), or a mesh "
                         "file of your own (.obj/.stl/.ply/.off, metres); default: the "
@@ -60,9 +70,12 @@ def _parse(argv):
                         "models/checkpoints/multifingan.pt)")
     p.add_argument("--grasps", type=int, default=None,
                    help="grasps the multifingan source samples per trial (default 550)")
-    p.add_argument("--sa-steps", type=int, default=None,
+    p.add_argument("--sa-iterations", type=int, default=None,
                    help="annealing iterations of the sa source (default: GraspIt!'s full "
-                        "schedule, 40000)")
+                        "schedule, 40000, its step counter running from 30000 to 70000)")
+    p.add_argument("--completion-checkpoint", default=None,
+                   help="checkpoint of the network shape completion (default: the committed "
+                        "models/checkpoints/shape_completion.pt)")
     p.add_argument("--trials", type=int, default=1)
     p.add_argument("--seed", type=int, default=0, help="trial k uses seed + k")
     p.add_argument("--log", type=Path, default=DEFAULT_LOG, help="SQLite trial log")
@@ -77,6 +90,9 @@ def _parse(argv):
                         "bench_completion chose, models.shape_completion.DEFAULT_COMPLETION)")
     p.add_argument("--oracle-perception", action="store_true",
                    help="use the twin's true mesh and pose (debugging only; logged as such)")
+    p.add_argument("--resume", action="store_true",
+                   help="skip the trials of this same series (same options but --trials) that "
+                        "the log already holds; aborted ones run again")
     p.add_argument("--verbose", action="store_true", help="log every library message")
     return p.parse_args(argv)
 
@@ -115,8 +131,6 @@ def _line(outcome) -> str:
 
 def _with_own_mesh(scenario, args):
     """The scenario holding the user's mesh (built and cached as an object of set ``user``)."""
-    import dataclasses
-
     from objects import DEFAULT_DENSITY
     from objects.user import DEFAULT_USER_ROOT, UserMeshConfig, user_object
 
@@ -130,60 +144,102 @@ def _with_own_mesh(scenario, args):
     return dataclasses.replace(scenario, object=obj)
 
 
-def main(argv=None) -> int:
+def _checked(args):
+    """Every input checked, nothing loaded but what the checks must read; InputError else."""
+    from trial.grasp_sources import grasp_source_names
+
+    check = inputs.check_number
+    check("--trials", args.trials, 1, integer=True)
+    check("--grasps", args.grasps, 1, integer=True)
+    check("--sa-iterations", args.sa_iterations, 1, integer=True)
+    check("--scale", args.scale, 0, exclusive_minimum=True)
+    check("--density", args.density, 0, exclusive_minimum=True)
+    if args.grasp_source not in grasp_source_names():
+        raise inputs.InputError(f"unknown grasp source {args.grasp_source!r}; valid: "
+                                f"{', '.join(grasp_source_names())}")
+    if args.sa_iterations is not None and args.grasp_source != "sa":
+        raise inputs.InputError("--sa-iterations is for the sa source")
+    if args.grasps is not None and args.grasp_source == "sa":
+        raise inputs.InputError("--grasps is for a learned source (multifingan); the sa source "
+                                "keeps its best grasps")
+    if args.oracle_perception and args.grasp_source == "multifingan":
+        raise inputs.InputError("--oracle-perception gives no camera view, which the "
+                                "multifingan source needs; use --grasp-source sa")
+    for option, path in (("--log", args.log), ("--record", args.record)):
+        if path is not None:
+            inputs.check_output(option, path)
+    scenario = inputs.check_scenario(args.scenario, camera=None if args.oracle_perception
+                                     else "camera0")
+    if scenario.object is None:
+        raise inputs.InputError(f"scenario {' + '.join(args.scenario)} has no object to grasp")
+    if args.objects_root is not None:
+        if not args.objects_root.is_dir():
+            raise inputs.InputError(f"--objects-root {args.objects_root} is not a directory")
+        scenario = dataclasses.replace(scenario, object=dataclasses.replace(
+            scenario.object, root=str(args.objects_root.resolve())))
+    own_mesh = args.object is not None and is_mesh_path(args.object)
+    if own_mesh:
+        inputs.check_user_mesh(args.object, args.scale, args.repair)
+    elif args.object is not None:
+        inputs.check_object(args.object, args.set, args.split, scenario.object.resolved_root())
+    elif scenario.object.set not in ("primitives", "user"):
+        inputs.check_object(scenario.object.name, scenario.object.set, None,
+                            scenario.object.resolved_root())
+    inputs.check_checkpoint(args.grasp_source, args.checkpoint)
+    completer = None if args.oracle_perception else \
+        inputs.check_completion(args.completion, args.completion_checkpoint)
+    return scenario, own_mesh, completer
+
+
+def _main(argv=None) -> int:
     args = _parse(argv)
     _logging(args.verbose)
     if args.hardware:
         _log.error("--hardware: the hardware interface (Panda over LCM, BH8-282 over CAN, "
                    "RealSense) is not built yet; run with --sim (the default)")
         return 3
-    if args.trials < 1:
-        _log.error("--trials must be >= 1")
-        return 2
-    from station.scenario import load_scenario
-    from trial.grasp_sources import make_grasp_source
     from trial.log import TrialLog
     from trial.run import TrialConfig
-    from trial.series import SeriesConfig, run_series
+    from trial.series import SeriesConfig, finished_trials, run_series
     from trial.stats import wilson_interval
+    from trial.stop import ABORTED_STAGE, exit_code, stop_on_signals
 
+    base, own_mesh, completer = _checked(args)
     random_pose = None if args.pose is None else args.pose == "random"
-    own_mesh = args.object is not None and is_mesh_path(args.object)
     if own_mesh:
         random_pose = True if random_pose is None else random_pose  # rest it on the table
-    config = SeriesConfig(args.scenario, None if own_mesh else args.object, args.set,
-                          args.split, random_pose,
-                          args.trials, args.seed,
-                          TrialConfig(grasp_source=args.grasp_source, sa_steps=args.sa_steps,
+        base = _with_own_mesh(base, args)
+    config = SeriesConfig(" + ".join(args.scenario), None if own_mesh else args.object,
+                          args.set, args.split, random_pose, args.trials, args.seed,
+                          TrialConfig(grasp_source=args.grasp_source,
+                                      sa_iterations=args.sa_iterations,
                                       oracle_perception=args.oracle_perception,
                                       checkpoint=args.checkpoint, grasps=args.grasps),
-                          args.record, args.artifacts)
-    try:
-        base = load_scenario(args.scenario)
-        if base.object is None:
-            raise StationError(f"scenario {args.scenario!r} has no object to grasp")
-        if own_mesh:
-            base = _with_own_mesh(base, args)
-        # Fail early on an unknown source or an unreadable checkpoint.
-        make_grasp_source(args.grasp_source, checkpoint=args.checkpoint, grasps=args.grasps)
-        completer = None
-        if not args.oracle_perception:
-            from models.shape_completion import DEFAULT_COMPLETION, make_completer
-            completer = make_completer(args.completion or DEFAULT_COMPLETION)
-        meshcat = _meshcat(args)
-        results = []
-        with TrialLog(args.log) as log:
-            for outcome in run_series(base, config, log, completer, meshcat):
+                          args.record, args.artifacts, resume=args.resume)
+    meshcat = _meshcat(args)
+    results, aborted = [], 0
+    with stop_on_signals() as stop, TrialLog(args.log) as log:
+        if args.resume:  # the summary covers the whole series
+            done = finished_trials(log, config.key())
+            results += [log.trial(i).success for k, i in sorted(done.items()) if k < args.trials]
+        for outcome in run_series(base, config, log, completer, meshcat, stop):
+            if outcome.result.failed_stage == ABORTED_STAGE:
+                aborted += 1
+            else:
                 results.append(outcome.result.success)
-                print(_line(outcome), flush=True)
-    except (StationError, ObjectsError, TrialError, ModelsError) as error:
-        _log.error("%s", error)
-        return 2
+            print(_line(outcome), flush=True)
     n, s = len(results), int(sum(results))
     low, high = wilson_interval(s, n)
-    print(f"success {s}/{n} = {s / n:.0%} (Wilson 95% [{low:.0%}, {high:.0%}]); "
-          f"log: {args.log}")
-    return 0
+    rate = f"{s / n:.0%} (Wilson 95% [{low:.0%}, {high:.0%}])" if n else "n/a"
+    stopped = f"; stopped by {stop.signal_name}, {aborted} trial aborted" if stop.requested \
+        else ""
+    print(f"success {s}/{n} = {rate}{stopped}; log: {args.log}")
+    return exit_code(stop)
+
+
+def main(argv=None) -> int:
+    """The program: its exit status (0 done, 2 bad input: see the module docstring)."""
+    return run_app(_main, argv)
 
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@
 The object is placed at random resting poses on the twin's table and seen by its D435 from
 random viewpoints; each view goes through the trial's segmentation and shape completion. The
 ``multifingan`` source samples ``--grasps`` per view (its checkpoint: ``--checkpoint``); ``sa``
-runs the annealing baseline on the first view's completed mesh (``--sa-steps``, default its
+runs the annealing baseline on the first view's completed mesh (``--sa-iterations``, default its
 full schedule). The grasps are written in the project's grasp JSON, in the object's true frame,
 with per-stage timings in the file's metadata; ``apps/evaluate_grasps.py`` scores them.
 """
@@ -26,6 +26,8 @@ from grasp_data.config import ViewConfig
 from grasp_data.errors import GraspDataError
 from grasp_data.sampling import SOURCES, sample_on_views
 from grasp_data.views import render_view
+from trial import inputs
+from trial.cli import run_app
 
 _log = logging.getLogger("sample_grasps")
 
@@ -38,7 +40,7 @@ def _parse(argv):
     p.add_argument("--objects-root", type=Path, default=Path("data/objects"))
     p.add_argument("--views", type=int, default=5)
     p.add_argument("--grasps", type=int, default=110, help="multifingan: grasps per view")
-    p.add_argument("--sa-steps", type=int, default=None,
+    p.add_argument("--sa-iterations", type=int, default=None,
                    help="sa: annealing iterations (default: the full schedule, 40000)")
     p.add_argument("--checkpoint", type=Path, default=None,
                    help="multifingan checkpoint (default: models/checkpoints/multifingan.pt)")
@@ -47,42 +49,30 @@ def _parse(argv):
     return p.parse_args(argv)
 
 
-def main(argv=None) -> int:
+def _main(argv=None) -> int:
     args = _parse(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    from models.errors import ModelsError
-    from objects.errors import ObjectsError
-    from station.errors import StationError
-    from trial.errors import TrialError
-    try:
-        if args.views < 1 or args.grasps < 1:
-            raise GraspDataError("--views and --grasps must be >= 1")
-        if args.sa_steps is not None and args.sa_steps < 1:
-            raise GraspDataError("--sa-steps must be >= 1")
-        model = None
-        if args.source == "multifingan":
-            from models.multifingan import DEFAULT_CHECKPOINT, MultiFinGan
-            model = MultiFinGan.load(args.checkpoint or DEFAULT_CHECKPOINT)
-        from models.shape_completion.baselines import make_completer
-        from station.scenario import ObjectConfig, Scenario
-        from trial.perception_stage import true_object_mesh
-        from trial.setup import choose_object
-        rng = np.random.default_rng(args.seed)
-        choice = choose_object(args.object, args.set, None, args.objects_root, rng)
-        base = Scenario()
-        base.object = ObjectConfig(set=choice.set, name=choice.name,
-                                   root=str(args.objects_root))
-        true_mesh = true_object_mesh(base.object)
-        completer = make_completer()
-        start = time.perf_counter()
-        views = [render_view(base, choice, completer, rng, ViewConfig(count=args.views))
-                 for _ in range(args.views)]
-        t_views = time.perf_counter() - start
-        result = sample_on_views(args.source, views, args.grasps, args.seed, model,
-                                 args.sa_steps, base.contact.mu_grasp)
-    except (GraspDataError, ModelsError, ObjectsError, StationError, TrialError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    inputs.check_number("--views", args.views, 1, integer=True)
+    inputs.check_number("--grasps", args.grasps, 1, integer=True)
+    inputs.check_number("--sa-iterations", args.sa_iterations, 1, integer=True)
+    inputs.check_output("--out", args.out)
+    inputs.check_object(args.object, args.set, None, args.objects_root)
+    model = inputs.check_checkpoint(args.source, args.checkpoint)
+    completer = inputs.check_completion(None)
+    from station.scenario import ObjectConfig, Scenario
+    from trial.perception_stage import true_object_mesh
+    from trial.setup import choose_object
+    rng = np.random.default_rng(args.seed)
+    choice = choose_object(args.object, args.set, None, args.objects_root, rng)
+    base = Scenario()
+    base.object = ObjectConfig(set=choice.set, name=choice.name, root=str(args.objects_root))
+    true_mesh = true_object_mesh(base.object)
+    start = time.perf_counter()
+    views = [render_view(base, choice, completer, rng, ViewConfig(count=args.views))
+             for _ in range(args.views)]
+    t_views = time.perf_counter() - start
+    result = sample_on_views(args.source, views, args.grasps, args.seed, model,
+                             args.sa_iterations, base.contact.mu_grasp)
     from planner.grasp_io import Grasp, GraspSet, save_grasps
     grasps = [Grasp(result.X_OH[i], result.q_pregrasp[i], None, {},
                     [], {"view": int(result.view[i])}) for i in range(len(result))]
@@ -96,6 +86,11 @@ def main(argv=None) -> int:
     print(f"{len(grasps)} grasps from {meta['views_ok']}/{len(views)} views -> {args.out}; "
           + ", ".join(f"{k} {v:.3f} s" for k, v in timings.items()))
     return 0
+
+
+def main(argv=None) -> int:
+    """The program: its exit status (0 done, 2 bad input: see the module docstring)."""
+    return run_app(_main, argv, errors=(GraspDataError,))
 
 
 if __name__ == "__main__":

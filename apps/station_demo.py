@@ -7,22 +7,23 @@ Examples::
     python apps/station_demo.py --record results/station.html  # standalone HTML recording
     python apps/station_demo.py --scenario point_contact --object box_6x6x12 --test
 
-Exit status 0 when the object stays in the hand, 1 otherwise, 2 on a bad scenario/object.
+Exit status 0 when the object stays in the hand, 1 otherwise, 2 on bad input (scenario, object,
+port: checked before the twin starts).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import logging
 import sys
 from pathlib import Path
 
-from objects.errors import ObjectsError
 from planner.motion import PlanningModel
 from planner.motion.setup import pose_hand_over_object
-from station.errors import StationError
 from station.runner import StationSimulation
-from station.scenario import load_scenario
+from trial import inputs
+from trial.cli import run_app
 from trial.sequences import close_lift_rotate
 
 _log = logging.getLogger("station_demo")
@@ -30,7 +31,10 @@ _log = logging.getLogger("station_demo")
 
 def _parse(argv):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scenario", default="default", help="named scenario")
+    parser.add_argument("--scenario", nargs="+", default=["default"], metavar="NAME|FILE",
+                        help="a named scenario, or YAML files merged over it in order")
+    parser.add_argument("--objects-root", type=Path, default=None,
+                        help="where the object sets are (default: the scenario's)")
     parser.add_argument("--object", default=None, help="object name (default: the scenario's)")
     parser.add_argument("--meshcat", action="store_true", help="show live in Meshcat")
     parser.add_argument("--port", type=int, default=None, help="Meshcat port (default 7000+)")
@@ -40,24 +44,29 @@ def _parse(argv):
     return parser.parse_args(argv)
 
 
-def main(argv=None) -> int:
+def _main(argv=None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     args = _parse(argv)
-    try:
-        scenario = load_scenario(args.scenario)
-        if args.object:
-            scenario.object.name = args.object
-        if args.test:
-            scenario.cameras = {}
-        meshcat = None
-        if args.meshcat or args.record:
-            from pydrake.geometry import Meshcat, MeshcatParams
-            meshcat = Meshcat(MeshcatParams(host="localhost", port=args.port))
-            _log.info("Meshcat at %s", meshcat.web_url())
-        sim = StationSimulation(scenario, meshcat=meshcat)
-    except (StationError, ObjectsError) as error:
-        _log.error("%s", error)
-        return 2
+    inputs.check_number("--port", args.port, 1, 65535, integer=True)
+    if args.record is not None:
+        inputs.check_output("--record", args.record)
+    scenario = inputs.check_scenario(args.scenario)
+    if scenario.object is None:
+        raise inputs.InputError(f"scenario {' + '.join(args.scenario)} has no object")
+    if args.objects_root is not None:
+        scenario.object.root = str(args.objects_root.resolve())
+    if args.object:
+        inputs.check_object(args.object, scenario.object.set, None,
+                            scenario.object.resolved_root())
+        scenario.object = dataclasses.replace(scenario.object, name=args.object)
+    if args.test:
+        scenario.cameras = {}
+    meshcat = None
+    if args.meshcat or args.record:
+        from pydrake.geometry import Meshcat, MeshcatParams
+        meshcat = Meshcat(MeshcatParams(host="localhost", port=args.port))
+        _log.info("Meshcat at %s", meshcat.web_url())
+    sim = StationSimulation(scenario, meshcat=meshcat)
     visualizers = _visualizers(sim) if args.record else []
     for visualizer in visualizers:
         visualizer.StartRecording()
@@ -82,6 +91,11 @@ def main(argv=None) -> int:
 def _visualizers(sim):
     from pydrake.geometry import MeshcatVisualizer
     return [s for s in sim.station.GetSystems() if isinstance(s, MeshcatVisualizer)]
+
+
+def main(argv=None) -> int:
+    """The program: its exit status (see the module docstring)."""
+    return run_app(_main, argv)
 
 
 if __name__ == "__main__":

@@ -44,6 +44,7 @@ from models.shape_completion import (
 )
 from models.shape_completion.checkpoint import DEFAULT_CHECKPOINT, load_checkpoint
 from models.shape_completion.network import CompletionNet
+from trial.cli import run_app
 
 _log = logging.getLogger("train_completion")
 
@@ -152,4 +153,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_app(main))

@@ -41,6 +41,7 @@ from models.multifingan import (
     TrainingConfig,
     train,
 )
+from trial.cli import run_app
 
 _log = logging.getLogger("train_multifingan")
 
@@ -216,4 +217,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_app(main, errors=(GraspDataError,)))

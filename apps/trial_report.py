@@ -4,8 +4,11 @@
     .venv/bin/python apps/trial_report.py --trial 12 --check-limits
 
 Prints the table and the failing stages per source and writes the table as CSV (default
-``trials_report.csv`` next to the log). ``--trial ID`` prints one trial; with
-``--check-limits`` its commanded trajectory is checked against the Franka limits.
+``trials_report.csv`` next to the log; a filtered report is named after its filters, e.g.
+``trials_report_source-sa_set-ycb.csv``, so it never overwrites another). ``--trial ID`` prints
+one trial (a wrong id lists the ids there are); with ``--check-limits`` its commanded trajectory
+is checked against the Franka limits. Trials stopped by a signal (``aborted``) are counted among
+the failing stages but left out of the success rates.
 Exit codes: 0 done (limits respected), 1 limits violated, 2 bad input (e.g. no log).
 """
 
@@ -18,7 +21,7 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
-from trial.errors import TrialError
+from trial.cli import run_app
 from trial.log import TrialLog
 from trial.stats import (
     failure_counts,
@@ -34,7 +37,7 @@ BY = {"source": ("mode",), "object": ("setup", "object_name"),
 camera and oracle-perception trials (and simulated and hardware ones) are never pooled."""
 
 
-def main(argv: list[str] | None = None) -> int:
+def _main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--log", type=Path, default=Path("results/trials.sqlite"))
     p.add_argument("--csv", type=Path, help="CSV to write (default: next to the log)")
@@ -55,29 +58,30 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: no trial log at {args.log}; run trials first or pass --log PATH",
               file=sys.stderr)
         return 2
-    try:
-        with TrialLog(args.log) as log:
-            if args.trial is not None:
-                code = _show_trial(log, args.trial, args.check_limits)
-                if args.replay is not None:
-                    _replay(log, args.trial, args.replay)
-                return code
-            filters = {k: v for k, v in (("grasp_source", args.source),
-                                         ("object_set", args.object_set),
-                                         ("split", args.split)) if v is not None}
-            rows = log.trials(**filters)
-    except TrialError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+    with TrialLog(args.log) as log:
+        if args.trial is not None:
+            code = _show_trial(log, args.trial, args.check_limits)
+            if args.replay is not None:
+                _replay(log, args.trial, args.replay)
+            return code
+        filters = {k: v for k, v in (("grasp_source", args.source),
+                                     ("object_set", args.object_set),
+                                     ("split", args.split)) if v is not None}
+        rows = log.trials(**filters)
     table = success_table(rows, by=BY[args.by])
     print(f"{len(rows)} trials in {args.log}\n")
     print(format_success_table(table))
     print("\nfailing stages:")
     print(format_failures(failure_counts(rows, by="mode"), by="mode"))
-    out = write_success_csv(args.csv or args.log.parent / "trials_report.csv", table,
+    out = write_success_csv(args.csv or args.log.parent / _csv_name(filters), table,
                             by=BY[args.by])
     print(f"\nwrote {out}")
     return 0
+
+
+def _csv_name(filters: dict) -> str:
+    short = {"grasp_source": "source", "object_set": "set", "split": "split"}
+    return "trials_report" + "".join(f"_{short[k]}-{v}" for k, v in filters.items()) + ".csv"
 
 
 def _replay(log: TrialLog, trial_id: int, out: Path) -> None:
@@ -107,6 +111,11 @@ def _show_trial(log: TrialLog, trial_id: int, check_limits: bool) -> int:
     verdict = "within" if result.success else "VIOLATES"
     print(f"trial {trial_id}: {len(t)} commands, {verdict} Franka limits: {result.status}")
     return 0 if result.success else 1
+
+
+def main(argv=None) -> int:
+    """The program: its exit status (see the module docstring)."""
+    return run_app(_main, argv)
 
 
 if __name__ == "__main__":

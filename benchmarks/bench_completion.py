@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import sys
 import time
 from pathlib import Path
 
@@ -36,6 +37,7 @@ from models.shape_completion import (
 )
 from models.shape_completion.shapes import SHAPE_KINDS, procedural_shape
 from objects import load_manifest
+from trial.cli import require_results, run_app
 
 BOX_FAMILIES = ("box", "plate", "l_block", "t_block", "rect_frustum", "026", "010", "food_boxes",
                 "cubes", "036", "061")
@@ -55,9 +57,10 @@ def _forward_ms(completer: VoxelShapeCompleter, repeat: int = 20) -> float:
     return 1e3 * (time.perf_counter() - start) / repeat
 
 
-def main() -> None:
+def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--objects", type=Path, default=Path("data/objects"))
+    parser.add_argument("--objects-root", type=Path, default=Path("data/objects"),
+                        help="the object sets whose test split is scored (`make objects`)")
     parser.add_argument("--checkpoint", type=Path, default=DEFAULT_CHECKPOINT)
     parser.add_argument("--views", type=int, default=3)
     parser.add_argument("--threshold", type=float, default=0.5)
@@ -66,13 +69,13 @@ def main() -> None:
                         help="held-out procedural shapes (0: none)")
     parser.add_argument("--procedural-seed", type=int, default=3000)
     parser.add_argument("--out", type=Path, default=Path("results/completion_benchmark.json"))
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     completer = VoxelShapeCompleter.from_checkpoint(args.checkpoint, threshold=args.threshold)
     report = {"checkpoint": str(args.checkpoint), "threads": torch.get_num_threads(),
               "forward_ms_mean": _forward_ms(completer), "sets": {}}
     groups: dict[str, list[tuple[str, str, trimesh.Trimesh]]] = {}
-    for record in load_manifest(args.objects):
+    for record in load_manifest(args.objects_root):
         if record.split == "test":
             groups.setdefault(record.set_name, []).append(
                 (record.name, record.family, trimesh.load(record.obj_path, force="mesh")))
@@ -89,6 +92,10 @@ def main() -> None:
                 if score is not None:
                     by_family.setdefault(family, []).append(score)
         scores = [s for family in by_family.values() for s in family]
+        if not scores:
+            _log.warning("%s: no view of its %d objects was scored; left out", set_name,
+                         len(objects))
+            continue
         boxes += [s for f, family in by_family.items() if f in BOX_FAMILIES for s in family]
         report["sets"][set_name] = summary = _summary(scores)
         summary["objects"] = len(objects)
@@ -104,6 +111,7 @@ def main() -> None:
         _log.info("box-shaped families pooled (%d views):", len(boxes))
         _print(report["sets"]["boxes (pooled)"], "  ")
     _log.info("forward pass alone: %.1f ms (mean of 20)", report["forward_ms_mean"])
+    require_results("bench_completion", report["sets"])
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(report, indent=1))
 
@@ -126,4 +134,4 @@ def _print(summary: dict, indent: str) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_app(main))

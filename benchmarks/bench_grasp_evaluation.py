@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -23,6 +25,7 @@ from planner.hand import PlannerHand
 from planner.objects import load_object
 from planner.quality import QualityConfig, epsilon_quality
 from planner.sampling import surface_approach_grasps
+from trial.cli import require_results, run_app
 
 
 def epsilon_rate(n_contacts: int, trials: int, rng: np.random.Generator, method: str
@@ -39,13 +42,15 @@ def epsilon_rate(n_contacts: int, trials: int, rng: np.random.Generator, method:
     return trials / (time.perf_counter() - start), fc / trials
 
 
-def main() -> None:
+def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--objects", default="006_mustard_bottle,005_tomato_soup_can,011_banana")
     ap.add_argument("--grasps", type=int, default=550)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--seed", type=int, default=0)
-    args = ap.parse_args()
+    ap.add_argument("--objects-root", type=Path, default=Path("data/objects"),
+                    help="the object sets (made by `make objects`)")
+    args = ap.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     for n in (3, 5, 7, 12):
         fast, fc = epsilon_rate(n, 100, rng, "inner")
@@ -56,7 +61,7 @@ def main() -> None:
     totals = []
     for name in args.objects.split(","):
         t = time.perf_counter()
-        obj = load_object(name)
+        obj = load_object(name, args.objects_root)
         print(f"object {obj.name}: SDF grid {obj.info.sdf.values.shape} built in "
               f"{time.perf_counter() - t:.2f} s (once per object, not counted below)")
         X, q = surface_approach_grasps(obj.mesh, args.grasps, rng)
@@ -72,8 +77,9 @@ def main() -> None:
         print(f"  contacts per grasp median {np.median(counts):.0f} (max {counts.max()}), force "
               f"closure {ev.force_closure.mean():.0%}, close-hand ok {ev.close.success.mean():.0%}"
               f", top-10 epsilon mean {top.mean():.3f}")
+    require_results("bench_grasp_evaluation", totals)
     print(f"total per {args.grasps} grasps, median over objects: {statistics.median(totals):.3f} s")
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_app(main))

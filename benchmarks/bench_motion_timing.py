@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
 
 import numpy as np
@@ -21,6 +22,7 @@ import numpy as np
 from cell.panda import PANDA_READY_Q
 from planner.motion.limits import FrankaLimits, check_command_stream
 from planner.motion.timing import time_joint_path
+from trial.cli import require_results, run_app
 
 
 def _families(rng: np.random.Generator, n: int, limits: FrankaLimits):
@@ -38,11 +40,11 @@ def _families(rng: np.random.Generator, n: int, limits: FrankaLimits):
             "smooth": (smooth, "smooth")}
 
 
-def main() -> None:
+def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--paths", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     limits = FrankaLimits.panda()
     rng = np.random.default_rng(args.seed)
     time_joint_path(np.array([PANDA_READY_Q, np.add(PANDA_READY_Q, 0.1)]))  # warm-up
@@ -57,9 +59,9 @@ def main() -> None:
             durations.append(result.trajectory.duration)
             attempts.append(result.attempts)
             worst = np.maximum(worst, list(result.check.ratios.values()))
-        walls.sort()
+        require_results(f"bench_motion_timing: {name}", walls)
         print(f"{name:10s} ({kind}): {len(walls)}/{len(paths)} ok, wall median "
-              f"{statistics.median(walls):.1f} ms, p95 {walls[int(0.95 * (len(walls) - 1))]:.1f}"
+              f"{statistics.median(walls):.1f} ms, p95 {np.percentile(walls, 95):.1f}"
               f" ms; duration median {statistics.median(durations):.2f} s; max attempts "
               f"{max(attempts)}; worst ratios q/v/a/j {np.round(worst, 3).tolist()}")
     ready = np.array(PANDA_READY_Q)
@@ -77,4 +79,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_app(main))

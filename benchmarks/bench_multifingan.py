@@ -1,7 +1,7 @@
 """Benchmark (not a test): Multi-FinGAN's speed and quality against the SA baseline.
 
     .venv/bin/python benchmarks/bench_multifingan.py [--objects 3] [--sets ycb,egad]
-        [--split test] [--views 5] [--grasps 110] [--checkpoint PATH] [--sa-steps N]
+        [--split test] [--views 5] [--grasps 110] [--checkpoint PATH] [--sa-iterations N]
         [--out results/bench_multifingan.json]
 
 Per object of the split (the first ``--objects``): ``--views`` rendered views through the twin's
@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -34,6 +35,8 @@ from planner.evaluate import EvaluationConfig, ObjectInfo, evaluate_grasps
 from planner.hand import PlannerHand
 from planner.sdf_grid import ObjectSdf
 from station.scenario import ObjectConfig, Scenario
+from trial.cli import require_results, run_app
+from trial.inputs import InputError
 from trial.perception_stage import true_object_mesh
 from trial.setup import choose_object, object_names
 
@@ -44,7 +47,7 @@ def _top(ev, k: int = 10) -> tuple[float, float, float]:
             float(np.mean(ev.force_closure)))
 
 
-def main() -> None:
+def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--objects", type=int, default=3)
     p.add_argument("--sets", default="ycb,egad", help="comma-separated: ycb, egad, primitives")
@@ -55,10 +58,12 @@ def main() -> None:
     p.add_argument("--baseline-checkpoint", type=Path, default=None,
                    help="also score this Multi-FinGAN checkpoint on the same views (e.g. an "
                         "untrained one: what training adds to the prior and the refinement)")
-    p.add_argument("--sa-steps", type=int, default=None)
+    p.add_argument("--sa-iterations", type=int, default=None)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, default=Path("results/bench_multifingan.json"))
-    args = p.parse_args()
+    p.add_argument("--objects-root", type=Path, default=Path("data/objects"),
+                   help="the object sets (made by `make objects`)")
+    args = p.parse_args(argv)
     model = MultiFinGan.load(args.checkpoint)
     baseline = None if args.baseline_checkpoint is None else \
         MultiFinGan.load(args.baseline_checkpoint)
@@ -66,15 +71,19 @@ def main() -> None:
     completer = make_completer()
     evaluation = EvaluationConfig(close_hand=True, workers=1)
     names = [(set_name, n) for set_name in args.sets.split(",")
-             for n in object_names(set_name, args.split, Path("data/objects"))[:args.objects]]
+             for n in object_names(set_name, args.split, args.objects_root)[:args.objects]]
+    if not names:
+        raise InputError(f"no {args.sets} objects in split {args.split} under "
+                         f"{args.objects_root}; run `make objects` (or pass --objects-root)")
     rows = []
     print(f"{'object':26s} {'MF s+r':>8s} {'MF +eval':>8s} {'SA':>8s} {'ratio':>7s} "
           f"{'MF eps10':>8s} {'SA eps10':>8s} {'MF int':>7s} {'SA int':>7s}")
     for set_name, name in names:
         rng = np.random.default_rng(args.seed)
-        choice = choose_object(name, set_name, args.split, Path("data/objects"), rng)
+        choice = choose_object(name, set_name, args.split, args.objects_root, rng)
         base = Scenario()
-        base.object = ObjectConfig(set=choice.set, name=choice.name)
+        base.object = ObjectConfig(set=choice.set, name=choice.name,
+                                   root=str(args.objects_root))
         views = [render_view(base, choice, completer, rng, ViewConfig(count=args.views))
                  for _ in range(args.views)]
         info = ObjectInfo.from_sdf(ObjectSdf.from_mesh(true_object_mesh(base.object)))
@@ -82,7 +91,7 @@ def main() -> None:
         t = time.perf_counter()
         mf_ev = evaluate_grasps(hand, info, mf.X_OH, mf.q_pregrasp, evaluation)
         t_eval = time.perf_counter() - t
-        sa = sample_on_views("sa", views, 0, args.seed, sa_steps=args.sa_steps,
+        sa = sample_on_views("sa", views, 0, args.seed, sa_iterations=args.sa_iterations,
                              mu=base.contact.mu_grasp, hand=hand)
         sa_ev = evaluate_grasps(hand, info, sa.X_OH, sa.q_pregrasp, evaluation)
         row = {"object": name, "set": set_name, "views_ok": sum(v.ok for v in views),
@@ -103,6 +112,7 @@ def main() -> None:
               f"{row['sa_s']:8.1f} {row['ratio']:7.0f} {row['mf_eps10']:8.4f} "
               f"{row['sa_eps10']:8.4f} {row['mf_int10']:7.3f} {row['sa_int10']:7.3f}",
               flush=True)
+    require_results("bench_multifingan", rows)
     med = {k: statistics.median(r[k] for r in rows) for k in rows[0]
            if k not in ("object", "set")}
     print(f"{'median':26s} {med['mf_sample_refine_s']:8.3f} {med['mf_with_eval_s']:8.3f} "
@@ -190,4 +200,4 @@ def _histograms(rows: list[dict], path: Path) -> Path | None:
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_app(main))

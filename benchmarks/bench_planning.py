@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -30,13 +31,14 @@ from planner.motion import GraspCandidate, MotionPlanConfig, PlanningModel, plan
 from planner.sampling import surface_approach_grasps
 from station.scenario import load_scenario
 from station.scene_object import object_pose
+from trial.cli import require_results, run_app
 from trial.evaluation import evaluate_candidates, object_info
 from trial.grasp_sources.base import CandidateSet
 from trial.perception_stage import true_object_mesh
 from trial.setup import ObjectChoice, place_object
 
 
-def main() -> None:
+def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sets", default="ycb,egad")
     ap.add_argument("--split", default="test")
@@ -45,7 +47,7 @@ def main() -> None:
     ap.add_argument("--grasps", type=int, default=550)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--objects-root", type=Path, default=Path("data/objects"))
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     sets = args.sets.split(",")
     records = [r for r in load_manifest(args.objects_root)
                if r.set_name in sets and r.split == args.split][:args.limit]
@@ -79,6 +81,7 @@ def main() -> None:
                 line.append(f"{label} {wall:6.2f} s, {len(plan.attempts):2d} attempts, "
                             f"rank {rank};")
             print(" ".join(line), flush=True)
+    require_results("bench_planning", times)
     for label, values in times.items():
         v = np.array(values)
         print(f"{label:9s}: median {np.median(v):.2f} s, p90 {np.percentile(v, 90):.2f} s, "
@@ -88,4 +91,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_app(main))

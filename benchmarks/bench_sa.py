@@ -1,6 +1,6 @@
 """Benchmark (not a test): the simulated-annealing baseline on several objects.
 
-    .venv/bin/python benchmarks/bench_sa.py [--objects 003_cracker_box,...] [--steps 70000]
+    .venv/bin/python benchmarks/bench_sa.py [--objects 003_cracker_box,...] [--iterations 40000]
         [--out results/bench_sa.json]
 
 Per object: wall time of the planner (annealing + close-hand + evaluation of the kept grasps)
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -19,23 +20,29 @@ import numpy as np
 from planner.annealing import AnnealingConfig, plan_grasps_sa
 from planner.hand import PlannerHand
 from planner.objects import load_object
+from trial.cli import require_results, run_app
 
 DEFAULT_OBJECTS = "003_cracker_box,005_tomato_soup_can,006_mustard_bottle,011_banana,025_mug"
 
 
-def main() -> None:
+def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--objects", default=DEFAULT_OBJECTS)
-    ap.add_argument("--steps", type=int, default=70_000)
+    ap.add_argument("--iterations", type=int, default=AnnealingConfig().iterations,
+                    help="annealing iterations per chain (GraspIt!'s full schedule: 40000, "
+                         "its step counter from 30000)")
     ap.add_argument("--chains", type=int, default=AnnealingConfig().chains)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=Path("results/bench_sa.json"))
-    args = ap.parse_args()
+    ap.add_argument("--objects-root", type=Path, default=Path("data/objects"),
+                    help="the object sets (made by `make objects`)")
+    args = ap.parse_args(argv)
     hand = PlannerHand()
     rows = []
     for name in args.objects.split(","):
-        obj = load_object(name)
-        config = AnnealingConfig(steps=args.steps, chains=args.chains, seed=args.seed)
+        obj = load_object(name, args.objects_root)
+        config = AnnealingConfig(chains=args.chains, seed=args.seed).with_iterations(
+            args.iterations)
         start = time.perf_counter()
         result = plan_grasps_sa(hand, obj.info, config)
         wall = time.perf_counter() - start
@@ -51,6 +58,7 @@ def main() -> None:
         r = rows[-1]
         print(f"{name:22s} {wall:7.1f} s  force closure {r['force_closure']:2d}/{r['kept']}  "
               f"top-10 epsilon mean {r['top10_epsilon_mean']:.3f}  ({result.status})", flush=True)
+    require_results("bench_sa", rows)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(rows, indent=1))
     walls = [r["wall_s"] for r in rows]
@@ -58,4 +66,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_app(main))

@@ -15,6 +15,8 @@ missing torques. Needs `make objects`.
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -23,6 +25,7 @@ from planner.annealing_energy import force_epsilon
 from planner.hand import PlannerHand
 from planner.objects import load_object
 from planner.quality import tangent_basis
+from trial.cli import run_app
 
 
 def _force_space_closure(contacts, mu: float, edges: int = 8) -> bool:
@@ -36,16 +39,18 @@ def _force_space_closure(contacts, mu: float, edges: int = 8) -> bool:
     return force_epsilon(forces.reshape(-1, 3)) > 0
 
 
-def main() -> None:
+def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--objects", default="011_banana,006_mustard_bottle")
     ap.add_argument("--seed", type=int, default=0)
-    args = ap.parse_args()
+    ap.add_argument("--objects-root", type=Path, default=Path("data/objects"),
+                    help="the object sets (made by `make objects`)")
+    args = ap.parse_args(argv)
     hand = PlannerHand()
     config = AnnealingConfig(seed=args.seed)
     mu = config.evaluation.quality.mu
     for name in args.objects.split(","):
-        result = plan_grasps_sa(hand, load_object(name).info, config)
+        result = plan_grasps_sa(hand, load_object(name, args.objects_root).info, config)
         ev = result.evaluation
         annealed = int(np.sum(result.energies < 0))
         closed_force = sum(_force_space_closure(c, mu) for c in ev.contacts)
@@ -57,4 +62,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_app(main))

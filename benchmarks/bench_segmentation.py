@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import tempfile
 from pathlib import Path
 
@@ -35,6 +36,7 @@ from perception.twin import (
 )
 from station.scenario import load_scenario
 from station.scene_object import ObjectPlacementError
+from trial.cli import run_app
 
 PHASES = ("points", "plane", "filter", "cluster", "crop", "total")
 
@@ -64,12 +66,12 @@ def _frame(set_name, name, vertices, root, lying, rng):
     raise SystemExit(f"no free pose for {name}")
 
 
-def main() -> None:
+def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--egad", type=int, default=4, help="EGAD-like objects to add")
     parser.add_argument("--repeat", type=int, default=5, help="segmentations per frame")
     parser.add_argument("--seed", type=int, default=0, help="seed of the object poses")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     config = SegmentationConfig()
     rng = np.random.default_rng(args.seed)
     totals = {phase: [] for phase in PHASES}
@@ -93,4 +95,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_app(main))

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import copy
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -22,6 +23,7 @@ from planner.motion.setup import pose_hand_over_object
 from station.builder import MakeStation
 from station.runner import StationSimulation
 from station.scenario import load_scenario
+from trial.cli import run_app
 from trial.sequences import close_lift_rotate
 
 
@@ -35,13 +37,13 @@ def _sequence_rtf(scenario) -> tuple[float, float, str]:
     return result.sim_time / result.wall_time, result.sim_time, result.status
 
 
-def main() -> None:
+def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="default")
     parser.add_argument("--object", default="cylinder_r3_h15")
     parser.add_argument("--set", default="primitives", help="primitives, ycb or egad")
     parser.add_argument("--objects-root", default=None, help="object-set root (ycb, egad)")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     scenario = load_scenario(args.scenario)
     scenario.object.name, scenario.object.set = args.object, args.set
     if args.objects_root:
@@ -63,4 +65,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_app(main))

@@ -3,11 +3,11 @@ phases, and whether grasp quality predicts success.
 
 Every object of ``--sets`` in ``--split`` (family-wise splits; or the ``--names`` given, object
 names or mesh files), ``--poses`` seeded random upright poses each, one trial per (object,
-pose) with camera perception, the default completion and the SA source at ``--sa-steps``
+pose) with camera perception, the default completion and the SA source at ``--sa-iterations``
 iterations (40 000 = GraspIt!'s full schedule). Resumable: every finished trial is in the
 SQLite log, and ``--resume`` skips the (object, pose) units already there.
 
-    .venv/bin/python benchmarks/bench_trial.py --sets ycb,egad --split test --sa-steps 40000
+    .venv/bin/python benchmarks/bench_trial.py --sets ycb,egad --split test --sa-iterations 40000
     .venv/bin/python benchmarks/bench_trial.py --resume            # after a kill, goes on
 
 Reports (``results/bench_trial.json`` and printed): success rate with its Wilson 95 %
@@ -34,6 +34,7 @@ from models.shape_completion import DEFAULT_COMPLETION, make_completer
 from objects import load_manifest, object_family
 from objects.user import DEFAULT_USER_ROOT, UserMeshConfig, is_mesh_path, user_object
 from station.scenario import load_scenario
+from trial.cli import require_results, run_app
 from trial.log import TrialLog
 from trial.run import STAGES, TrialConfig
 from trial.series import SeriesConfig, run_series
@@ -49,7 +50,7 @@ def _parse(argv):
     p.add_argument("--scale", type=float, default=1.0, help="of the mesh files, to metres")
     p.add_argument("--limit", type=int, default=None, help="at most N objects (listed order)")
     p.add_argument("--poses", type=int, default=1, help="random poses per object")
-    p.add_argument("--sa-steps", type=int, default=40_000)
+    p.add_argument("--sa-iterations", type=int, default=40_000)
     p.add_argument("--seed", type=int, default=0, help="pose k of an object uses seed + k")
     p.add_argument("--scenario", default="default")
     p.add_argument("--objects-root", type=Path, default=Path("data/objects"))
@@ -105,6 +106,11 @@ def _quality_vs_success(rows) -> dict:
     return out
 
 
+def _median_or_none(values) -> float | None:
+    """None for a stage no trial reached (JSON has no NaN)."""
+    return float(np.median(values)) if values else None
+
+
 def _rate(rows) -> dict:
     n, s = len(rows), sum(r.success for r in rows)
     low, high = wilson_interval(s, n) if n else (float("nan"), float("nan"))
@@ -137,7 +143,7 @@ def main(argv=None) -> int:
                 scenario = dataclasses.replace(base, object=obj)
             config = SeriesConfig(args.scenario, None if root else name, set_name, None, True,
                                   1, seed, TrialConfig(grasp_source="sa",
-                                                       sa_steps=args.sa_steps,
+                                                       sa_iterations=args.sa_iterations,
                                                        oracle_perception=args.oracle_perception))
             for outcome in run_series(scenario, config, log, completer):
                 r = outcome.result
@@ -146,15 +152,16 @@ def main(argv=None) -> int:
                       f"({outcome.wall_time:.0f} s)", flush=True)
         rows = [r for r in log.trials() if (r.object_name, r.seed) in
                 {(u[1], args.seed + k) for u, k in units}]
+    require_results("bench_trial", [float(r.success) for r in rows])
     summary = {**_rate(rows), "per_set": {}, "per_family": {},
                "failures": dict(Counter(_failure(r) for r in rows).most_common()),
                "quality_vs_success": _quality_vs_success(rows),
                "median_stage_times_s": {
-                   stage: float(np.median([r.stage_times[stage] for r in rows
-                                           if stage in r.stage_times] or [np.nan]))
+                   stage: _median_or_none([r.stage_times[stage] for r in rows
+                                           if stage in r.stage_times])
                    for stage in STAGES},
                "wall_s_this_run": time.perf_counter() - start, "peak_memory_mib": _peak_mib(),
-               "sa_steps": args.sa_steps, "sets": args.sets, "split": args.split,
+               "sa_iterations": args.sa_iterations, "sets": args.sets, "split": args.split,
                "completion": DEFAULT_COMPLETION, "oracle_perception": args.oracle_perception,
                "seed": args.seed, "poses": args.poses, "log": str(log_path)}
     for key, group in (("per_set", lambda r: r.object_set),
@@ -178,4 +185,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_app(main))

@@ -4,15 +4,15 @@ what ``apps/sample_grasps.py`` writes and ``benchmarks/bench_multifingan.py`` ti
 Each view is the twin's D435 image of the object at a random resting pose, through the trial's
 perception and shape completion (``grasp_data.views.render_view``). ``multifingan`` samples
 ``grasps`` grasps per view on that view's crop and completed mesh; ``sa`` runs the annealing
-baseline (its full schedule unless ``sa_steps``) on the first view's completed mesh. Every grasp
-is then expressed in the object's true frame O (``inv(X_WO) X_WÔ X_ÔH``), so grasps from
+baseline (its full schedule unless ``sa_iterations``) on the first view's completed mesh. Every
+grasp is then expressed in the object's true frame O (``inv(X_WO) X_WÔ X_ÔH``), so grasps from
 different views and sources compare on one mesh."""
 
 from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -47,7 +47,7 @@ def _to_true(view: View, X_OhatH: np.ndarray) -> np.ndarray:
 
 
 def sample_on_views(source: str, views: list[View], grasps: int, seed: int, model=None,
-                    sa_steps: int | None = None, mu: float | None = None,
+                    sa_iterations: int | None = None, mu: float | None = None,
                     hand=None) -> ViewGrasps:
     """``grasps`` per view (multifingan, ``model`` a loaded MultiFinGan) or one SA run on the
     first usable view (sa)."""
@@ -58,7 +58,7 @@ def sample_on_views(source: str, views: list[View], grasps: int, seed: int, mode
     if source == "multifingan":
         return _multifingan(usable, grasps, seed, model)
     if source == "sa":
-        return _sa(usable[0], seed, sa_steps, mu, hand)
+        return _sa(usable[0], seed, sa_iterations, mu, hand)
     raise GraspDataError(f"unknown source {source!r}; valid: {', '.join(SOURCES)}")
 
 
@@ -88,7 +88,8 @@ def _multifingan(views: list[View], grasps: int, seed: int, model) -> ViewGrasps
                       {"views": len(views), "per_view": grasps, "seed": seed})
 
 
-def _sa(view: View, seed: int, sa_steps: int | None, mu: float | None, hand) -> ViewGrasps:
+def _sa(view: View, seed: int, sa_iterations: int | None, mu: float | None,
+        hand) -> ViewGrasps:
     from planner.annealing import AnnealingConfig, plan_grasps_sa
     from planner.evaluate import ObjectInfo
     from planner.hand import PlannerHand
@@ -96,8 +97,8 @@ def _sa(view: View, seed: int, sa_steps: int | None, mu: float | None, hand) -> 
     config = AnnealingConfig(seed=seed, evaluate=False)
     if mu is not None:
         config = config.with_friction(mu)
-    if sa_steps is not None:
-        config = replace(config, steps=config.k0 + int(sa_steps))
+    if sa_iterations is not None:
+        config = config.with_iterations(sa_iterations)
     t = time.perf_counter()
     info = ObjectInfo.from_sdf(ObjectSdf.from_mesh(view.completed))
     t_sdf = time.perf_counter() - t

@@ -24,6 +24,7 @@ from objects.egad import (
 from objects.errors import (
     ManifestError,
     MeshProcessingError,
+    MeshUnitsError,
     ObjectsError,
     ObjectSetConfigError,
     UnknownObjectError,
@@ -72,6 +73,7 @@ __all__ = [
     "MassProperties",
     "MaterializeResult",
     "MeshProcessingError",
+    "MeshUnitsError",
     "ObjectRecord",
     "ObjectSetConfig",
     "ObjectSetConfigError",

@@ -10,6 +10,7 @@ from objects.errors import ObjectSetConfigError
 
 __all__ = [
     "DEFAULT_DENSITY",
+    "MESH_EXTENT_RANGE",
     "DEFAULT_OUTPUT_ROOT",
     "SET_NAMES",
     "CollisionConfig",
@@ -22,6 +23,11 @@ SET_NAMES: tuple[str, ...] = ("ycb", "egad", "primitives")
 """The object sets, in materialization order."""
 
 DEFAULT_OUTPUT_ROOT = Path("data/objects")
+
+MESH_EXTENT_RANGE: tuple[float, float] = (0.01, 1.0)
+"""[m] the largest extent a user's mesh may have, once scaled: below 1 cm the Barrett's
+fingers (pads ~ 2.5 cm wide) cannot resolve it, above 1 m it is not an object for a hand on a
+tabletop; outside the range the file is almost surely in other units (millimetres: x 1000)."""
 
 DEFAULT_DENSITY = 800.0
 """Default uniform density [kg/m^3] of every object.

@@ -27,6 +27,10 @@ class MeshProcessingError(ObjectsError):
     """A mesh could not be converted (loading, repair, decomposition or export failed)."""
 
 
+class MeshUnitsError(MeshProcessingError):
+    """A mesh's size says its file is not in metres (the message suggests the scale)."""
+
+
 class ManifestError(ObjectsError):
     """A manifest file is missing or malformed."""
 

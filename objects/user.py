@@ -20,13 +20,13 @@ from pathlib import Path
 import trimesh
 
 from objects.builder import MeshObjectSpec, build_mesh_object
-from objects.config import DEFAULT_DENSITY, CollisionConfig, HandFitConfig
-from objects.errors import MeshProcessingError, ObjectsError, UnknownObjectError
+from objects.config import DEFAULT_DENSITY, MESH_EXTENT_RANGE, CollisionConfig, HandFitConfig
+from objects.errors import MeshProcessingError, MeshUnitsError, ObjectsError, UnknownObjectError
 from objects.manifest import MANIFEST_NAME, ObjectRecord, find_object, load_manifest, write_manifest
 from objects.mesh_tools import repair_mesh
 
-__all__ = ["DEFAULT_USER_ROOT", "MESH_SUFFIXES", "USER_SET", "UserMeshConfig", "is_mesh_path",
-           "read_mesh", "user_object"]
+__all__ = ["DEFAULT_USER_ROOT", "MESH_SUFFIXES", "USER_SET", "UserMeshConfig",
+           "check_mesh_units", "is_mesh_path", "read_mesh", "read_user_mesh", "user_object"]
 
 _log = logging.getLogger(__name__)
 
@@ -73,6 +73,51 @@ def read_mesh(path: Path) -> trimesh.Trimesh:
     return mesh
 
 
+def check_mesh_units(mesh: trimesh.Trimesh, path: str | Path, scale: float = 1.0) -> None:
+    """MeshUnitsError unless the largest extent of ``mesh`` (already scaled by ``scale``) lies
+    in :data:`objects.config.MESH_EXTENT_RANGE`; the message gives the scale that would fix a
+    file in millimetres or centimetres."""
+    low, high = MESH_EXTENT_RANGE
+    largest = float(max(mesh.extents))
+    if low <= largest <= high:
+        return
+    raw = largest / scale
+    hint = ""
+    for factor, unit in ((0.001, "millimetres"), (0.01, "centimetres"), (1.0, "metres")):
+        if low <= raw * factor <= high:
+            hint = f"; if the file is in {unit}, pass --scale {factor:g}"
+            break
+    raise MeshUnitsError(
+        f"mesh {path} is {largest:.4g} m across at scale {scale:g} (extents "
+        f"{' x '.join(f'{e:.4g}' for e in mesh.extents)}); an object for the hand spans "
+        f"{low:g}-{high:g} m{hint}")
+
+
+def read_user_mesh(path: str | Path, scale: float = 1.0, repair: bool = False
+                   ) -> tuple[trimesh.Trimesh, bool, str]:
+    """A user's mesh file read, scaled to metres, its size checked (``check_mesh_units``) and
+    made watertight: (mesh, whether the file was watertight, the repair step or 'none').
+    MeshProcessingError names ``--repair`` when the mesh is not watertight and repair is off."""
+    path = Path(path)
+    if not scale > 0:
+        raise ObjectsError(f"--scale must be > 0, got {scale}")
+    mesh = read_mesh(path)
+    mesh.apply_scale(scale)
+    check_mesh_units(mesh, path, scale)
+    watertight, step = mesh.is_watertight, "none"
+    if not watertight:
+        if not repair:
+            raise MeshProcessingError(
+                f"mesh {path} is not watertight, so its inside (mass, signed distances) is "
+                "undefined; rerun with --repair to fill holes and remove stray faces, or fix "
+                "the file")
+        mesh, step = repair_mesh(mesh)
+        if not mesh.is_watertight:
+            raise MeshProcessingError(f"mesh {path} could not be made watertight (repair step "
+                                      f"{step!r}); fix the file")
+    return mesh, watertight, step
+
+
 def _object_name(path: Path, config: UserMeshConfig) -> str:
     digest = hashlib.sha256(path.read_bytes())
     digest.update(repr((config.scale, config.density, config.repair, config.collision,
@@ -96,19 +141,7 @@ def user_object(path: str | Path, root: str | Path = DEFAULT_USER_ROOT,
             return record
     except (UnknownObjectError, ObjectsError):
         pass
-    mesh = read_mesh(path)
-    mesh.apply_scale(config.scale)
-    watertight, step = mesh.is_watertight, "none"
-    if not watertight:
-        if not config.repair:
-            raise MeshProcessingError(
-                f"mesh {path} is not watertight, so its inside (mass, signed distances) is "
-                "undefined; rerun with --repair to fill holes and remove stray faces, or fix "
-                "the file")
-        mesh, step = repair_mesh(mesh)
-        if not mesh.is_watertight:
-            raise MeshProcessingError(f"mesh {path} could not be made watertight (repair step "
-                                      f"{step!r}); fix the file")
+    mesh, watertight, step = read_user_mesh(path, config.scale, config.repair)
     spec = MeshObjectSpec(USER_SET, name, str(path), watertight, step)
     record = build_mesh_object(mesh, spec, root, config.density, config.hand, config.collision)
     _add_to_manifest(record, root)

@@ -102,6 +102,16 @@ class AnnealingConfig:
         """Annealing steps per chain: steps - k0."""
         return self.steps - self.k0
 
+    def with_iterations(self, iterations: int) -> AnnealingConfig:
+        """This config annealing ``iterations`` steps per chain from its ``k0`` (GraspIt!'s
+        step counter then runs k0 .. k0 + iterations; the full schedule is 40 000 from 30 000).
+        The one way the apps give annealing effort."""
+        if int(iterations) != iterations or iterations < 1:
+            raise GraspInputError(f"annealing iterations must be a whole number >= 1, got "
+                                  f"{iterations} (the full schedule is "
+                                  f"{AnnealingConfig().iterations})")
+        return replace(self, steps=self.k0 + int(iterations))
+
     def with_friction(self, mu: float) -> AnnealingConfig:
         """This config with hand-object friction ``mu`` [-] in both the annealing energy and
         the evaluation of the kept grasps (one friction model)."""

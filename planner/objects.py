@@ -10,7 +10,7 @@ import trimesh
 
 from objects import DEFAULT_OUTPUT_ROOT, find_object, repair_mesh
 from objects.errors import MeshProcessingError
-from objects.user import MESH_SUFFIXES, read_mesh
+from objects.user import MESH_SUFFIXES, read_mesh, read_user_mesh
 from planner.evaluate import ObjectInfo
 from planner.sdf_grid import MeshError, ObjectSdf, SdfGridConfig
 
@@ -28,19 +28,30 @@ class LoadedObject:
 
 
 def load_object(spec: str, root: str | Path = DEFAULT_OUTPUT_ROOT, repair: bool = False,
-                grid: SdfGridConfig = SdfGridConfig()) -> LoadedObject:
-    """Load ``spec``: a mesh file path, else an object-set name looked up under ``root``.
+                grid: SdfGridConfig = SdfGridConfig(), scale: float = 1.0) -> LoadedObject:
+    """Load ``spec``: a mesh file path (its coordinates times ``scale`` are metres), else an
+    object-set name looked up under ``root``.
 
     Raises ``objects.UnknownObjectError`` (listing valid names) for unknown names,
-    ``ManifestError`` when no object sets were made, ``MeshError`` for unreadable or
-    non-watertight meshes (with ``repair=True`` the set's repair is tried first).
+    ``ManifestError`` when no object sets were made, ``objects.MeshUnitsError`` for a mesh file
+    whose size is not that of a graspable object in metres (it suggests ``--scale``), and
+    ``MeshError`` for unreadable or non-watertight meshes (with ``repair=True`` the set's repair
+    is tried first). The size and watertightness are checked before any grid is built.
     """
     path = Path(spec)
     if path.suffix.lower() in MESH_SUFFIXES or path.exists():
-        name = path.stem
-    else:
-        record = find_object(spec, root)
-        name, path = record.name, record.obj_path
+        try:
+            mesh, _, step = read_user_mesh(path, scale, repair)
+        except MeshProcessingError as err:
+            if type(err) is MeshProcessingError:
+                raise MeshError(str(err)) from err
+            raise
+        if step != "none":
+            _log.info("repaired %s: %s", path, step)
+        return LoadedObject(path.stem, path, mesh,
+                            ObjectInfo.from_sdf(ObjectSdf.from_mesh(mesh, grid)))
+    record = find_object(spec, root)
+    name, path = record.name, record.obj_path
     mesh = _read_mesh(path)
     if not mesh.is_watertight:
         if not repair:

@@ -31,6 +31,11 @@ from planner.triangles import closest_points_on_triangles
 _log = logging.getLogger(__name__)
 
 
+MAX_SURFACE_SAMPLES = 5e6
+"""Surface samples a grid may hold (~ 0.5 GB with its tree): a 1 m cube at the default 1.5 mm
+spacing needs 2.7e6; far more means a mesh in other units, which would exhaust memory."""
+
+
 class MeshError(PlannerError):
     """An object mesh cannot be used (not watertight, empty, degenerate)."""
 
@@ -88,6 +93,13 @@ class ObjectSdf:
             raise MeshError("The object mesh is not watertight, so inside/outside is undefined; "
                             "repair it first (e.g. trimesh.repair.fill_holes, or a voxel "
                             "remesh) or use the object set's repaired mesh.")
+        samples_needed = float(mesh.area) / config.sample_spacing ** 2
+        if samples_needed > MAX_SURFACE_SAMPLES:
+            raise MeshError(
+                f"The object mesh is {float(max(mesh.extents)):.4g} m across with "
+                f"{float(mesh.area):.4g} m^2 of surface: ~{samples_needed:.2g} surface samples, "
+                f"over the {MAX_SURFACE_SAMPLES:.0e} this grid allows. Are its coordinates in "
+                "metres? (A file in millimetres needs --scale 0.001.)")
         lo, hi = mesh.bounds[0] - config.padding, mesh.bounds[1] + config.padding
         spacing = max(config.cell, float(np.max(hi - lo)) / config.max_cells_per_axis)
         shape = np.ceil((hi - lo) / spacing).astype(int) + 1

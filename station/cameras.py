@@ -64,13 +64,15 @@ def add_camera(builder, plant, scene_graph, config, depth_noise: DepthNoiseConfi
              f"{config.name}.X_WC": sensor.body_pose_in_world_output_port()}
     if config.depth:
         depth_port = sensor.depth_image_32F_output_port()
-        if depth_noise is not None and depth_noise.enabled:
-            seeded = dataclasses.replace(depth_noise,
-                                         seed=depth_noise.seed * 1_000_003 + random_seed)
-            noise = builder.AddNamedSystem(f"{config.name}.depth_noise",
-                                           DepthNoise(config.name, seeded))
-            builder.Connect(depth_port, noise.get_input_port())
-            depth_port = noise.get_output_port()
+        # Always through DepthNoise: it adds the noise when enabled and, in any case, reads
+        # the renderer's inf (nothing within range) as 0, the port contract's "no data".
+        depth_noise = depth_noise or DepthNoiseConfig(enabled=False)
+        seeded = dataclasses.replace(depth_noise,
+                                     seed=depth_noise.seed * 1_000_003 + random_seed)
+        noise = builder.AddNamedSystem(f"{config.name}.depth_noise",
+                                       DepthNoise(config.name, seeded))
+        builder.Connect(depth_port, noise.get_input_port())
+        depth_port = noise.get_output_port()
         ports[f"{config.name}.depth_image_32f"] = depth_port
     if config.label:
         ports[f"sim.{config.name}.label_image"] = sensor.label_image_output_port()

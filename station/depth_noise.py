@@ -13,8 +13,10 @@ frame:
 - **random dropouts**: a fraction ``dropout`` of the other pixels reads 0;
 - **quantisation** to the Z16 stream's 1 mm step.
 
-0 means no data, as on the device; pixels the renderer leaves at ``inf`` (beyond ``z_far``) or
-0 (nearer than ``z_near``) keep those values. The frame's noise is drawn from
+0 means no data, as on the device: ``apply_depth_noise`` leaves the renderer's ``inf`` (beyond
+``z_far``) and 0 (nearer than ``z_near``) as they are, and the :class:`DepthNoise` system, which
+carries every simulated depth port (noise enabled or not), reads both as 0, so the twin's port
+follows the one convention of the port contract. The frame's noise is drawn from
 ``(seed, camera, simulation time in microseconds)``: one frame is the same however often it is
 read, two frames at different times differ, and a run repeats for its seed."""
 
@@ -145,7 +147,8 @@ def apply_depth_noise(depth: np.ndarray, config: DepthNoiseConfig,
 
 
 class DepthNoise(LeafSystem):
-    """``depth_in`` (exact ``ImageDepth32F``) -> ``depth_out`` (the same with D435 noise)."""
+    """``depth_in`` (exact ``ImageDepth32F``) -> ``depth_out`` (the same with D435 noise when
+    the config is enabled), no data (the renderer's inf, NaN) as 0."""
 
     def __init__(self, camera: str, config: DepthNoiseConfig) -> None:
         super().__init__()
@@ -159,8 +162,13 @@ class DepthNoise(LeafSystem):
     def _calc(self, context, output) -> None:
         image = self._input.Eval(context)
         stamp = int(round(context.get_time() * 1e6))
-        rng = np.random.default_rng([abs(self._config.seed), self._camera_key, stamp])
-        noisy = apply_depth_noise(image.data[:, :, 0], self._config, rng)
+        depth = image.data[:, :, 0]
+        if self._config.enabled:
+            rng = np.random.default_rng([abs(self._config.seed), self._camera_key, stamp])
+            noisy = apply_depth_noise(depth, self._config, rng)
+        else:
+            noisy = np.array(depth, dtype=np.float32)
+        noisy[~np.isfinite(noisy)] = 0.0
         out = output.get_mutable_value()
         out.resize(image.width(), image.height())
         out.mutable_data[:, :, 0] = noisy

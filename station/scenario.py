@@ -2,9 +2,12 @@
 
 ``load_scenario(name)`` reads ``station/scenarios/*.scenarios.yaml`` (each file maps scenario
 names to overrides of the defaults below); ``load_scenario(data=..., name=...)`` reads inline
-YAML. Loading uses ``pydrake.common.yaml.yaml_load_typed``: an unknown key is an error that names
-it. A map given in YAML (``cameras``, ``model_drivers``, ``lcm_buses``) replaces the default map;
-a nested struct given in YAML overrides only the fields it names.
+YAML; ``load_scenarios(["default", "my_camera.scenario.yaml"])`` merges a user's files over a
+named scenario, in order (what the apps' ``--scenario`` takes). Loading uses
+``pydrake.common.yaml.yaml_load_typed``: an unknown key is an error that names it. A map given
+in a named scenario (``cameras``, ``model_drivers``, ``lcm_buses``) replaces the default map; in
+a file merged after the first, it adds or replaces entries by key; a nested struct overrides
+only the fields it names.
 
 Units: metres, radians, seconds, newtons; angles in YAML ``!Rpy {deg: [...]}`` are degrees.
 """
@@ -41,6 +44,7 @@ __all__ = [
     "ScenarioError",
     "d435_camera_config",
     "load_scenario",
+    "load_scenarios",
     "scenario_names",
 ]
 
@@ -260,3 +264,66 @@ def load_scenario(name: str | None = None, *, data: str | None = None,
 def transform_matrix(transform: Transform) -> np.ndarray:
     """4x4 homogeneous matrix of a deterministic schema ``Transform``."""
     return transform.GetDeterministicValue().GetAsMatrix4()
+
+
+def _split_file_spec(spec: str) -> tuple[Path, str | None] | None:
+    """(file, scenario name or None) when ``spec`` names a YAML file, else None (a name)."""
+    path, _, name = spec.rpartition(":") if ":" in spec and not Path(spec).exists() else \
+        (spec, "", "")
+    if path.endswith((".yaml", ".yml")) or "/" in path or Path(path).is_file():
+        return Path(path), name or None
+    return None
+
+
+def load_scenarios(specs: str | list[str]) -> Scenario:
+    """The scenario of one or more ``specs`` merged in order: the first a scenario name, a YAML
+    file or ``FILE:NAME`` (a named scenario in the user's own file); each later one a YAML file
+    that overrides the result field by field, its maps (``cameras``, ``model_drivers``,
+    ``lcm_buses``) adding or replacing entries by key, so ``["default",
+    "results/calibration/camera_pose.scenario.yaml"]`` is the default cell with the calibrated
+    camera. A file's top level is either scenario fields (a fragment, as the calibration writes)
+    or named scenarios (then it holds exactly one, or is given as ``FILE:NAME``).
+
+    Raises ScenarioError naming the spec that failed: an unknown name (with the valid ones), a
+    missing or unreadable file, an unknown key."""
+    if isinstance(specs, str):
+        specs = [specs]
+    if not specs:
+        raise ScenarioError("no scenario given; name one (e.g. default) or a YAML file")
+    fields = {f.name for f in dataclasses.fields(Scenario)}
+    scenario: Scenario | None = None
+    for spec in map(str, specs):
+        file_spec = _split_file_spec(spec)
+        if file_spec is None:
+            if scenario is not None:
+                raise ScenarioError(f"scenario {spec!r}: a scenario name comes first; what "
+                                    "follows it are YAML files that override it")
+            scenario = load_scenario(spec)
+            continue
+        path, name = file_spec
+        if not path.is_file():
+            raise ScenarioError(f"scenario file {path} does not exist (a scenario is a name, "
+                                f"one of {', '.join(sorted(scenario_names()))}, or a YAML file)")
+        try:
+            top = yaml_load_file(str(path)) or {}
+        except RuntimeError as error:
+            raise ScenarioError(f"scenario file {path} is not readable YAML: {error}") from error
+        if not isinstance(top, dict):
+            raise ScenarioError(f"scenario file {path}: its top level must be a map of scenario "
+                                "fields or of named scenarios")
+        if name is None and top and not set(top) <= fields:
+            if len(top) != 1:
+                raise ScenarioError(f"scenario file {path} holds scenarios "
+                                    f"{', '.join(sorted(top))}; pick one as {path}:NAME")
+            name = next(iter(top))
+        if name is not None and name not in top:
+            raise ScenarioError(f"scenario file {path} has no scenario {name!r}; it has "
+                                f"{', '.join(sorted(top)) or 'none'}")
+        try:
+            scenario = yaml_load_typed(schema=Scenario, filename=str(path), child_name=name,
+                                       defaults=scenario or Scenario(),
+                                       retain_map_defaults=scenario is not None)
+        except (RuntimeError, ValueError, TypeError, KeyError) as error:
+            raise ScenarioError(f"scenario file {path}: {error}") from error
+        scenario.validate()
+    return scenario

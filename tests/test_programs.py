@@ -22,3 +22,66 @@ def test_program_imports_and_has_a_main(path):
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)  # module level only: main() is not run
     assert callable(getattr(module, "main", None)), f"{path.name} has no main()"
+
+
+def _load(path):
+    spec = importlib.util.spec_from_file_location(f"program_{path.stem}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("path", PROGRAMS, ids=[f"{p.parent.name}/{p.name}" for p in PROGRAMS])
+def test_program_help_starts_on_a_fresh_clone(path, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        _load(path).main(["--help"])
+    assert exit_.value.code == 0
+    assert "usage:" in capsys.readouterr().out
+
+
+NEED_OBJECTS = ["bench_completion", "bench_grasp_evaluation", "bench_multifingan",
+                "bench_planning", "bench_sa", "bench_sa_closure", "bench_trial"]
+"""Benchmarks of the object sets: with none built they say which command builds them."""
+TINY = {"bench_hand_kinematics": ["--grasps", "8", "--repeats", "2"],
+        "bench_motion_timing": ["--paths", "2"]}
+"""Benchmarks that build their own input: a tiny run."""
+SLOW = {"bench_segmentation", "bench_station"}
+"""Self-contained but ~1 min even when small (renders, simulates): --help only here."""
+
+
+def test_every_benchmark_is_covered():
+    names = {p.stem for p in PROGRAMS if p.parent.name == "benchmarks"}
+    assert names == set(NEED_OBJECTS) | set(TINY) | SLOW
+
+
+@pytest.mark.parametrize("name", NEED_OBJECTS)
+def test_benchmark_without_objects_names_the_command_that_builds_them(name, tmp_path, capsys):
+    from trial.cli import run_app
+
+    main = _load(REPO_ROOT / "benchmarks" / f"{name}.py").main
+    code = run_app(main, ["--objects-root", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert "make_objects.py" in err or "make objects" in err, err
+    assert "Traceback" not in err
+
+
+@pytest.mark.parametrize("name", sorted(TINY))
+def test_self_contained_benchmark_runs_on_a_tiny_input(name, capsys):
+    from trial.cli import run_app
+
+    main = _load(REPO_ROOT / "benchmarks" / f"{name}.py").main
+    assert run_app(main, TINY[name]) == 0, capsys.readouterr().err
+    assert "median" in capsys.readouterr().out
+
+
+def test_require_results_refuses_empty_and_nan():
+    import math
+
+    from trial.cli import EmptyResultError, require_results
+
+    require_results("ok", {"a": [1.0, 2.0], "b": "text"})
+    with pytest.raises(EmptyResultError, match="no result"):
+        require_results("empty", {"sets": {}})
+    with pytest.raises(EmptyResultError, match=r"sets.ycb.iou is NaN"):
+        require_results("nan", {"sets": {"ycb": {"iou": math.nan}}})

@@ -1,6 +1,13 @@
 """Per-trial artifacts (``run_grasp_trial.py --artifacts DIR``): the RGB-D frame, the
 segmentation mask, the completed mesh, every candidate grasp with its scores, the plan, and the
-Meshcat recording when there is one. One folder per trial, named by its log id."""
+Meshcat recording when there is one. One folder per trial, named by its log id.
+
+- ``rgb.png`` colour; ``depth.npy`` float32 [m] and ``depth_mm.png`` uint16 [mm] (as the
+  D435's Z16 stream), both with 0 where there is no data (the port contract's convention);
+  ``camera.npz`` K and X_WC;
+- ``mask.png``: the object's pixels, one 8-bit channel, 255 object / 0 the rest;
+- ``completed_O.obj`` the completed mesh in the estimated object frame, ``X_WO_estimate.txt``;
+- ``candidates.json`` (``docs/grasp_schema.md``), ``plan.json``, ``recording.html``."""
 
 from __future__ import annotations
 
@@ -12,7 +19,7 @@ import numpy as np
 
 from planner.grasp_io import save_grasps
 
-__all__ = ["write_artifacts"]
+__all__ = ["no_data_as_zero", "write_artifacts"]
 
 LOGGER = logging.getLogger(__name__)
 
@@ -21,6 +28,21 @@ def _png(path: Path, image: np.ndarray) -> None:
     import matplotlib.image
 
     matplotlib.image.imsave(path, image)
+
+
+def _raw_png(path: Path, image: np.ndarray) -> None:
+    """A single-channel PNG of exactly these values (uint8 or uint16)."""
+    import cv2
+
+    if not cv2.imwrite(str(path), image):
+        raise OSError(f"could not write {path}")
+
+
+def no_data_as_zero(depth: np.ndarray) -> np.ndarray:
+    """float32 depth [m] with every pixel without data (NaN, inf, <= 0) at 0."""
+    depth = np.array(depth, dtype=np.float32)
+    depth[~np.isfinite(depth) | (depth < 0.0)] = 0.0
+    return depth
 
 
 def _plan_json(plan) -> dict:
@@ -43,13 +65,16 @@ def write_artifacts(folder: str | Path, result, object_name: str, source: str,
     capture = result.capture
     if capture is not None:
         _png(folder / "rgb.png", capture.rgb[..., :3])
-        np.save(folder / "depth.npy", capture.depth)
+        depth = no_data_as_zero(capture.depth)
+        np.save(folder / "depth.npy", depth)
+        _raw_png(folder / "depth_mm.png",
+                 np.clip(np.round(depth * 1000.0), 0, 65535).astype(np.uint16))
         np.savez(folder / "camera.npz", K=capture.K, X_WC=capture.X_WC)
     estimate = result.estimate
     if estimate is not None and estimate.segmentation is not None:
         mask = estimate.segmentation.pixel_mask
         if mask is not None:
-            _png(folder / "mask.png", mask.astype(float))
+            _raw_png(folder / "mask.png", np.where(mask, 255, 0).astype(np.uint8))
     if estimate is not None and estimate.mesh_O is not None:
         estimate.mesh_O.export(folder / "completed_O.obj")
         np.savetxt(folder / "X_WO_estimate.txt", estimate.X_WO.GetAsMatrix4())

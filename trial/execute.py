@@ -15,6 +15,7 @@ from station.hand_primitives import hand_close_until_stall, hand_move_to
 from station.protocols import StationRunner
 from station.streaming import CommandStream
 from trial.judge import GRIP_PHASE, JUDGED_PHASES, Judge
+from trial.stop import StopRequest
 
 __all__ = ["ExecutionConfig", "ExecutionResult", "execute_plan"]
 
@@ -59,11 +60,14 @@ def _flags(values) -> str:
 
 def execute_plan(sim: StationRunner, stream: CommandStream, plan: PlanResult, q_preshape,
                  config: ExecutionConfig = ExecutionConfig(),
-                 judge: Judge | None = None) -> ExecutionResult:
+                 judge: Judge | None = None, stop: StopRequest | None = None
+                 ) -> ExecutionResult:
     """Run ``plan`` (a successful plan) with the hand pre-shaped to
     ``q_preshape`` (grasp vector [rad]; the fingers' motors go to the proximal angles); stops
     at the first failing phase. ``judge`` observes the object after closing and at the end of
-    each judged phase (the motion goes on through every phase whatever it sees)."""
+    each judged phase (the motion goes on through every phase whatever it sees). ``stop``
+    is checked before each phase: a requested stop raises ``TrialAborted`` there, after the
+    previous phase has finished and settled, so the arm holds where that phase left it."""
     start, wall = sim.time, time.perf_counter()
     result = ExecutionResult(False, "")
     motions = {m.name: m for m in plan.motions}
@@ -74,6 +78,8 @@ def execute_plan(sim: StationRunner, stream: CommandStream, plan: PlanResult, q_
     steps += [(name, motions[name]) for name in ("lift", "return")]
     steps += [(m.name, m) for m in plan.motions if m.name.startswith("rotate")]
     for name, step in steps:
+        if stop is not None:
+            stop.check(f"before execution phase {name}")
         if callable(step):
             outcome = step()
             ok = outcome.success

@@ -242,8 +242,9 @@ class TrialLog:
         """The trial with id ``trial_id``; :class:`TrialLogError` when there is none."""
         rows = self.trials(id=int(trial_id))
         if not rows:
-            raise TrialLogError(f"No trial with id {trial_id} in {self.path}; list the ids "
-                                "with TrialLog.trials() or apps/trial_report.py")
+            ids = [r[0] for r in self._conn.execute("SELECT id FROM trials ORDER BY id")]
+            raise TrialLogError(f"No trial with id {trial_id} in {self.path}; it holds "
+                                f"{_id_ranges(ids) if ids else 'no trials'}")
         return rows[0]
 
     def trajectory(self, trial_id: int) -> tuple[np.ndarray, np.ndarray]:
@@ -323,3 +324,15 @@ def _row_values(record: TrialRecord) -> list:
         values.append(value)
     now = datetime.now(UTC).isoformat(timespec="microseconds")
     return [*values, record.started_at or now, now]
+
+
+def _id_ranges(ids: list[int]) -> str:
+    """'ids 1-12, 15, 20-21' (at most 10 ranges shown)."""
+    ranges: list[list[int]] = []
+    for i in ids:
+        if ranges and i == ranges[-1][1] + 1:
+            ranges[-1][1] = i
+        else:
+            ranges.append([i, i])
+    text = ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b in ranges[:10])
+    return f"{len(ids)} trials, ids {text}{', ...' if len(ranges) > 10 else ''}"

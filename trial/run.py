@@ -46,6 +46,7 @@ from trial.perception_stage import (
     estimate_object,
     oracle_estimate,
 )
+from trial.stop import ABORTED_STAGE, StopRequest, TrialAborted
 
 __all__ = ["STAGES", "TrialConfig", "TrialContext", "TrialResult", "run_trial"]
 
@@ -57,7 +58,7 @@ STAGES = ("perception", "completion", "grasp_source", "evaluation", "planning", 
 @dataclass
 class TrialConfig:
     grasp_source: str = "sa"
-    sa_steps: int | None = None
+    sa_iterations: int | None = None
     """Annealing iterations of the ``sa`` source (None: GraspIt!'s full schedule,
     ``planner.annealing.FULL_ITERATIONS``)."""
     checkpoint: str | None = None
@@ -120,20 +121,25 @@ class _Failed(Exception):
 
 
 class _Trial:
-    def __init__(self, sim: StationRunner, context: TrialContext, config: TrialConfig):
+    def __init__(self, sim: StationRunner, context: TrialContext, config: TrialConfig,
+                 stop: StopRequest | None = None):
         self.sim, self.ctx, self.config = sim, context, config
+        self.stop = stop or StopRequest()
         self.times: dict[str, float] = {}
         self.out = TrialResult(False, None, None, None)
         self.extra: dict = {}
         self.current = STAGES[0]
 
     def _stage(self, name: str, function):
+        self.stop.check(f"before {name}")
         self.current = name
         start = time.perf_counter()
         try:
-            return function()
+            result = function()
         finally:
             self.times[name] = self.times.get(name, 0.0) + time.perf_counter() - start
+        self.stop.check(f"after {name}")
+        return result
 
     def perceive(self):
         sim, config = self.sim, self.config
@@ -156,7 +162,7 @@ class _Trial:
     def grasps(self, estimate):
         config = self.config
         mu = self.ctx.scenario.contact.mu_grasp
-        source = make_grasp_source(config.grasp_source, config.seed, config.sa_steps,
+        source = make_grasp_source(config.grasp_source, config.seed, config.sa_iterations,
                                    self.ctx.hand, mu, config.checkpoint, config.grasps)
         self.ctx.hand = source.hand
 
@@ -219,7 +225,7 @@ class _Trial:
     def execute(self, plan: PlanResult, stream: CommandStream, judge: Judge,
                 q_pregrasp) -> None:
         execution = self._stage("execution", lambda: execute_plan(
-            self.sim, stream, plan, q_pregrasp, self.config.execution, judge))
+            self.sim, stream, plan, q_pregrasp, self.config.execution, judge, self.stop))
         self.out.execution = execution
         LOGGER.info("execution: %s, %.1f s simulated in %.1f s", execution.status,
                     execution.sim_time, execution.wall_time)
@@ -237,11 +243,13 @@ class _Trial:
 
 
 def run_trial(sim: StationRunner, context: TrialContext, config: TrialConfig = TrialConfig(),
-              judge: Judge | None = None) -> TrialResult:
+              judge: Judge | None = None, stop: StopRequest | None = None) -> TrialResult:
     """Run one trial on ``sim`` (a fresh station runner). ``judge``: created before anything
-    moves; default the twin's :class:`SimJudge` (``sim`` must then be a simulation)."""
+    moves; default the twin's :class:`SimJudge` (``sim`` must then be a simulation). ``stop``
+    (``trial.stop``) is checked between stages and execution phases: a requested stop ends the
+    trial there with ``failed_stage`` ``aborted`` (not a verdict; the arm holds)."""
     started = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
-    trial = _Trial(sim, context, config)
+    trial = _Trial(sim, context, config, stop)
     stream = CommandStream(sim, config.execution.period)
     if judge is None:
         if not isinstance(sim, SimulatedStationRunner):
@@ -256,6 +264,10 @@ def run_trial(sim: StationRunner, context: TrialContext, config: TrialConfig = T
     except _Failed as failure:
         failed, reason = failure.stage, failure.reason
         LOGGER.info("trial failed at %s: %s", failed, reason)
+    except TrialAborted as aborted:
+        failed, reason = ABORTED_STAGE, str(aborted)
+        trial.extra["aborted"] = {"signal": aborted.signal_name, "where": aborted.where}
+        LOGGER.warning("trial aborted: %s", reason)
     except Exception as error:  # a computation failed: logged as such, the series goes on
         failed, reason = trial.current, f"error: {type(error).__name__}: {error}"
         trial.extra["error"] = True
@@ -292,9 +304,9 @@ def _record(trial: _Trial, stream: CommandStream, started: str) -> TrialRecord:
         num_candidates=0 if out.candidates is None else len(out.candidates.X_OH),
         oracle_perception=config.oracle_perception, hardware=False,
         trajectory_t=t, trajectory_q=Q, extra={**trial.extra, "arm_moved": moved,
-                                               "sa_steps": FULL_ITERATIONS
-                                               if config.sa_steps is None
-                                               else config.sa_steps,
+                                               "sa_iterations": FULL_ITERATIONS
+                                               if config.sa_iterations is None
+                                               else config.sa_iterations,
                                                "completion": None if config.oracle_perception
                                                or ctx.completer is None
                                                else ctx.completer.name,

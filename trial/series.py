@@ -4,6 +4,8 @@ it in Meshcat if asked, append it to the log and keep its artifacts."""
 
 from __future__ import annotations
 
+import hashlib
+import json
 import logging
 import time
 from collections.abc import Iterator
@@ -22,11 +24,12 @@ from trial.setup import (
     place_object,
     trial_context,
 )
+from trial.stop import ABORTED_STAGE, StopRequest
 
 if TYPE_CHECKING:
     from station.runner import StationSimulation
 
-__all__ = ["SeriesConfig", "TrialOutcome", "run_series"]
+__all__ = ["SeriesConfig", "TrialOutcome", "finished_trials", "run_series"]
 
 LOGGER = logging.getLogger(__name__)
 
@@ -49,6 +52,21 @@ class SeriesConfig:
     artifacts: Path | None = None
     placement_draws: int = 20
     """Random poses drawn until one does not collide with the board or the robot."""
+    resume: bool = False
+    """Skip the trials k of this series (same :meth:`key`) that the log already holds with a
+    verdict; aborted ones run again."""
+
+    def key(self) -> str:
+        """What identifies the series in the log: everything that decides its trials but their
+        number (so a series can be extended) and the outputs."""
+        trial = self.trial or TrialConfig()
+        fields = {"scenario": self.scenario_name, "object": self.object,
+                  "set": self.object_set, "split": self.split, "random_pose": self.random_pose,
+                  "seed": self.seed, "source": trial.grasp_source,
+                  "sa_iterations": trial.sa_iterations, "checkpoint": trial.checkpoint,
+                  "grasps": trial.grasps, "oracle": trial.oracle_perception}
+        text = json.dumps(fields, sort_keys=True, default=str)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 @dataclass
@@ -120,13 +138,36 @@ class _Recorder:
         return html
 
 
+def finished_trials(log: TrialLog, key: str) -> dict[int, int]:
+    """{k: trial id} of the trials of series ``key`` in ``log`` that reached a verdict."""
+    done = {}
+    for row in log.trials():
+        series = (row.extra or {}).get("series") or {}
+        if series.get("key") == key and row.failed_stage != ABORTED_STAGE:
+            done[int(series["k"])] = row.id
+    return done
+
+
 def run_series(base_scenario, config: SeriesConfig, log: TrialLog, completer=None,
-               meshcat=None) -> Iterator[TrialOutcome]:
-    """Run ``config.trials`` trials, yielding each as it is logged."""
+               meshcat=None, stop: StopRequest | None = None) -> Iterator[TrialOutcome]:
+    """Run ``config.trials`` trials, yielding each as it is logged. With ``config.resume`` the
+    trials the log already holds (``finished_trials``) are skipped. ``stop`` (``trial.stop``):
+    a requested stop ends the current trial as aborted (it is logged) and the series after
+    it."""
     from trial.artifacts import write_artifacts
 
+    stop = stop or StopRequest()
+    key = config.key()
+    done = finished_trials(log, key) if config.resume else {}
+    if done:
+        LOGGER.warning("resuming series %s: %d of its %d trials are in the log", key,
+                       sum(k < config.trials for k in done), config.trials)
     hand = None
     for k in range(config.trials):
+        if k in done:
+            continue
+        if stop.requested:
+            break
         start = time.perf_counter()
         seed = config.seed + k
         rng = np.random.default_rng(seed)
@@ -144,7 +185,8 @@ def run_series(base_scenario, config: SeriesConfig, log: TrialLog, completer=Non
         context = trial_context(scenario, config.scenario_name, choice, completer, hand)
         trial_config = config.trial or TrialConfig()
         trial_config = TrialConfig(**{**trial_config.__dict__, "seed": seed})
-        result = run_trial(sim, context, trial_config)
+        result = run_trial(sim, context, trial_config, stop=stop)
+        result.record.extra["series"] = {"key": key, "k": k}
         hand = context.hand
         html = recorder.finish()
         trial_id = log.append(result.record)

@@ -16,6 +16,7 @@ from statistics import NormalDist
 from typing import Any
 
 from trial.errors import TrialError
+from trial.stop import ABORTED_STAGE
 
 __all__ = [
     "ALL",
@@ -130,7 +131,8 @@ def success_table(rows: Iterable[Any], by: Sequence[str] = ("grasp_source", "obj
 
     Sorted by the group values. With ``totals`` and more than one field, each value of the
     first field (e.g. each grasp source) also gets an overall row, placed before its groups,
-    whose other fields are :data:`ALL`.
+    whose other fields are :data:`ALL`. Trials stopped by a signal (``failed_stage``
+    ``aborted``, ``trial.stop``) are no verdict and are left out.
     """
     by = tuple(by)
     if not by:
@@ -138,6 +140,8 @@ def success_table(rows: Iterable[Any], by: Sequence[str] = ("grasp_source", "obj
     counts: dict[tuple, list[int]] = {}
     firsts: dict[Any, list[int]] = {}
     for row in rows:
+        if not _get(row, "success") and _get(row, "failed_stage") == ABORTED_STAGE:
+            continue
         key = tuple(_get(row, name) for name in by)
         ok = int(bool(_get(row, "success")))
         for bucket, k in ((counts, key), (firsts, key[0])):

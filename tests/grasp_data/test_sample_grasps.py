@@ -26,7 +26,7 @@ def test_both_sources_write_grasps_in_the_true_frame(tmp_path):
     reach = np.linalg.norm(X[:, :3, 3], axis=1)
     assert np.all(reach > 0.03) and np.all(reach < 0.3)
     out_sa = tmp_path / "sa.json"
-    assert app.main(["--source", "sa", "--sa-steps", "300", "--object", "box_6x6x12",
+    assert app.main(["--source", "sa", "--sa-iterations", "300", "--object", "box_6x6x12",
                      "--views", "1", "--out", str(out_sa)]) == 0
     data = json.loads(out_sa.read_text())
     assert data["source"] == "sa" and data["metadata"]["iterations"] == 300

@@ -92,3 +92,29 @@ def test_station_depth_is_noisy_per_frame_and_seeded():
     assert np.sqrt(np.mean(errors ** 2)) == pytest.approx(np.sqrt(np.mean(expected ** 2)),
                                                           rel=0.15)
     assert 0.001 < np.mean(first[np.isfinite(exact) & (exact > 0.0)] == 0.0) < 0.05
+
+
+@pytest.mark.parametrize("enabled", [True, False])
+def test_the_depth_port_reads_no_data_as_zero(enabled):
+    """The system on every simulated depth port: the renderer's inf (nothing within range)
+    and NaN come out as 0, the port contract's "no data", with the noise on or off."""
+    from pydrake.common.value import AbstractValue
+    from pydrake.systems.sensors import ImageDepth32F
+
+    from station.depth_noise import DepthNoise, DepthNoiseConfig
+
+    image = ImageDepth32F(8, 6)
+    image.mutable_data[:, :, 0] = 0.8
+    image.mutable_data[0, :, 0] = np.inf
+    image.mutable_data[1, 0, 0] = np.nan
+    system = DepthNoise("camera0", DepthNoiseConfig(enabled=enabled))
+    context = system.CreateDefaultContext()
+    system.get_input_port().FixValue(context, AbstractValue.Make(image))
+    out = system.get_output_port().Eval(context).data[:, :, 0]
+    assert np.all(np.isfinite(out))
+    assert np.all(out[0] == 0.0) and out[1, 0] == 0.0
+    rest = out[2:]
+    if enabled:
+        assert np.all((rest == 0.0) | (np.abs(rest - 0.8) < 0.02))
+    else:
+        assert np.all(rest == np.float32(0.8))

@@ -83,3 +83,80 @@ def test_port_names_equal_the_documented_list():
     for name in outputs:
         assert name.startswith(("panda.", "hand.", "camera0.", "sim."))
     assert {"sim.object_pose", "sim.contact_results", "sim.camera0.label_image"} <= set(outputs)
+
+
+# -- the user's own files, merged in order (load_scenarios) ----------------------------------
+
+def test_calibration_fragment_over_default_moves_only_the_camera(tmp_path):
+    from pydrake.math import RigidTransform, RollPitchYaw
+
+    from calibration.output import camera_scenario_fragment
+    from station.scenario import load_scenarios, transform_matrix
+
+    default = load_scenario("default")
+    X_WC = RigidTransform(RollPitchYaw(-2.0, 0.1, 1.5), [1.1, 0.2, 0.7])
+    fragment = tmp_path / "camera_pose.scenario.yaml"
+    fragment.write_text(camera_scenario_fragment(default.cameras["camera0"], X_WC))
+    merged = load_scenarios(["default", str(fragment)])
+    camera = merged.cameras["camera0"]
+    assert transform_matrix(camera.X_PB) == pytest.approx(X_WC.GetAsMatrix4(), abs=1e-6)
+    assert (camera.width, camera.height, camera.focal.x) == (640, 480, 615.0)
+    assert merged.object.name == default.object.name
+    assert merged.plant_config.discrete_contact_approximation == "sap"
+    # A name alone is the named scenario.
+    assert load_scenarios("point_contact").plant_config.contact_model == "point"
+
+
+def test_a_fragment_changes_only_what_it_names(tmp_path):
+    from station.scenario import load_scenarios
+
+    first = tmp_path / "a.yaml"
+    first.write_text("object: {name: box_5x5x5}\n")
+    second = tmp_path / "b.yaml"
+    second.write_text("contact: {mu_grasp: 0.9}\n")
+    merged = load_scenarios(["no_camera", str(first), str(second)])
+    assert merged.cameras == {}
+    assert merged.object.name == "box_5x5x5"
+    assert merged.contact.mu_grasp == pytest.approx(0.9)
+
+
+def test_a_users_file_of_named_scenarios(tmp_path):
+    from station.scenario import load_scenarios
+
+    path = tmp_path / "lab.scenarios.yaml"
+    path.write_text("mine: {contact: {mu_grasp: 0.7}}\nother: {cameras: {}}\n")
+    assert load_scenarios(f"{path}:mine").contact.mu_grasp == pytest.approx(0.7)
+    assert load_scenarios(f"{path}:other").cameras == {}
+    with pytest.raises(ScenarioError, match="NAME"):
+        load_scenarios(str(path))
+    with pytest.raises(ScenarioError, match="has no scenario 'nope'"):
+        load_scenarios(f"{path}:nope")
+    single = tmp_path / "one.yaml"
+    single.write_text("only: {contact: {mu_grasp: 0.6}}\n")
+    assert load_scenarios(str(single)).contact.mu_grasp == pytest.approx(0.6)
+
+
+@pytest.mark.parametrize(("specs", "message"), [
+    (["no_such_scenario"], "valid: .*default"),
+    (["default", "missing/camera.yaml"], "does not exist"),
+    (["default", "point_contact"], "comes first"),
+    ([], "no scenario given"),
+])
+def test_bad_scenario_specs_say_what_to_do(specs, message):
+    from station.scenario import load_scenarios
+
+    with pytest.raises(ScenarioError, match=message):
+        load_scenarios(specs)
+
+
+def test_a_fragment_with_an_unknown_key_names_file_and_key(tmp_path):
+    from station.scenario import load_scenarios
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("contact: {mu_grip: 0.9}\n")
+    with pytest.raises(ScenarioError, match="bad.yaml.*mu_grip"):
+        load_scenarios(["default", str(bad)])
+    notmap = tmp_path / "list.yaml"
+    notmap.write_text("- 1\n- 2\n")
+    with pytest.raises(ScenarioError, match="top level"):
+        load_scenarios(["default", str(notmap)])

@@ -66,7 +66,7 @@ def test_a_registered_source_is_made_by_name(monkeypatch):
 
 
 def test_the_scenario_friction_reaches_annealing_and_evaluation():
-    source = make_grasp_source("sa", seed=0, sa_steps=10, mu=0.7)
+    source = make_grasp_source("sa", seed=0, sa_iterations=10, mu=0.7)
     assert source.config.energy.quality.mu == 0.7
     assert source.config.evaluation.quality.mu == 0.7
     from cell.barrett import PAD_FRICTION

@@ -30,23 +30,38 @@ def completer():
     return VoxelShapeCompleter.from_checkpoint()
 
 
-def test_seeded_end_to_end_trial_on_a_primitive_succeeds_and_is_logged(tmp_path, completer):
+def test_seeded_end_to_end_trials_on_a_primitive_succeed_and_are_logged(tmp_path, completer):
     """Camera -> segmentation -> completion -> short SA -> evaluation -> plan -> execution
-    -> judge -> log, on the default scenario's cylinder."""
-    config = SeriesConfig("default", trials=1, seed=0,
-                          trial=TrialConfig(grasp_source="sa", sa_steps=2000))
+    -> judge -> log, on the default scenario's cylinder, three seeds.
+
+    At least two of the three must succeed: one seeded trial with a 2000-iteration SA is on a
+    knife-edge (seed 0 passed with the dependencies of 2026-12-15 and tips the cylinder over
+    while closing with those of 2026-12-20, same code), so the test states a rate."""
+    config = SeriesConfig("default", trials=3, seed=0,
+                          trial=TrialConfig(grasp_source="sa", sa_iterations=2000))
     with TrialLog(tmp_path / "trials.sqlite") as log:
-        (outcome,) = list(run_series(load_scenario("default"), config, log, completer))
-    result = outcome.result
-    assert result.success, (result.failed_stage, result.reason)
+        outcomes = list(run_series(load_scenario("default"), config, log, completer))
+    results = [o.result for o in outcomes]
+    assert sum(r.success for r in results) >= 2, [(r.failed_stage, r.reason) for r in results]
+    for failed in (r for r in results if not r.success):  # a verdict, not a crash
+        assert failed.failed_stage in ("planning", "execution", "judge"), failed.reason
+    index = next(i for i, r in enumerate(results) if r.success)
+    result = results[index]
     assert result.judge.status == "held" and result.judge.failed_phase is None
     assert all(result.judge.phases[p].held for p in JUDGED_PHASES)
     assert result.judge.phases["lift"].rise > 0.1
     with TrialLog(tmp_path / "trials.sqlite") as log:
-        (row,) = log.trials()
+        rows = log.trials()
+        row = rows[index]
         t, Q = log.trajectory(row.id)
+        # --resume: the series is complete, nothing runs again.
+        again = SeriesConfig("default", trials=3, seed=0, resume=True,
+                             trial=TrialConfig(grasp_source="sa", sa_iterations=2000))
+        assert list(run_series(load_scenario("default"), again, log, completer)) == []
+    assert len(rows) == 3 and [r.extra["series"]["k"] for r in rows] == [0, 1, 2]
     assert row.success and row.object_name == "cylinder_r3_h15" and row.grasp_source == "sa"
     assert row.failed_stage is None and not row.oracle_perception
+    assert row.extra["sa_iterations"] == 2000
     assert "cylinder_r3_h15" in row.extra["scenario_yaml"]  # stored for replay
     assert row.num_candidates > 0 and row.chosen_grasp is not None
     assert row.mu == load_scenario("default").contact.mu_grasp  # one friction model, logged
@@ -69,7 +84,7 @@ def test_unreachable_object_fails_in_planning_and_commands_no_motion(tmp_path):
 cameras: {}
 object: {name: box_5x5x5, X_WO: {translation: [1.0, 0.42, 0.025]}}""")
     config = SeriesConfig("inline", trials=1, seed=1,
-                          trial=TrialConfig(sa_steps=300, oracle_perception=True))
+                          trial=TrialConfig(sa_iterations=300, oracle_perception=True))
     with TrialLog(tmp_path / "trials.sqlite") as log:
         (outcome,) = list(run_series(scenario, config, log))
         (row,) = log.trials()
@@ -195,7 +210,7 @@ def test_judge_fails_the_first_phase_that_does_not_hold(change, message):
 
 
 def test_grasp_sources(tmp_path):
-    assert make_grasp_source("sa", seed=3, sa_steps=100).config.seed == 3
+    assert make_grasp_source("sa", seed=3, sa_iterations=100).config.seed == 3
     with pytest.raises(GraspSourceError, match="train_multifingan"):
         make_grasp_source("multifingan", checkpoint=str(tmp_path / "missing.pt"))
     with pytest.raises(GraspSourceError, match="valid: multifingan, sa"):
@@ -204,13 +219,10 @@ def test_grasp_sources(tmp_path):
 
 @pytest.mark.parametrize("args, code, message", [
     (["--hardware"], 3, "not built yet"),
-    (["--grasp-source", "multifingan", "--checkpoint", "/nonexistent/m.pt"], 2,
-     "train_multifingan"),
-    (["--grasp-source", "graspit"], 2, "unknown grasp source"),
-    (["--object", "no_such_object"], 2, "unknown object"),
     (["--scenario", "no_such_scenario"], 2, "unknown scenario"),
 ])
 def test_app_bad_input_exits_with_a_clear_message(tmp_path, args, code, message):
+    """As a process (the table of bad inputs in tests/test_bad_inputs.py runs in-process)."""
     run = subprocess.run([sys.executable, str(APP), "--log", str(tmp_path / "t.sqlite"), *args],
                          capture_output=True, text=True, timeout=300)
     assert run.returncode == code, run.stderr

@@ -75,7 +75,7 @@ class GraspSourceOptions:
     learned sources a checkpoint (None: the committed one) and the number of grasps."""
 
     seed: int = 0
-    sa_steps: int | None = None
+    sa_iterations: int | None = None
     hand: PlannerHand | None = None
     mu: float = PAD_FRICTION
     checkpoint: str | None = None
@@ -100,7 +100,7 @@ def grasp_source_names() -> tuple[str, ...]:
     return tuple(sorted(_REGISTRY))
 
 
-def make_grasp_source(name: str, seed: int = 0, sa_steps: int | None = None,
+def make_grasp_source(name: str, seed: int = 0, sa_iterations: int | None = None,
                       hand: PlannerHand | None = None, mu: float = PAD_FRICTION,
                       checkpoint: str | None = None, grasps: int | None = None) -> GraspSource:
     """The grasp source called ``name`` (one of :func:`grasp_source_names`), seeded, for
@@ -110,4 +110,4 @@ def make_grasp_source(name: str, seed: int = 0, sa_steps: int | None = None,
         if name in _ANNOUNCED:
             raise GraspSourceError(f"grasp source {name!r}: {_ANNOUNCED[name]}; valid: {valid}")
         raise GraspSourceError(f"unknown grasp source {name!r}; valid: {valid}")
-    return _REGISTRY[name](GraspSourceOptions(seed, sa_steps, hand, mu, checkpoint, grasps))
+    return _REGISTRY[name](GraspSourceOptions(seed, sa_iterations, hand, mu, checkpoint, grasps))

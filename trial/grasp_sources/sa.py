@@ -32,8 +32,8 @@ class SaGraspSource:
     @classmethod
     def from_options(cls, options: GraspSourceOptions) -> SaGraspSource:
         config = AnnealingConfig(seed=options.seed).with_friction(options.mu)
-        if options.sa_steps is not None:
-            config = replace(config, steps=config.k0 + int(options.sa_steps))
+        if options.sa_iterations is not None:
+            config = config.with_iterations(options.sa_iterations)
         return cls(config, options.hand)
 
     def generate(self, obj: ObjectInfo, table_plane_O=None, view=None) -> CandidateSet:
@@ -50,7 +50,8 @@ class SaGraspSource:
         config = replace(self.config, progress_every=max(1, total // 5), table_plane=plane)
         result = plan_grasps_sa(self.hand, obj, config, progress)
         timings = {"anneal": time.perf_counter() - start}
-        meta = {"steps": self.config.steps, "k0": self.config.k0, "chains": self.config.chains,
+        meta = {"iterations": self.config.iterations, "k0": self.config.k0,
+                "chains": self.config.chains,
                 "seed": self.config.seed, "status": result.status}
         if not result.success or len(result.X_OH) == 0:
             return CandidateSet(False, f"sa: {result.status}", timings=timings, metadata=meta)

@@ -1,0 +1,140 @@
+"""Bad input to the apps, table-driven: each is stopped before any model runs or any twin
+starts, with exit code 2, a message that says what to change, no trial logged and no motion.
+
+The apps run in-process (their ``main(argv)``); ``StationSimulation`` is made to fail the test
+if anything builds a twin, so "nothing moved" is checked, not assumed."""
+
+from __future__ import annotations
+
+import importlib.util
+import sqlite3
+
+import pytest
+import trimesh
+
+from cell.paths import REPO_ROOT
+
+
+def _app(name: str):
+    spec = importlib.util.spec_from_file_location(f"bad_input_{name}",
+                                                  REPO_ROOT / "apps" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    root = tmp_path_factory.mktemp("inputs")
+    trimesh.creation.capsule(height=100.0, radius=20.0).export(root / "capsule_mm.stl")
+    box = trimesh.creation.box((0.06, 0.06, 0.12))
+    box.export(root / "box.obj")
+    open_box = box.copy()
+    open_box.faces = open_box.faces[:-2]
+    open_box.export(root / "open_box.obj")
+    (root / "corrupt.pt").write_bytes(b"not a checkpoint at all")
+    import numpy as np
+
+    from planner.grasp_io import Grasp, GraspSet, save_grasps
+    X = np.eye(4)
+    X[2, 3] = 0.12
+    save_grasps(root / "for_box_6x6x12.json",
+                GraspSet([Grasp(X, np.zeros(7))], {"name": "box_6x6x12"}, "sa", {}))
+    with sqlite3.connect(root / "empty.sqlite"):
+        pass
+    from trial.log import TrialLog
+    with TrialLog(root / "empty_log.sqlite"):
+        pass
+    (root / "objects_missing").mkdir()
+    return root
+
+
+CASES = [
+    # run_grasp_trial: the main job
+    ("run_grasp_trial", ["--sa-iterations", "0"], "--sa-iterations must be >= 1"),
+    ("run_grasp_trial", ["--trials", "0"], "--trials must be >= 1"),
+    ("run_grasp_trial", ["--scenario", "nope"], "unknown scenario 'nope'; valid: default"),
+    ("run_grasp_trial", ["--scenario", "default", "{tmp}/missing.yaml"], "does not exist"),
+    ("run_grasp_trial", ["--object", "{tmp}/capsule_mm.stl"], "--scale 0.001"),
+    ("run_grasp_trial", ["--object", "{tmp}/open_box.obj"], "--repair"),
+    ("run_grasp_trial", ["--grasp-source", "graspit"], "unknown grasp source 'graspit'"),
+    ("run_grasp_trial", ["--grasp-source", "multifingan", "--checkpoint", "{tmp}/none.pt"],
+     "train_multifingan"),
+    ("run_grasp_trial", ["--grasp-source", "multifingan", "--checkpoint", "{tmp}/corrupt.pt"],
+     "not a readable Multi-FinGAN checkpoint"),
+    ("run_grasp_trial", ["--object", "no_such_object"], "unknown object 'no_such_object'"),
+    ("run_grasp_trial", ["--scenario", "no_camera"], "'camera0' is not a camera"),
+    ("run_grasp_trial", ["--grasps", "5"], "--grasps is for a learned source"),
+    ("run_grasp_trial", ["--objects-root", "{tmp}/nowhere"], "not a directory"),
+    ("run_grasp_trial", ["--object", "random", "--set", "ycb", "--objects-root",
+                         "{tmp}/objects_missing"], "make objects"),
+    ("run_grasp_trial", ["--completion", "magic"], "unknown completion 'magic'"),
+    ("run_grasp_trial", ["--set", "kitchen"], "invalid choice"),
+    # the planner's apps
+    ("plan_grasps_sa", ["--object", "{tmp}/capsule_mm.stl", "--out", "{tmp}/g.json"],
+     "--scale 0.001"),
+    ("plan_grasps_sa", ["--object", "{tmp}/box.obj", "--iterations", "0", "--out",
+                        "{tmp}/g.json"], "--iterations must be >= 1"),
+    ("plan_grasps_sa", ["--object", "{tmp}/box.obj", "--mu", "-1", "--out", "{tmp}/g.json"],
+     "--mu must be > 0"),
+    ("plan_grasps_sa", ["--object", "{tmp}/box.obj", "--out", "{tmp}"], "is a directory"),
+    ("evaluate_grasps", ["--object", "{tmp}/box.obj", "--grasps", "{tmp}/for_box_6x6x12.json",
+                         "--out", "{tmp}/e.json"], "made for object 'box_6x6x12', not 'box'"),
+    ("evaluate_grasps", ["--object", "{tmp}/box.obj", "--grasps", "{tmp}/none.json",
+                         "--out", "{tmp}/e.json"], "does not exist"),
+    # grasp sampling on rendered views
+    ("sample_grasps", ["--source", "sa", "--views", "0", "--object", "box_6x6x12", "--out",
+                       "{tmp}/s.json"], "--views must be >= 1"),
+    ("sample_grasps", ["--source", "sa", "--object", "no_such_box", "--out", "{tmp}/s.json"],
+     "unknown object 'no_such_box'"),
+    ("sample_grasps", ["--source", "multifingan", "--checkpoint", "{tmp}/corrupt.pt",
+                       "--object", "box_6x6x12", "--out", "{tmp}/s.json"],
+     "not a readable Multi-FinGAN checkpoint"),
+    # calibration, demo, report
+    ("calibrate_camera", ["--scenario", "nope", "--out", "{tmp}/cal"], "unknown scenario"),
+    ("calibrate_camera", ["--camera", "camera1", "--out", "{tmp}/cal"],
+     r"'camera1' is not a camera of the scenario \(it has: camera0\)"),
+    ("calibrate_camera", ["--poses", "2", "--out", "{tmp}/cal"], "needs >= 4 robot poses"),
+    ("station_demo", ["--scenario", "nope"], "unknown scenario"),
+    ("station_demo", ["--object", "teapot"], "unknown object 'teapot'"),
+    ("trial_report", ["--log", "{tmp}/empty_log.sqlite", "--trial", "99"],
+     "No trial with id 99 .* holds no trials"),
+    ("trial_report", ["--log", "{tmp}/no_log.sqlite"], "no trial log"),
+]
+
+
+@pytest.fixture
+def no_twin(monkeypatch):
+    """Building a twin (or streaming to one) fails the test."""
+    from station.runner import StationSimulation
+
+    def refuse(self, *args, **kwargs):
+        raise AssertionError("a twin was started for bad input")
+
+    monkeypatch.setattr(StationSimulation, "__init__", refuse)
+
+
+def test_at_least_twenty_bad_inputs_across_the_apps():
+    assert len(CASES) >= 20 and len({app for app, _, _ in CASES}) >= 6
+
+
+@pytest.mark.parametrize(("app", "args", "message"), CASES,
+                         ids=[f"{a}:{' '.join(x)[:40]}" for a, x, _ in CASES])
+def test_bad_input_stops_before_any_work(app, args, message, files, tmp_path, capsys,
+                                         no_twin):
+    import re
+
+    log = tmp_path / "trials.sqlite"
+    argv = [a.replace("{tmp}", str(files)) for a in args]
+    if app == "run_grasp_trial":
+        argv = ["--log", str(log), *argv]
+    try:
+        code = _app(app).main(argv)
+    except SystemExit as exit_:  # argparse's own errors
+        code = exit_.code
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert re.search(message, err), err
+    assert "Traceback" not in err
+    assert not log.exists(), "a trial log was written for bad input"
+    assert not (files / "g.json").exists() and not (files / "e.json").exists()

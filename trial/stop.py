@@ -1,0 +1,85 @@
+"""Clean stops of a trial series: Ctrl-C (SIGINT) or SIGTERM ends the current step, not the
+process in the middle of it.
+
+``stop_on_signals()`` installs handlers that only set a :class:`StopRequest`; the trial checks
+it between stages and between the phases of the execution (``StopRequest.check``), so a motion
+that is streaming finishes its phase and the arm then holds its last commanded position (the
+twin's Panda driver holds what it was last sent; the stream sends nothing more). The trial ends
+as ``aborted``, is logged as such (and left out of success rates), and the app prints the series
+summary and exits :func:`exit_code` (130 for SIGINT, 143 for SIGTERM, the shell's convention).
+A second signal while stopping raises ``KeyboardInterrupt`` at once.
+"""
+
+from __future__ import annotations
+
+import logging
+import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+from trial.errors import TrialError
+
+__all__ = ["ABORTED_STAGE", "StopRequest", "TrialAborted", "exit_code", "stop_on_signals"]
+
+_log = logging.getLogger(__name__)
+
+ABORTED_STAGE = "aborted"
+"""``failed_stage`` of a trial stopped by a signal (not a verdict on the grasp)."""
+
+
+class TrialAborted(TrialError):
+    """The trial was stopped by a signal before its verdict."""
+
+    def __init__(self, signal_name: str, where: str) -> None:
+        super().__init__(f"stopped by {signal_name} {where}")
+        self.signal_name, self.where = signal_name, where
+
+
+class StopRequest:
+    """Set by a signal handler (or by hand in tests); read between steps."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+
+    @property
+    def requested(self) -> bool:
+        return self.signum is not None
+
+    @property
+    def signal_name(self) -> str:
+        return "" if self.signum is None else signal.Signals(self.signum).name
+
+    def request(self, signum: int = signal.SIGINT) -> None:
+        self.signum = int(signum)
+
+    def check(self, where: str) -> None:
+        """Raise :class:`TrialAborted` when a stop was requested (``where``: e.g. "before
+        planning")."""
+        if self.signum is not None:
+            raise TrialAborted(self.signal_name, where)
+
+
+def exit_code(stop: StopRequest) -> int:
+    """128 + the signal number (130 SIGINT, 143 SIGTERM); 0 when no stop was requested."""
+    return 0 if stop.signum is None else 128 + stop.signum
+
+
+@contextmanager
+def stop_on_signals(stop: StopRequest | None = None) -> Iterator[StopRequest]:
+    """SIGINT and SIGTERM set ``stop`` instead of interrupting; the previous handlers are
+    restored on exit. A second signal raises KeyboardInterrupt."""
+    stop = stop or StopRequest()
+
+    def handler(signum, frame) -> None:
+        if stop.requested:
+            raise KeyboardInterrupt
+        stop.request(signum)
+        _log.warning("%s: stopping after the current step (the arm holds); send it again to "
+                     "stop at once", signal.Signals(signum).name)
+
+    previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield stop
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
