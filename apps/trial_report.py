@@ -2,6 +2,7 @@
 
     .venv/bin/python apps/trial_report.py --log results/trials.sqlite --by source,object
     .venv/bin/python apps/trial_report.py --trial 12 --check-limits
+    .venv/bin/python apps/trial_report.py --plots results/report
 
 Prints the table and the failing stages per source and writes the table as CSV (default
 ``trials_report.csv`` next to the log; a filtered report is named after its filters, e.g.
@@ -9,6 +10,9 @@ Prints the table and the failing stages per source and writes the table as CSV (
 one trial (a wrong id lists the ids there are); with ``--check-limits`` its commanded trajectory
 is checked against the Franka limits. Trials stopped by a signal (``aborted``) are counted among
 the failing stages but left out of the success rates.
+``--plots DIR`` writes PNGs (``trial.report_plots``): success by source and object set with
+Wilson intervals, the executed grasps' epsilon and interpenetration, stage times. The trial ids
+of each group are listed under the table.
 Exit codes: 0 done (limits respected), 1 limits violated, 2 bad input (e.g. no log).
 """
 
@@ -22,7 +26,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from trial.cli import run_app
-from trial.log import TrialLog
+from trial.log import TrialLog, id_ranges
 from trial.stats import (
     failure_counts,
     format_failures,
@@ -50,6 +54,8 @@ def _main(argv: list[str] | None = None) -> int:
                    help="with --trial: check its commanded trajectory against Franka's limits")
     p.add_argument("--replay", type=Path, default=None,
                    help="with --trial: write a Meshcat HTML replay of its arm motion")
+    p.add_argument("--plots", type=Path, default=None,
+                   help="write PNGs of the (filtered) trials into this folder")
     args = p.parse_args(argv)
     if (args.check_limits or args.replay) and args.trial is None:
         p.error("--check-limits and --replay need --trial ID")
@@ -71,8 +77,18 @@ def _main(argv: list[str] | None = None) -> int:
     table = success_table(rows, by=BY[args.by])
     print(f"{len(rows)} trials in {args.log}\n")
     print(format_success_table(table))
+    print("\ntrial ids (for --trial ID):")
+    groups: dict[str, list[int]] = {}
+    for row in rows:
+        groups.setdefault(f"{row.grasp_source} / {row.object_set}", []).append(row.id)
+    for key, ids in sorted(groups.items()):
+        print(f"  {key}: {id_ranges(ids)}")
     print("\nfailing stages:")
     print(format_failures(failure_counts(rows, by="mode"), by="mode"))
+    if args.plots is not None:
+        from trial.report_plots import write_report_plots
+        for path in write_report_plots(rows, args.plots):
+            print(f"wrote {path}")
     out = write_success_csv(args.csv or args.log.parent / _csv_name(filters), table,
                             by=BY[args.by])
     print(f"\nwrote {out}")

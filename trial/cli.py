@@ -63,18 +63,22 @@ def require_results(what: str, result) -> None:
         raise EmptyResultError(f"{what}: no result (no object or sample was measured)")
 
 
+_ROOT_ERRORS = (("cell", "CellError"), ("objects", "ObjectsError"), ("station", "StationError"),
+                ("perception", "PerceptionError"), ("planner", "PlannerError"),
+                ("models", "ModelsError"), ("calibration", "CalibrationError"),
+                ("trial", "TrialError"), ("grasp_data", "GraspDataError"))
+"""Each package's root error, in its ``<package>.errors`` module."""
+
+
 def project_errors() -> tuple[type[Exception], ...]:
-    """The root error of every package an app may call below this layer."""
-    from calibration.errors import CalibrationError
-    from cell.errors import CellError
-    from models.errors import ModelsError
-    from objects.errors import ObjectsError
-    from perception.errors import PerceptionError
-    from planner.errors import PlannerError
-    from station.errors import StationError
-    from trial.errors import TrialError
-    return (CellError, ObjectsError, StationError, PerceptionError, PlannerError, ModelsError,
-            CalibrationError, TrialError)
+    """The root errors of the packages loaded so far (one that was never imported cannot have
+    raised), found without importing anything, so this layer names layer-3 siblings too."""
+    found = []
+    for package, name in _ROOT_ERRORS:
+        module = sys.modules.get(f"{package}.errors")
+        if module is not None and isinstance(getattr(module, name, None), type):
+            found.append(getattr(module, name))
+    return tuple(found)
 
 
 def run_app(main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | None = None,

@@ -40,7 +40,8 @@ from trial.log_io import (
     where_clause,
 )
 
-__all__ = ["SCHEMA_VERSION", "TrialLog", "TrialLogError", "TrialRecord", "TrialRow"]
+__all__ = ["SCHEMA_VERSION", "TrialLog", "TrialLogError", "TrialRecord", "TrialRow",
+           "id_ranges"]
 
 _log = logging.getLogger(__name__)
 
@@ -244,7 +245,7 @@ class TrialLog:
         if not rows:
             ids = [r[0] for r in self._conn.execute("SELECT id FROM trials ORDER BY id")]
             raise TrialLogError(f"No trial with id {trial_id} in {self.path}; it holds "
-                                f"{_id_ranges(ids) if ids else 'no trials'}")
+                                f"{id_ranges(ids) if ids else 'no trials'}")
         return rows[0]
 
     def trajectory(self, trial_id: int) -> tuple[np.ndarray, np.ndarray]:
@@ -326,7 +327,7 @@ def _row_values(record: TrialRecord) -> list:
     return [*values, record.started_at or now, now]
 
 
-def _id_ranges(ids: list[int]) -> str:
+def id_ranges(ids: list[int]) -> str:
     """'ids 1-12, 15, 20-21' (at most 10 ranges shown)."""
     ranges: list[list[int]] = []
     for i in ids:

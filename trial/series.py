@@ -188,6 +188,9 @@ def run_series(base_scenario, config: SeriesConfig, log: TrialLog, completer=Non
         result = run_trial(sim, context, trial_config, stop=stop)
         result.record.extra["series"] = {"key": key, "k": k}
         hand = context.hand
+        if recorder.active:
+            from trial.overlay import draw_trial_overlay
+            draw_trial_overlay(meshcat, result, hand)
         html = recorder.finish()
         trial_id = log.append(result.record)
         if config.artifacts is not None:

@@ -33,3 +33,32 @@ def test_mask_is_binary_and_depth_has_zero_for_no_data(tmp_path):
     mm = cv2.imread(str(folder / "depth_mm.png"), cv2.IMREAD_UNCHANGED)
     assert mm.dtype == np.uint16 and mm[0, 0] == 0 and mm[3, 3] == 800
     assert (folder / "completed_O.obj").is_file()
+
+
+def test_recording_overlay_draws_the_completed_mesh_and_the_ranked_hands():
+    from pydrake.geometry import Meshcat
+    from pydrake.math import RigidTransform
+
+    from planner.hand import PlannerHand
+    from trial.overlay import OVERLAY_PATH, draw_trial_overlay
+
+    hand = PlannerHand()
+    X = np.tile(np.eye(4), (8, 1, 1))
+    X[:, 2, 3] = np.linspace(0.1, 0.2, 8)
+    estimate = SimpleNamespace(mesh_O=trimesh.creation.box((0.05, 0.05, 0.05)),
+                               X_WO=RigidTransform([0.6, 0.0, 0.05]))
+    ranked = SimpleNamespace(order=np.array([5, 1, 7, 0, 2, 3, 4]), q_grasp=np.zeros((8, 7)))
+    result = SimpleNamespace(estimate=estimate, ranked=ranked,
+                             candidates=SimpleNamespace(X_OH=X),
+                             plan=SimpleNamespace(chosen_index=4))
+    meshcat = Meshcat()
+    assert draw_trial_overlay(meshcat, result, hand, top=3) == 4  # top 3 + the executed one
+    assert meshcat.HasPath(f"{OVERLAY_PATH}/completed_mesh")
+    for rank in (0, 1, 2):
+        assert meshcat.HasPath(f"{OVERLAY_PATH}/candidates/rank_{rank}")
+    assert meshcat.HasPath(f"{OVERLAY_PATH}/candidates/rank_6_executed")
+    # A trial that ended before the grasps: only the estimate.
+    result.ranked = None
+    assert draw_trial_overlay(meshcat, result, hand) == 0
+    assert not meshcat.HasPath(f"{OVERLAY_PATH}/candidates/rank_0")
+    assert meshcat.HasPath(f"{OVERLAY_PATH}/completed_mesh")

@@ -317,6 +317,30 @@ def test_report_app_writes_csv_and_checks_limits(tmp_path, monkeypatch, capsys):
     assert calls[0][1].tobytes() == _trajectory(1)[1].tobytes()
     assert "jerk limit exceeded" in capsys.readouterr().out
     assert app.main(["--log", str(path), "--trial", "7"]) == 2
+    assert "holds 5 trials, ids 1-5" in capsys.readouterr().err
+
+
+def test_report_app_plots_lists_ids_and_keeps_filtered_reports_apart(tmp_path, capsys):
+    path = tmp_path / "trials.sqlite"
+    with TrialLog(path) as log:
+        for i, (source, ok) in enumerate([("sa", True), ("sa", False), ("multifingan", True)]):
+            log.append(_record(i, source, "box", success=ok))
+        log.append(_record(3, "sa", "box", success=False, failed_stage="aborted",
+                           reason="stopped by SIGINT before planning"))
+    app = _load_app()
+    assert app.main(["--log", str(path), "--plots", str(tmp_path / "plots")]) == 0
+    out = capsys.readouterr().out
+    assert "sa / primitives: 3 trials, ids 1-2, 4" in out
+    assert "multifingan / primitives: 1 trials, ids 3" in out
+    for name in ("success_by_source_and_set", "grasp_quality", "stage_times"):
+        png = tmp_path / "plots" / f"{name}.png"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
+    with (tmp_path / "trials_report.csv").open() as f:
+        total = [r for r in csv.DictReader(f) if r["mode"] == "sa/oracle/sim"]
+    assert total[0]["n"] == "2"  # the aborted trial is no verdict
+    assert app.main(["--log", str(path), "--source", "sa"]) == 0
+    assert (tmp_path / "trials_report_source-sa.csv").is_file()
+    assert (tmp_path / "trials_report.csv").is_file()  # the unfiltered report is kept
 
 
 def test_report_app_missing_log_exits_2(tmp_path):
