@@ -85,3 +85,40 @@ def test_require_results_refuses_empty_and_nan():
         require_results("empty", {"sets": {}})
     with pytest.raises(EmptyResultError, match=r"sets.ycb.iou is NaN"):
         require_results("nan", {"sets": {"ycb": {"iou": math.nan}}})
+
+
+def test_run_app_exit_codes():
+    from objects.errors import ObjectsError
+    from trial.cli import run_app
+    from trial.inputs import InputError
+
+    def raising(error):
+        def main(argv=None):
+            raise error
+        return main
+
+    assert run_app(lambda argv=None: 0, []) == 0
+    assert run_app(lambda argv=None: None, []) == 0
+    assert run_app(raising(InputError("--x must be >= 1")), []) == 2
+    assert run_app(raising(ObjectsError("no manifest")), []) == 2
+    assert run_app(raising(KeyboardInterrupt()), []) == 130
+    assert run_app(raising(BrokenPipeError()), []) == 141
+    with pytest.raises(RuntimeError):  # a bug is a traceback, not bad input
+        run_app(raising(RuntimeError("bug")), [])
+
+
+def test_a_closed_pipe_ends_a_report_quietly(tmp_path):
+    import subprocess
+    import sys
+
+    from trial.log import TrialLog
+    with TrialLog(tmp_path / "t.sqlite"):
+        pass
+    app = subprocess.Popen([sys.executable, str(REPO_ROOT / "apps" / "trial_report.py"),
+                            "--log", str(tmp_path / "t.sqlite")],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=REPO_ROOT)
+    app.stdout.close()  # as `| head -0` does
+    err = app.stderr.read().decode()
+    app.wait(timeout=120)
+    assert "Traceback" not in err and "BrokenPipe" not in err
+    assert app.returncode in (0, 141)

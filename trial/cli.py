@@ -87,7 +87,9 @@ def run_app(main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | N
     ``sys.argv`` itself); ``errors``: more error types that mean bad input (e.g. a layer-3
     package's own root error, which this module cannot import)."""
     try:
-        return int((main() if argv is None else main(argv)) or 0)
+        code = int((main() if argv is None else main(argv)) or 0)
+        sys.stdout.flush()  # a reader that went away shows here, not at interpreter exit
+        return code
     except EmptyResultError as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_FAILED
