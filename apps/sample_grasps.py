@@ -44,6 +44,8 @@ def _parse(argv):
                    help="sa: annealing iterations (default: the full schedule, 40000)")
     p.add_argument("--checkpoint", type=Path, default=None,
                    help="multifingan checkpoint (default: models/checkpoints/multifingan.pt)")
+    p.add_argument("--completion-checkpoint", type=Path, default=None,
+                   help="shape-completion checkpoint (default: the committed one)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, required=True)
     return p.parse_args(argv)
@@ -58,7 +60,7 @@ def _main(argv=None) -> int:
     inputs.check_output("--out", args.out)
     inputs.check_object(args.object, args.set, None, args.objects_root)
     model = inputs.check_checkpoint(args.source, args.checkpoint)
-    completer = inputs.check_completion(None)
+    completer = inputs.check_completion(None, args.completion_checkpoint)
     from station.scenario import ObjectConfig, Scenario
     from trial.perception_stage import true_object_mesh
     from trial.setup import choose_object
