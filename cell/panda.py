@@ -13,6 +13,9 @@ import math
 
 __all__ = [
     "PANDA_BASE_FRAME",
+    "PANDA_COMMAND_PERIOD",
+    "PANDA_CONTROL_MODE_POSITION",
+    "PANDA_DRIVER_EXPIRE",
     "PANDA_DDDQ_MAX",
     "PANDA_DDQ_MAX",
     "PANDA_DQ_MAX",
@@ -45,3 +48,15 @@ PANDA_TAU_MAX = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 
 PANDA_READY_Q = (0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4)
 """[rad] the ready (home) configuration: every trial starts and ends here."""
+
+
+# -- drake-franka-driver's LCM protocol (read from its source; FACTS) -------------------------
+PANDA_COMMAND_PERIOD = 1e-3
+"""[s] libfranka's control period: commands must arrive every 1 ms."""
+PANDA_CONTROL_MODE_POSITION = 1
+"""``lcmt_panda_status.CONTROL_MODE_POSITION``: a position command has
+``control_mode_expected = 1``, 7 positions and no velocities or torques."""
+PANDA_DRIVER_EXPIRE = 0.1
+"""[s] the driver's default ``--expire_sec``: a command whose ``utime`` (wall clock, us since
+the epoch) is further than this from the driver's clock is ignored; it keeps the last one."""
+

@@ -84,7 +84,10 @@ class CommandStream:
 
         self._segments.append((start, Q))
         self._hold = Q[-1].copy()
-        self.runner.command_arm(command)
+        if hasattr(self.runner, "command_samples"):  # a runner that streams in another process
+            self.runner.command_samples(start, Q)
+        else:
+            self.runner.command_arm(command)
         self.runner.advance((n - 1) * dt + settle_time)
 
     def follow(self, trajectory: SampledTrajectory, settle_time: float,

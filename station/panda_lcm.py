@@ -1,0 +1,390 @@
+"""The real Panda through drake-franka-driver's LCM protocol: ``lcmt_panda_command`` out on
+``PANDA_COMMAND``, ``lcmt_panda_status`` in on ``PANDA_STATUS`` (channel names from the scenario's
+``PandaDriver``, the URL from its ``lcm_bus``), position mode.
+
+Design (why a process of its own and not a diagram or a thread): the host computes for seconds
+at a time (perception, grasp sampling, planning, in Python that holds its interpreter's lock for
+tens of ms), and the arm must receive a command every 1 ms all the while. So
+:class:`PandaLcmArm` starts a sender process that ticks at 1 kHz on the monotonic clock and,
+every tick,
+
+- publishes the command of that tick: the sample of the checked trajectory being streamed
+  (:meth:`PandaLcmArm.play`: samples and the tick of the first), or the hold position; when it
+  wakes late it sends every tick it owes, in order, so the *sequence* of commands is exactly
+  the checked 1 kHz samples (none skipped or repeated), and the lateness shows as a gap between
+  sends (``max_gap``, measured);
+- reads the status (non-blocking) and runs the watchdog: a status older than
+  ``status_timeout`` (100 ms), or a fresh one further than ``tracking_tolerance`` from the
+  command sent, stops the motion at once: from the next tick it sends the last measured
+  position, held, refuses further motions and reports the fault; :meth:`PandaLcmArm.check`
+  raises it in the host (``PandaFaultError``) so the trial fails with that reason.
+
+Host and sender share the tick, the last status and the last command through shared memory and
+talk through a pipe (motions and holds in, faults out).
+
+Command ``utime`` is wall-clock time in microseconds since the epoch, as the driver compares it
+with its own clock (``cell.panda.PANDA_DRIVER_EXPIRE``). Station time (:attr:`PandaLcmArm.time`)
+is the tick clock ``k * period`` from the first tick, the clock the ``function`` of
+:meth:`PandaLcmArm.command` is evaluated on (``station.streaming.CommandStream`` plays
+trajectories on it).
+
+The sender is not a real-time process: the gap between two sends is measured (``max_gap``;
+``tests/station/test_panda_lcm.py`` requires < 20 ms while the host computes), the driver keeps
+the last command while none arrives, and the jitter within a gap reaches the robot as the
+driver sees the latest command at each of its ticks, through libfranka's rate limiter and its
+30 Hz low-pass. A real-time sender (a C++ or SCHED_FIFO process) would remove that jitter; the
+protocol to it would stay this one.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from cell.panda import PANDA_COMMAND_PERIOD, PANDA_CONTROL_MODE_POSITION, PANDA_JOINTS
+from station.errors import StationError
+
+__all__ = ["PandaFaultError", "PandaLcmArm", "PandaLcmConfig", "PandaStatus",
+           "PandaTimeoutError", "decode_status", "position_command", "wall_utime"]
+
+_log = logging.getLogger(__name__)
+N = len(PANDA_JOINTS)
+
+
+FRESH_STATUS = 0.01
+"""[s] the tracking watchdog compares only a status this fresh with the command just sent (a
+stale one would be compared with a command the arm has not seen yet; staleness itself is the
+status watchdog's)."""
+
+
+class PandaFaultError(StationError):
+    """The arm stopped streaming motion (status silent, tracking lost, start too far); the
+    message says which and what the arm does now (it holds)."""
+
+
+class PandaTimeoutError(PandaFaultError):
+    """No ``PANDA_STATUS`` arrived: is drake-franka-driver (or ``apps/panda_lcm_sim.py``)
+    running on this LCM URL and channel?"""
+
+
+@dataclass(frozen=True)
+class PandaLcmConfig:
+    lcm_url: str
+    command_channel: str = "PANDA_COMMAND"
+    status_channel: str = "PANDA_STATUS"
+    period: float = PANDA_COMMAND_PERIOD
+    """[s] between commands."""
+    status_timeout: float = 0.1
+    """[s] a status older than this stops motion streaming."""
+    tracking_tolerance: float = 0.05
+    """[rad] largest measured - commanded joint difference while streaming (the impedance
+    controller lags by a few mrad at the planner's speeds)."""
+    start_tolerance: float = 0.01
+    """[rad] a motion starts only if the measured position is this close to its first sample."""
+    connect_timeout: float = 3.0
+    """[s] waited for the first status."""
+
+
+@dataclass(frozen=True)
+class PandaStatus:
+    q: np.ndarray
+    v: np.ndarray
+    tau: np.ndarray
+    utime: int
+    """[us] the driver's wall clock."""
+    control_mode: int
+    robot_mode: int
+    received: float
+    """[s] monotonic time it was received here."""
+
+
+def wall_utime() -> int:
+    """[us] wall clock since the epoch (what the driver compares a command's utime with)."""
+    return int(time.time() * 1e6)
+
+
+def position_command(q, utime: int):
+    """An ``lcmt_panda_command`` for position mode (7 positions, no velocity, no torque)."""
+    from drake import lcmt_panda_command
+
+    q = np.asarray(q, dtype=float).reshape(-1)
+    if q.shape != (N,) or not np.all(np.isfinite(q)):
+        raise PandaFaultError(f"a Panda position command needs {N} finite joints, got {q}")
+    msg = lcmt_panda_command()
+    msg.utime = int(utime)
+    msg.control_mode_expected = PANDA_CONTROL_MODE_POSITION
+    msg.num_joint_position, msg.joint_position = N, [float(v) for v in q]
+    msg.num_joint_velocity, msg.joint_velocity = 0, []
+    msg.num_joint_torque, msg.joint_torque = 0, []
+    return msg
+
+
+def decode_status(data: bytes, received: float) -> PandaStatus:
+    from drake import lcmt_panda_status
+
+    msg = lcmt_panda_status.decode(data)
+    if msg.num_joints != N:
+        raise PandaFaultError(f"PANDA_STATUS has {msg.num_joints} joints, expected {N}")
+    return PandaStatus(np.array(msg.joint_position), np.array(msg.joint_velocity),
+                       np.array(msg.joint_torque), int(msg.utime), int(msg.control_mode),
+                       int(msg.robot_mode), received)
+
+
+class PandaLcmArm:
+    """The arm's 1 kHz command process and status watchdog (see the module docstring)."""
+
+    def __init__(self, config: PandaLcmConfig) -> None:
+        import multiprocessing
+
+        self.config = config
+        self._context = multiprocessing.get_context("spawn")
+        self._shared = self._context.Array("d", _SHARED_SIZE)
+        self._conn = None
+        self._process = None
+        self._fault: str | None = None
+        self._fault_time: float | None = None
+
+    # -- life cycle ------------------------------------------------------------------------
+    def start(self) -> None:
+        """Start the sender process: it waits for the first status, then holds the measured
+        position at 1 kHz. PandaTimeoutError (nothing sent) when no status comes."""
+        parent, child = self._context.Pipe()
+        self._conn = parent
+        self._process = self._context.Process(target=_sender_main,
+                                              args=(self.config, child, self._shared),
+                                              name="panda-lcm-1kHz", daemon=True)
+        self._process.start()
+        wait = self.config.connect_timeout + 30.0  # the process imports pydrake first
+        if not parent.poll(wait):
+            self.stop()
+            raise PandaTimeoutError("the Panda command process did not start")
+        kind, *rest = parent.recv()
+        if kind != "ready":
+            self.stop()
+            raise PandaTimeoutError(rest[0])
+        _log.info("Panda over LCM: holding %s", np.round(self.status.q, 3).tolist())
+
+    def stop(self) -> None:
+        """Stop sending (the driver then holds the last command it received)."""
+        if self._process is None:
+            return
+        if self._process.is_alive():
+            try:
+                self._conn.send(("stop",))
+            except (BrokenPipeError, OSError):
+                pass
+            self._process.join(timeout=5.0)
+            if self._process.is_alive():
+                self._process.terminate()
+        self._poll()
+        self._process = None
+
+    def __enter__(self) -> PandaLcmArm:
+        self.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    # -- state shared by the sender ------------------------------------------------------------
+    def _read(self) -> np.ndarray:
+        with self._shared.get_lock():
+            return np.frombuffer(self._shared.get_obj(), dtype=float).copy()
+
+    @property
+    def time(self) -> float:
+        """[s] station time: the tick clock of the command process."""
+        return float(self._read()[_TICK]) * self.config.period
+
+    @property
+    def status(self) -> PandaStatus:
+        values = self._read()
+        if values[_HAS_STATUS] == 0.0:
+            raise PandaTimeoutError(f"no {self.config.status_channel} received on "
+                                    f"{self.config.lcm_url}")
+        return PandaStatus(values[_Q:_Q + N].copy(), values[_V:_V + N].copy(),
+                           values[_TAU:_TAU + N].copy(), int(values[_UTIME]),
+                           int(values[_MODE]), int(values[_ROBOT_MODE]),
+                           float(values[_RECEIVED]))
+
+    @property
+    def sent(self) -> int:
+        return int(self._read()[_SENT])
+
+    @property
+    def max_gap(self) -> float:
+        """[s] longest time between two sends since start."""
+        return float(self._read()[_MAX_GAP])
+
+    @property
+    def last_sent(self) -> np.ndarray:
+        return self._read()[_LAST:_LAST + N].copy()
+
+    # -- commands --------------------------------------------------------------------------
+    def hold(self, q) -> None:
+        """Hold ``q`` [rad] from the next tick."""
+        self.check()
+        self._conn.send(("hold", np.asarray(q, dtype=float).copy()))
+
+    def play(self, start_tick: int, samples: np.ndarray) -> None:
+        """Send ``samples[k - start_tick]`` at tick k (the first before start_tick, the last
+        after the end): a checked trajectory's 1 kHz samples."""
+        self.check()
+        self._conn.send(("play", int(start_tick), np.asarray(samples, dtype=float).copy()))
+
+    def check_start(self, q_start) -> None:
+        """PandaFaultError unless the measured position is within ``start_tolerance`` of the
+        motion's first sample (then nothing is sent)."""
+        error = float(np.abs(self.status.q - np.asarray(q_start, dtype=float)).max())
+        if error > self.config.start_tolerance:
+            raise PandaFaultError(
+                f"the arm is {error:.4f} rad from the planned start (tolerance "
+                f"{self.config.start_tolerance} rad); nothing moved: plan from the measured "
+                "position")
+
+    def _poll(self) -> None:
+        try:
+            while self._conn is not None and self._conn.poll(0):
+                kind, *rest = self._conn.recv()
+                if kind == "fault" and self._fault is None:
+                    self._fault, self._fault_time = rest
+                    _log.error("Panda: %s; holding the last measured position", self._fault)
+        except (EOFError, OSError):
+            if self._fault is None and self._process is not None:
+                self._fault, self._fault_time = ("the Panda command process ended",
+                                                 time.monotonic())
+
+    @property
+    def fault(self) -> str | None:
+        self._poll()
+        return self._fault
+
+    @property
+    def fault_time(self) -> float | None:
+        """[s] monotonic time the fault was detected."""
+        self._poll()
+        return self._fault_time
+
+    def check(self) -> None:
+        """Raise the fault the sender detected, if any."""
+        self._poll()
+        if self._fault is not None:
+            raise PandaFaultError(self._fault)
+
+
+# -- the sender process ----------------------------------------------------------------------
+(_TICK, _SENT, _MAX_GAP, _HAS_STATUS, _RECEIVED, _UTIME, _MODE, _ROBOT_MODE) = range(8)
+_Q, _V, _TAU, _LAST = 8, 8 + N, 8 + 2 * N, 8 + 3 * N
+_SHARED_SIZE = 8 + 4 * N
+
+
+class _Sender:
+    """Runs in its own process, so the host's computing (which holds its interpreter's lock)
+    never delays a command."""
+
+    def __init__(self, config: PandaLcmConfig, conn, shared) -> None:
+        from pydrake.lcm import DrakeLcm
+
+        self.config, self.conn, self.shared = config, conn, shared
+        self.lcm = DrakeLcm(config.lcm_url)
+        self.status: PandaStatus | None = None
+        self.segment: tuple[int, np.ndarray] | None = None
+        self.moving = False
+        self.faulted = False
+        self.lcm.Subscribe(config.status_channel, self._on_status)
+
+    def _on_status(self, data: bytes) -> None:
+        try:
+            self.status = decode_status(data, time.monotonic())
+        except (PandaFaultError, ValueError) as error:
+            self._fault(f"bad {self.config.status_channel}: {error}")
+            return
+        s = self.status
+        with self.shared.get_lock():
+            values = np.frombuffer(self.shared.get_obj(), dtype=float)
+            values[_Q:_Q + N], values[_V:_V + N], values[_TAU:_TAU + N] = s.q, s.v, s.tau
+            values[_HAS_STATUS], values[_RECEIVED], values[_UTIME] = 1.0, s.received, s.utime
+            values[_MODE], values[_ROBOT_MODE] = s.control_mode, s.robot_mode
+
+    def _fault(self, reason: str) -> None:
+        if self.faulted:
+            return
+        self.faulted = True
+        q = self.status.q if self.status is not None else None
+        if q is not None:
+            self.segment, self.moving = (0, np.array(q)[None]), False
+        self.conn.send(("fault", reason, time.monotonic()))
+
+    def _messages(self, tick: int) -> bool:
+        while self.conn.poll(0):
+            kind, *rest = self.conn.recv()
+            if kind == "stop":
+                return False
+            if self.faulted:
+                continue  # after a fault only the hold of the last measured position
+            if kind == "hold":
+                self.segment, self.moving = (0, rest[0][None]), False
+            elif kind == "play":
+                self.segment, self.moving = (rest[0], rest[1]), True
+        return True
+
+    def _command(self, tick: int) -> np.ndarray:
+        start, samples = self.segment
+        return samples[min(max(tick - start, 0), len(samples) - 1)]
+
+    def run(self) -> None:
+        config = self.config
+        deadline = time.monotonic() + config.connect_timeout
+        while self.status is None and time.monotonic() < deadline:
+            self.lcm.HandleSubscriptions(10)
+        if self.status is None:
+            self.conn.send(("timeout", f"no {config.status_channel} on {config.lcm_url} within "
+                            f"{config.connect_timeout:.1f} s: start drake-franka-driver (or "
+                            "apps/panda_lcm_sim.py for a dry run) with the same --lcm_url and "
+                            "channels"))
+            return
+        self.segment = (0, self.status.q.copy()[None])
+        self.conn.send(("ready",))
+        period, tick = config.period, 0
+        next_send, last_send, max_gap = time.monotonic(), None, 0.0
+        while self._messages(tick):
+            now = time.monotonic()
+            while next_send <= now:
+                q = self._command(tick)
+                self.lcm.Publish(config.command_channel,
+                                 position_command(q, wall_utime()).encode())
+                sent_at = time.monotonic()
+                if last_send is not None:
+                    max_gap = max(max_gap, sent_at - last_send)
+                last_send, tick, next_send = sent_at, tick + 1, next_send + period
+                with self.shared.get_lock():
+                    values = np.frombuffer(self.shared.get_obj(), dtype=float)
+                    values[_TICK], values[_SENT], values[_MAX_GAP] = tick, tick, max_gap
+                    values[_LAST:_LAST + N] = q
+                self.lcm.HandleSubscriptions(0)
+                self._watch(q)
+            time.sleep(max(0.0, next_send - time.monotonic() - 2e-4))
+
+    def _watch(self, q_sent: np.ndarray) -> None:
+        status = self.status
+        if self.faulted:
+            return
+        age = time.monotonic() - status.received
+        if age > self.config.status_timeout:
+            self._fault(f"{self.config.status_channel} silent for {age * 1e3:.0f} ms (> "
+                        f"{self.config.status_timeout * 1e3:.0f} ms)")
+        elif self.moving and age <= FRESH_STATUS:
+            error = float(np.abs(status.q - q_sent).max())
+            if error > self.config.tracking_tolerance:
+                self._fault(f"measured position {error:.3f} rad from the command (> "
+                            f"{self.config.tracking_tolerance} rad)")
+
+
+def _sender_main(config: PandaLcmConfig, conn, shared) -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the host decides when to stop
+    _Sender(config, conn, shared).run()

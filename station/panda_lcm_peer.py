@@ -1,0 +1,167 @@
+"""A stand-in for drake-franka-driver, for dry runs and tests (``apps/panda_lcm_sim.py`` runs it
+as a process of its own): it speaks the driver's LCM protocol and simulates the arm
+kinematically.
+
+What it does as the driver does (``cell.panda``, FACTS): it publishes ``lcmt_panda_status``
+every 1 ms tick with ``utime`` the wall clock; it takes ``lcmt_panda_command`` only in position
+mode (``control_mode_expected = 1``, 7 positions, no velocities or torques; anything else is a
+protocol error it reports and exits on, as the real control loop throws) and only while fresh
+(``|now - utime| <= expire``), else it keeps the last command; each 1 ms tick the arm follows
+the latest command taken. It receives through the ``lcm`` package with a deep subscription
+queue, so that every command sent is recorded (Drake's ``DrakeLcm`` keeps only the latest
+message per subscription, as a driver needs, which would hide what the host sent). The arm
+follows the command through a first-order lag of ``lag`` seconds (the impedance controller's
+few-ms delay), which is all the host can observe of it.
+
+Faults to rehearse the host's watchdog: ``drop_status_after`` [s] stops publishing status while
+still taking commands, ``stop_after`` [s] stops everything, ``latency`` [s] delays each status.
+Every command taken is recorded (receive time, utime, q) and written to ``record`` (``.npz``)
+when the peer stops.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections import deque
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from cell.panda import (
+    PANDA_COMMAND_PERIOD,
+    PANDA_CONTROL_MODE_POSITION,
+    PANDA_DRIVER_EXPIRE,
+    PANDA_READY_Q,
+)
+from station.errors import StationError
+from station.panda_lcm import wall_utime
+
+__all__ = ["PandaLcmPeer", "PandaPeerConfig", "PandaProtocolError"]
+
+_log = logging.getLogger(__name__)
+
+
+class PandaProtocolError(StationError):
+    """A command the real driver would throw on (wrong mode or sizes)."""
+
+
+@dataclass(frozen=True)
+class PandaPeerConfig:
+    lcm_url: str
+    command_channel: str = "PANDA_COMMAND"
+    status_channel: str = "PANDA_STATUS"
+    initial_q: tuple[float, ...] = PANDA_READY_Q
+    lag: float = 0.005
+    """[s] time constant of the arm following its command."""
+    expire: float = PANDA_DRIVER_EXPIRE
+    drop_status_after: float | None = None
+    stop_after: float | None = None
+    latency: float = 0.0
+    duration: float | None = None
+    """[s] run this long, then stop (None: until stopped)."""
+    record: Path | None = None
+
+
+class PandaLcmPeer:
+    def __init__(self, config: PandaPeerConfig) -> None:
+        import lcm
+
+        self.config = config
+        self._lcm = lcm.LCM(config.lcm_url)
+        self.q = np.array(config.initial_q, dtype=float)
+        self.v = np.zeros_like(self.q)
+        self.q_command = self.q.copy()
+        self.received: list[tuple[float, int, np.ndarray]] = []
+        self.expired = 0
+        self._pending: deque = deque()
+        subscription = self._lcm.subscribe(config.command_channel, self._on_command)
+        subscription.set_queue_capacity(100_000)
+
+    def _handle(self) -> None:
+        while self._lcm.handle_timeout(0) > 0:
+            pass
+
+    def _on_command(self, channel: str, data: bytes) -> None:
+        from drake import lcmt_panda_command
+
+        msg = lcmt_panda_command.decode(data)
+        if (msg.control_mode_expected != PANDA_CONTROL_MODE_POSITION
+                or msg.num_joint_position != 7 or msg.num_joint_velocity != 0
+                or msg.num_joint_torque != 0):
+            raise PandaProtocolError(
+                f"command with control_mode_expected {msg.control_mode_expected}, "
+                f"{msg.num_joint_position} positions, {msg.num_joint_velocity} velocities, "
+                f"{msg.num_joint_torque} torques: the driver's position mode throws on this")
+        if abs(wall_utime() - msg.utime) > self.config.expire * 1e6:
+            self.expired += 1
+            return
+        q = np.array(msg.joint_position, dtype=float)
+        self.received.append((time.monotonic(), int(msg.utime), q))
+        self.q_command = q
+
+    def _status(self, now_utime: int):
+        from drake import lcmt_panda_status
+
+        msg = lcmt_panda_status()
+        msg.utime, msg.robot_utime = now_utime, now_utime
+        msg.num_joints = 7
+        msg.joint_position = self.q.tolist()
+        msg.joint_position_desired = self.q_command.tolist()
+        msg.joint_velocity = self.v.tolist()
+        msg.joint_velocity_desired = [0.0] * 7
+        msg.joint_acceleration_desired = [0.0] * 7
+        msg.joint_torque = [0.0] * 7
+        msg.joint_torque_desired = [0.0] * 7
+        msg.joint_torque_external = [0.0] * 7
+        msg.control_mode = PANDA_CONTROL_MODE_POSITION
+        msg.robot_mode = msg.kMove
+        msg.control_command_success_rate = 1.0
+        return msg
+
+    def run(self) -> None:
+        """Tick at 1 kHz until ``duration``, ``stop_after`` or KeyboardInterrupt."""
+        config, dt = self.config, PANDA_COMMAND_PERIOD
+        start = time.monotonic()
+        next_tick = start
+        alpha = 1.0 - np.exp(-dt / max(config.lag, 1e-9))
+        try:
+            while True:
+                now = time.monotonic()
+                elapsed = now - start
+                if config.duration is not None and elapsed >= config.duration:
+                    break
+                if config.stop_after is not None and elapsed >= config.stop_after:
+                    _log.warning("peer: stopped answering at %.2f s (as asked)", elapsed)
+                    break
+                self._handle()
+                if now >= next_tick:
+                    q_before = self.q.copy()
+                    self.q = self.q + alpha * (self.q_command - self.q)
+                    self.v = (self.q - q_before) / dt
+                    silent = (config.drop_status_after is not None
+                              and elapsed >= config.drop_status_after)
+                    if not silent:
+                        self._pending.append((now + config.latency,
+                                              self._status(wall_utime()).encode()))
+                    next_tick += dt
+                while self._pending and self._pending[0][0] <= now:
+                    self._lcm.publish(config.status_channel, self._pending.popleft()[1])
+                time.sleep(max(0.0, min(next_tick - time.monotonic(), 5e-4)))
+        except KeyboardInterrupt:
+            pass
+        finally:
+            self.save()
+
+    def save(self) -> None:
+        if self.config.record is None:
+            return
+        received = np.array([r[0] for r in self.received])
+        utime = np.array([r[1] for r in self.received], dtype=np.int64)
+        q = np.array([r[2] for r in self.received]).reshape(-1, 7)
+        self.config.record.parent.mkdir(parents=True, exist_ok=True)
+        np.savez(self.config.record, received=received, utime=utime, q=q,
+                 expired=self.expired)
+        _log.info("peer: %d commands recorded in %s (%d expired)", len(q), self.config.record,
+                  self.expired)

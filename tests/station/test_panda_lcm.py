@@ -1,0 +1,143 @@
+"""The Panda over LCM against the stand-in driver (``apps/panda_lcm_sim.py``) as a process of
+its own on loopback (``udpm://...?ttl=0``): the commands it receives are the checked 1 kHz
+samples in order, the stream never pauses long, a silent status stops the motion in time, a
+missing driver is a timeout, a start off the measured position sends nothing."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from cell.panda import PANDA_READY_Q
+from cell.paths import REPO_ROOT
+from station.panda_lcm import (
+    PandaFaultError,
+    PandaLcmArm,
+    PandaLcmConfig,
+    PandaTimeoutError,
+    decode_status,
+    position_command,
+)
+
+PEER = REPO_ROOT / "apps" / "panda_lcm_sim.py"
+
+
+def _url(offset: int = 0) -> str:
+    port = 7700 + (os.getpid() * 7 + offset) % 250
+    return f"udpm://239.255.76.67:{port}?ttl=0"
+
+
+class _Peer:
+    def __init__(self, url: str, record, *args: str):
+        self.process = subprocess.Popen(
+            [sys.executable, str(PEER), "--lcm-url", url, "--record", str(record), *args],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO_ROOT)
+        line = self.process.stdout.readline()
+        assert "panda_lcm_sim" in line, self.process.stderr.read()
+        self.record = record
+
+    def stop(self) -> dict:
+        self.process.send_signal(signal.SIGTERM)
+        _, err = self.process.communicate(timeout=30)
+        assert self.process.returncode == 0, err
+        return dict(np.load(self.record))
+
+
+def _trajectory(q0, dq, duration=None):
+    from planner.motion import time_joint_path
+
+    q0 = np.asarray(q0, float)
+    result = time_joint_path(np.array([q0, q0 + dq]))
+    assert result.success, result.status
+    return result.trajectory
+
+
+def test_messages_are_the_drivers_position_mode():
+    msg = position_command(PANDA_READY_Q, 123)
+    assert msg.control_mode_expected == 1 and msg.num_joint_position == 7
+    assert msg.num_joint_velocity == 0 and msg.num_joint_torque == 0 and msg.utime == 123
+    with pytest.raises(PandaFaultError, match="7 finite joints"):
+        position_command([0.0] * 6, 0)
+    from station.panda_lcm_peer import PandaLcmPeer, PandaPeerConfig
+    peer = PandaLcmPeer(PandaPeerConfig("udpm://239.255.76.67:7699?ttl=0"))
+    status = decode_status(peer._status(99).encode(), 1.0)
+    assert status.utime == 99 and np.allclose(status.q, PANDA_READY_Q)
+
+
+def test_no_driver_is_a_timeout_and_nothing_is_sent():
+    arm = PandaLcmArm(PandaLcmConfig(_url(1), connect_timeout=0.3))
+    with pytest.raises(PandaTimeoutError, match="panda_lcm_sim"):
+        arm.start()
+    assert arm.sent == 0
+
+
+def test_a_checked_motion_reaches_the_driver_sample_by_sample(tmp_path):
+    from planner.motion import check_command_stream
+    from station.hardware_runner import HardwareStationRunner
+    from station.streaming import CommandStream
+
+    url = _url(2)
+    peer = _Peer(url, tmp_path / "commands.npz")
+    arm = PandaLcmArm(PandaLcmConfig(url))
+    try:
+        arm.start()
+        runner = HardwareStationRunner(arm)
+        stream = CommandStream(runner)
+        start = runner.panda_q()
+        trajectory = _trajectory(start, np.array([0.3, -0.2, 0.0, 0.2, 0.0, 0.1, 0.0]))
+        result = stream.follow(trajectory, settle_time=0.2, tolerance=0.01)
+        assert result.success, result.status
+        with pytest.raises(PandaFaultError, match="from the planned start"):
+            arm.check_start(start)  # the arm is now at the trajectory's end
+    finally:
+        arm.stop()
+        record = peer.stop()
+    assert record["expired"] == 0
+    Q = record["q"]
+    _, samples = trajectory.sample(1e-3)
+    # The motion is in the received stream as one contiguous run of its samples, in order.
+    first = int(np.flatnonzero(np.all(np.isclose(Q, samples[1]), axis=1))[0]) - 1
+    np.testing.assert_allclose(Q[first:first + len(samples)], samples, atol=1e-12)
+    check = check_command_stream(np.arange(len(Q)) * 1e-3, Q)
+    assert check.success, check.status
+    assert arm.max_gap < 0.02, f"the stream paused {arm.max_gap * 1e3:.1f} ms"
+    gaps = np.diff(record["received"])
+    assert gaps.max() < 0.02
+
+
+def test_a_silent_status_stops_the_motion_within_150_ms(tmp_path):
+    from station.hardware_runner import HardwareStationRunner
+    from station.streaming import CommandStream
+
+    url = _url(3)
+    peer = _Peer(url, tmp_path / "commands.npz", "--drop-status-after", "1.0")
+    arm = PandaLcmArm(PandaLcmConfig(url))
+    try:
+        arm.start()
+        runner = HardwareStationRunner(arm)
+        stream = CommandStream(runner)
+        trajectory = _trajectory(runner.panda_q(), np.array([1.0, 0, 0, 0, 0, 0, 0]))
+        assert trajectory.duration > 1.0
+        last_status = None
+        with pytest.raises(PandaFaultError, match="silent"):
+            stream.play(trajectory, settle_time=0.0)
+        last_status = arm.status.received
+        assert arm.fault_time - last_status <= 0.15
+        time.sleep(0.2)  # the thread keeps sending the hold
+        with pytest.raises(PandaFaultError):
+            arm.play(0, np.zeros((2, 7)))  # refused after a fault
+    finally:
+        arm.stop()
+        record = peer.stop()
+    received, Q = record["received"], record["q"]
+    after = received > arm.fault_time + 0.005
+    assert after.sum() > 50
+    held = Q[after]
+    np.testing.assert_array_equal(held, np.repeat(held[:1], len(held), axis=0))
+    assert np.abs(held[0] - arm.status.q).max() < 1e-12  # the last measured position
