@@ -9,6 +9,16 @@ from __future__ import annotations
 import math
 
 __all__ = [
+    "CAN_BITRATE",
+    "CAN_CMD",
+    "CAN_COUNTS_PER_TURN",
+    "CAN_FINGER_RATIO",
+    "CAN_GROUP_HAND",
+    "CAN_HOST_ID",
+    "CAN_MODE",
+    "CAN_PROPERTY",
+    "CAN_PUCK_IDS",
+    "CAN_SPREAD_RATIO",
     "DISTAL_COUPLING",
     "DISTAL_EFFORT_MAX",
     "DISTAL_MAX",
@@ -85,3 +95,28 @@ PROXIMAL_EFFORT_MAX = 2.4
 """[N m]."""
 DISTAL_EFFORT_MAX = 1.0
 """[N m]."""
+
+
+# -- the BH8-280/282's CAN protocol ("pucks", one per motor; Barrett BH8-series documentation) --
+CAN_BITRATE = 1_000_000
+"""[bit/s]."""
+CAN_HOST_ID = 0
+CAN_PUCK_IDS: dict[str, int] = {"spread": 14, "finger1": 11, "finger2": 12, "finger3": 13}
+"""Puck id of each of ``HAND_MOTORS``. A frame's id is ``(from << 5) | to``."""
+CAN_GROUP_HAND = 0x405
+"""Frame id of a message to every puck of the hand (group bit 0x400, group 5)."""
+CAN_PROPERTY: dict[str, int] = {"MODE": 8, "CMD": 29, "MV": 45, "P": 48, "DP": 50, "E": 52,
+                                "OT": 54, "CT": 56, "CTS": 68}
+"""Property ids: set = ``[0x80 | id, 0, int32 little-endian]``, get = ``[id]``; a puck answers
+a get with the set form."""
+CAN_CMD: dict[str, int] = {"HI": 13, "CLOSE": 18, "MOVE": 19, "OPEN": 20, "TERM": 21}
+"""Values of the CMD property (HI: initialise, homing the motor; TERM: release)."""
+CAN_MODE: dict[str, int] = {"IDLE": 0, "TORQUE": 2, "PID": 3, "VEL": 4, "TRAP": 5}
+"""Values of the MODE property: IDLE when a motion has ended or a motor stalled."""
+CAN_COUNTS_PER_TURN = 4096
+"""CTS: encoder counts per motor turn."""
+CAN_FINGER_RATIO = 125.0
+"""Motor turns per turn of a finger's proximal (inner) joint."""
+CAN_SPREAD_RATIO = 17.5
+"""Motor turns per turn of the spread."""
+
