@@ -79,5 +79,13 @@ class BarrettHandDriver:
     """[s] a stall / breakaway condition must last."""
     position_tolerance: float = 0.02
     """[rad] goal reached."""
-    can_interface: str = "can0"
-    """Hardware: the SocketCAN interface of the hand."""
+    can_interface: str = "socketcan"
+    """Hardware: the python-can interface of the hand's bus (socketcan, pcan, virtual,
+    udp_multicast, ...)."""
+    can_channel: str = "can0"
+    """Hardware: its channel (SocketCAN: the network interface; udp_multicast: the group)."""
+    can_bitrate: int = 0
+    """Hardware: [bit/s] for interfaces that set it (pcan: 1 000 000); 0: the interface's own
+    (SocketCAN's is set with ``ip link``)."""
+    can_timeout: float = 0.5
+    """Hardware: [s] a puck has to answer."""

@@ -32,6 +32,18 @@ class HardwareStationRunner:
     def __init__(self, arm: PandaLcmArm, hand=None, camera=None) -> None:
         self.arm, self.hand, self.camera = arm, hand, camera
 
+    def close(self) -> None:
+        """Stop commanding (the arm's driver holds the last command) and release the buses."""
+        self.arm.stop()
+        if self.hand is not None:
+            self.hand.close()
+
+    def __enter__(self) -> HardwareStationRunner:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
     @property
     def time(self) -> float:
         return self.arm.time

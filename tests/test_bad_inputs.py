@@ -100,6 +100,12 @@ CASES = [
     ("trial_report", ["--log", "{tmp}/empty_log.sqlite", "--trial", "99"],
      "No trial with id 99 .* holds no trials"),
     ("trial_report", ["--log", "{tmp}/no_log.sqlite"], "no trial log"),
+    # the hardware tools and their stand-ins
+    ("move_arm", ["--to", "0.1", "0.2"], "7 joint positions"),
+    ("move_arm", ["--to", "ready", "--scenario", "nope"], "unknown scenario"),
+    ("move_arm", ["--hardware", "--to", "ready"], "in-process only"),
+    ("panda_lcm_sim", ["--lag", "0"], "--lag must be > 0"),
+    ("barrett_can_sim", ["--speed", "-1"], "--speed must be > 0"),
 ]
 
 

@@ -141,3 +141,42 @@ def test_a_silent_status_stops_the_motion_within_150_ms(tmp_path):
     held = Q[after]
     np.testing.assert_array_equal(held, np.repeat(held[:1], len(held), axis=0))
     assert np.abs(held[0] - arm.status.q).max() < 1e-12  # the last measured position
+
+
+def test_move_arm_plans_from_the_measured_position_and_arrives(tmp_path):
+    """apps/move_arm.py --hardware against the stand-in driver, which starts off the ready
+    pose: planned, timed, checked, streamed, arrived; the stream within Franka's limits."""
+    import importlib.util
+
+    from planner.motion import check_command_stream
+
+    url = _url(4)
+    start = np.array(PANDA_READY_Q) + np.array([0.4, 0.2, 0.0, 0.3, 0.0, -0.2, 0.0])
+    peer = _Peer(url, tmp_path / "commands.npz", "--initial-q", *map(str, start))
+    spec = importlib.util.spec_from_file_location("move_arm", REPO_ROOT / "apps" / "move_arm.py")
+    app = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(app)
+    try:
+        code = app.main(["--hardware", "--scenario", "hardware_dryrun", "--lcm-url", url,
+                         "--to", "ready"])
+    finally:
+        record = peer.stop()
+    assert code == 0
+    Q = record["q"]
+    np.testing.assert_allclose(Q[0], start, atol=1e-9)      # it held the measured start
+    np.testing.assert_allclose(Q[-1], PANDA_READY_Q, atol=1e-9)
+    check = check_command_stream(np.arange(len(Q)) * 1e-3, Q)
+    assert check.success, check.status
+    assert np.diff(record["received"]).max() < 0.02
+
+
+def test_move_arm_refuses_an_in_process_lcm_url(capsys):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("move_arm", REPO_ROOT / "apps" / "move_arm.py")
+    app = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(app)
+    assert app.main(["--hardware", "--to", "ready"]) == 2  # the default scenario: memq://
+    assert "in-process only" in capsys.readouterr().err
+    assert app.main(["--to", "0.1", "0.2"]) == 2
+    assert "7 joint positions" in capsys.readouterr().err

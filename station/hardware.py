@@ -1,0 +1,81 @@
+"""Connecting the real cell (or its stand-ins) as a ``StationRunner``: the Panda over LCM
+(``station.panda_lcm``) on the scenario's ``lcm_buses`` URL and ``PandaDriver`` channels, the
+BH8-282 over CAN (``station.barrett_can``) on its ``BarrettHandDriver`` bus.
+
+Why a runner and not ``MakeStation(hardware=True)``'s diagram with Drake's
+``PandaCommandSender`` / ``PandaStatusReceiver``: ``PandaCommandSender`` stamps each command's
+``utime`` with the diagram's time (0 at start: 8000, 9000, 10 000 us after 10 ms, measured),
+while drake-franka-driver ignores a command whose ``utime`` is more than ``--expire_sec`` from
+its wall clock (``cell.panda.PANDA_DRIVER_EXPIRE``): every command would be dropped. The sender
+here stamps wall-clock time and runs in its own process (see ``station.panda_lcm``). The
+camera joins as the RealSense system's ports once it is wired here (not yet).
+"""
+
+from __future__ import annotations
+
+import logging
+
+from station.barrett_can import BarrettCanConfig, BarrettCanHand
+from station.drivers_config import BarrettHandDriver, PandaDriver
+from station.errors import StationError
+from station.hardware_runner import HardwareStationRunner
+from station.panda_lcm import PandaLcmArm, PandaLcmConfig
+
+__all__ = ["HardwareConfigError", "connect_hardware", "lcm_url_of"]
+
+_log = logging.getLogger(__name__)
+
+
+class HardwareConfigError(StationError):
+    """The scenario cannot drive hardware as it is (e.g. an in-process LCM URL)."""
+
+
+def _driver(scenario, kind):
+    found = [d for d in scenario.model_drivers.values() if isinstance(d, kind)]
+    if len(found) != 1:
+        raise HardwareConfigError(f"the scenario needs one {kind.__name__}, has {len(found)}")
+    return found[0]
+
+
+def lcm_url_of(scenario, lcm_url: str | None = None) -> str:
+    """The Panda's LCM URL: ``lcm_url`` if given, else its ``PandaDriver.lcm_bus`` in the
+    scenario's ``lcm_buses``; an in-process (``memq://``) URL is refused."""
+    panda = _driver(scenario, PandaDriver)
+    if lcm_url is None:
+        if panda.lcm_bus not in scenario.lcm_buses:
+            raise HardwareConfigError(f"PandaDriver.lcm_bus {panda.lcm_bus!r} is not in the "
+                                      f"scenario's lcm_buses ({', '.join(scenario.lcm_buses)})")
+        lcm_url = scenario.lcm_buses[panda.lcm_bus].lcm_url
+    if lcm_url.startswith("memq://"):
+        raise HardwareConfigError(
+            f"LCM URL {lcm_url} is in-process only; give the driver's (--lcm-url "
+            "udpm://239.255.76.67:7667?ttl=0) or a hardware scenario (hardware, "
+            "hardware_dryrun)")
+    return lcm_url
+
+
+def connect_hardware(scenario, lcm_url: str | None = None, hand: bool = True
+                     ) -> HardwareStationRunner:
+    """Start the Panda's command process (it holds the measured position) and, with ``hand``,
+    wake the BH8-282; the runner, to ``close()`` when done. Typed timeouts when a driver does
+    not answer; nothing moves before then."""
+    panda = _driver(scenario, PandaDriver)
+    url = lcm_url_of(scenario, lcm_url)
+    arm = PandaLcmArm(PandaLcmConfig(url, panda.command_channel, panda.status_channel))
+    arm.start()
+    barrett = None
+    if hand:
+        driver = _driver(scenario, BarrettHandDriver)
+        try:
+            barrett = BarrettCanHand(BarrettCanConfig(
+                driver.can_interface, driver.can_channel, driver.can_bitrate or None,
+                driver.can_timeout))
+            barrett.wake()
+        except Exception:
+            arm.stop()
+            if barrett is not None:
+                barrett.close()
+            raise
+    _log.info("hardware station: Panda on %s%s", url,
+              "" if barrett is None else ", BH8-282 awake")
+    return HardwareStationRunner(arm, barrett)
