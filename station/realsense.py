@@ -3,7 +3,7 @@ camera's ports (see ``station.ports.CAMERA_PORTS``), so the rest of the stack ca
 D435 (or a recording of one) from the twin's ``RgbdSensorDiscrete``:
 
 - ``<name>.rgb_image`` (``ImageRgba8U``, alpha 255), ``<name>.depth_image_32f`` (``ImageDepth32F``
-  [m], aligned to colour; 0 no data, inf beyond ``depth_max_m``), ``<name>.X_WC``
+  [m], aligned to colour; 0 no data, beyond ``depth_max_m`` included), ``<name>.X_WC``
   (``RigidTransform``: the configured pose, e.g. from calibration, which the device cannot know);
 - ``<name>.camera_info`` (``CameraInfo`` of the colour image
   and so of the aligned depth), ``<name>.depth_camera_info`` (``CameraInfo`` of the depth image

@@ -5,8 +5,9 @@ Neither ``pyrealsense2`` nor ``pydrake`` is imported here, so these names can be
 object around ``rs.pipeline``) and ``station.realsense`` (the Drake system).
 
 Units: depth [m], image sizes [px], rates [Hz], timeouts [ms], focal lengths and principal points
-[px]. Depth images follow the simulated camera's ``ImageDepth32F`` convention: ``0`` where the
-sensor has no data (librealsense's 0 count), ``inf`` beyond ``depth_max_m``.
+[px]. Depth images follow the port contract's ``ImageDepth32F`` convention, as the simulated
+camera does: ``0`` where there is no data: where the sensor has none (librealsense's 0 count)
+and beyond ``depth_max_m``.
 """
 
 from __future__ import annotations
@@ -113,7 +114,8 @@ class RealSenseConfig:
     timeout_ms: int = 1000
     """[ms] longest wait for a frameset before ``RealSenseTimeoutError``."""
     depth_max_m: float = 3.0
-    """[m] depths beyond this become ``inf`` (the simulated D435's ``z_far``); ``inf`` keeps all."""
+    """[m] depths beyond this read 0, no data (the simulated D435's ``z_far``); ``inf`` keeps
+    all."""
     min_valid_fraction: float = 0.01
     """[-] a frame whose fraction of pixels with a depth in (0, inf) is below this is invalid."""
 

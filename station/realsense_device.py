@@ -224,5 +224,5 @@ class RealSenseStream:
 
     def _to_metres(self, counts: np.ndarray) -> np.ndarray:
         depth = counts.astype(np.float32) * np.float32(self._depth_scale)
-        depth[depth > self.config.depth_max_m] = np.inf
+        depth[depth > self.config.depth_max_m] = 0.0  # beyond range: no data
         return depth

@@ -13,8 +13,10 @@ failed. At the end of a phase the object counts as held when
 - it is still above where it started by ``min_rise`` (not lying on the table in the fingers).
 
 :class:`Judge` is the seam; :class:`SimJudge` is the twin's (the only trial code that reads
-``sim.*`` ground truth). A hardware judge (the hand's joint state and the operator's verdict)
-is not built yet.
+``sim.*`` ground truth). On hardware, where nothing sees the object: :class:`HandJudge` reads
+the hand's joint state (a finger closed well past where it met the object at the grasp means
+the object is no longer between the fingers: dropped), and :class:`OperatorJudge` asks the
+operator y/n after each phase; the log records which judge gave the verdict.
 """
 
 from __future__ import annotations
@@ -27,8 +29,8 @@ import numpy as np
 from cell.barrett import HAND_FRAME, HAND_MODEL
 from station.protocols import SimulatedStationRunner
 
-__all__ = ["GRIP_PHASE", "JUDGED_PHASES", "Judge", "JudgeConfig", "JudgeResult",
-           "PhaseVerdict", "SimJudge"]
+__all__ = ["GRIP_PHASE", "JUDGED_PHASES", "HandJudge", "HandJudgeConfig", "Judge",
+           "JudgeConfig", "JudgeResult", "OperatorJudge", "PhaseVerdict", "SimJudge"]
 
 GRIP_PHASE = "close"
 """The phase after which the grip (the object's pose in the hand) is recorded."""
@@ -58,10 +60,10 @@ class PhaseVerdict:
     """``held``, ``dropped (<why>)`` or ``slipped (<how much>)``."""
     hand_links: int
     """Hand links touching the object."""
-    palm_distance: float
-    """[m] object centre to palm frame origin."""
-    rise: float
-    """[m] object centre height above its start."""
+    palm_distance: float | None
+    """[m] object centre to palm frame origin (None: a judge that cannot see it)."""
+    rise: float | None
+    """[m] object centre height above its start (None: a judge that cannot see it)."""
     slip_translation: float | None = None
     """[m] move of the object relative to the hand since the grip (None: no grip recorded)."""
     slip_rotation: float | None = None
@@ -107,6 +109,8 @@ class SimJudge:
     body name (``scenario.object.name``); ``phases``: the phases that must be held (default
     the protocol's)."""
 
+    name = "sim"
+
     def __init__(self, sim: SimulatedStationRunner, object_body: str,
                  config: JudgeConfig = JudgeConfig(), phases: tuple[str, ...] = JUDGED_PHASES):
         self.sim, self.object_body, self.config, self.required = sim, object_body, config, phases
@@ -151,17 +155,99 @@ class SimJudge:
         return True, "held"
 
     def result(self) -> JudgeResult:
-        out = JudgeResult(False, "", phases=dict(self.phases))
-        if GRIP_PHASE not in self.phases:
-            out.status = "not_judged: the hand did not close on the object"
-            return out
-        for phase in self.required:
-            verdict = self.phases.get(phase)
-            if verdict is None:
-                out.status, out.failed_phase = f"not_judged: {phase} was not reached", phase
-                return out
-            if not verdict.held:
-                out.status, out.failed_phase = f"{phase}: {verdict.status}", phase
-                return out
-        out.success, out.status = True, "held"
+        return _result(self.phases, self.required)
+
+
+def _result(phases: dict[str, PhaseVerdict], required: tuple[str, ...]) -> JudgeResult:
+    out = JudgeResult(False, "", phases=dict(phases))
+    if GRIP_PHASE not in phases:
+        out.status = "not_judged: the hand did not close on the object"
         return out
+    for phase in required:
+        verdict = phases.get(phase)
+        if verdict is None:
+            out.status, out.failed_phase = f"not_judged: {phase} was not reached", phase
+            return out
+        if not verdict.held:
+            out.status, out.failed_phase = f"{phase}: {verdict.status}", phase
+            return out
+    out.success, out.status = True, "held"
+    return out
+
+
+@dataclass(frozen=True)
+class HandJudgeConfig:
+    min_fingers: int = 2
+    """Fingers that must be stopped on the object (not closed past it)."""
+    past_margin: float = 0.2
+    """[rad] a finger's proximal angle this far beyond where it met the object at the grasp
+    (the evaluation's closed posture of the executed candidate) has closed past the object."""
+
+
+class HandJudge:
+    """The hardware's judge from ``hand.state`` alone (any ``StationRunner``). Before the
+    execution the trial tells it where each finger met the object (:meth:`expect`)."""
+
+    name = "hand"
+
+    def __init__(self, runner, config: HandJudgeConfig = HandJudgeConfig(),
+                 phases: tuple[str, ...] = JUDGED_PHASES) -> None:
+        self.runner, self.config, self.required = runner, config, phases
+        self.contact: np.ndarray | None = None
+        self.phases: dict[str, PhaseVerdict] = {}
+
+    def expect(self, q_grasp) -> None:
+        """``q_grasp``: the executed grasp's closed posture (grasp vector [rad])."""
+        self.contact = np.asarray(q_grasp, dtype=float)[1:4]
+
+    def observe(self, phase: str) -> PhaseVerdict:
+        q = np.asarray(self.runner.hand_state().grasp_q, dtype=float)[1:4]
+        if self.contact is None:
+            past = np.zeros(3, dtype=bool)
+            status_extra = "no expected finger angles"
+        else:
+            past = q > self.contact + self.config.past_margin
+            status_extra = ""
+        on_object = int(np.sum(~past))
+        held = on_object >= self.config.min_fingers
+        if held:
+            status = "held"
+        else:
+            status = (f"dropped ({int(past.sum())} fingers closed past the object: "
+                      f"{np.round(q, 2).tolist()} rad against {np.round(self.contact, 2).tolist()} "
+                      f"+ {self.config.past_margin})")
+        if status_extra:
+            status += f" ({status_extra})"
+        verdict = PhaseVerdict(phase, held, status, on_object, None, None)
+        self.phases[phase] = verdict
+        return verdict
+
+    def result(self) -> JudgeResult:
+        return _result(self.phases, self.required)
+
+
+class OperatorJudge:
+    """Asks the operator, after the grip and each judged phase, whether the object is held
+    (``ask``: a function of the question returning the answer; default the terminal)."""
+
+    name = "operator"
+
+    def __init__(self, ask=input, phases: tuple[str, ...] = JUDGED_PHASES) -> None:
+        self.ask, self.required = ask, phases
+        self.phases: dict[str, PhaseVerdict] = {}
+
+    def observe(self, phase: str) -> PhaseVerdict:
+        while True:
+            answer = str(self.ask(f"after {phase}: is the object held in the hand? [y/n] "))
+            answer = answer.strip().lower()
+            if answer in ("y", "yes", "n", "no"):
+                break
+        held = answer.startswith("y")
+        verdict = PhaseVerdict(phase, held, "held" if held else "dropped (the operator)",
+                               0, None, None)
+        self.phases[phase] = verdict
+        return verdict
+
+    def result(self) -> JudgeResult:
+        return _result(self.phases, self.required)
+

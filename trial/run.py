@@ -224,6 +224,9 @@ class _Trial:
 
     def execute(self, plan: PlanResult, stream: CommandStream, judge: Judge,
                 q_pregrasp) -> None:
+        self.extra["judge_kind"] = getattr(judge, "name", type(judge).__name__)
+        if hasattr(judge, "expect") and self.out.ranked is not None:
+            judge.expect(self.out.ranked.q_grasp[plan.chosen_index])  # where fingers meet it
         execution = self._stage("execution", lambda: execute_plan(
             self.sim, stream, plan, q_pregrasp, self.config.execution, judge, self.stop))
         self.out.execution = execution

@@ -299,3 +299,32 @@ def test_multifingan_source_runs_a_trial_end_to_end(tmp_path, completer):
         (row,) = log.trials()
     assert row.grasp_source == "multifingan" and row.num_candidates == 60
     assert "grasp_source" in row.stage_times
+
+
+def test_hardware_judges_from_the_hand_and_from_the_operator():
+    from types import SimpleNamespace
+
+    from trial.judge import HandJudge, OperatorJudge
+
+    class _Hand:
+        grasp_q = (0.3, 1.0, 1.0, 1.0, 0.3, 0.3, 0.3)
+
+        def hand_state(self):
+            return SimpleNamespace(grasp_q=self.grasp_q)
+
+    runner = _Hand()
+    judge = HandJudge(runner)
+    judge.expect([0.3, 1.0, 1.05, 0.95, 0.3, 0.3, 0.3])
+    for phase in ("close", "lift", "return"):
+        assert judge.observe(phase).held
+    runner.grasp_q = (0.3, 1.6, 1.7, 1.0, 0.5, 0.5, 0.3)  # two fingers closed past it
+    verdict = judge.observe("rotate_plus")
+    assert not verdict.held and "2 fingers closed past the object" in verdict.status
+    result = judge.result()
+    assert not result.success and result.failed_phase == "rotate_plus"
+    answers = iter(["maybe", "y", "y", "y", "Y", "n"])
+    operator = OperatorJudge(ask=lambda question: next(answers))
+    for phase in ("close", "lift", "return", "rotate_plus", "rotate_minus"):
+        operator.observe(phase)
+    result = operator.result()
+    assert result.failed_phase == "rotate_minus" and "the operator" in result.status
