@@ -15,9 +15,16 @@ Every input is checked before a model loads or the twin starts (``trial.inputs``
 SIGTERM ends the current step (the arm holds), logs the trial as aborted, prints the summary so
 far; ``--resume`` then runs the rest of the same series.
 
+On the cell (``--hardware``, e.g. ``--scenario hardware``): the Panda over LCM, the BH8-282 over
+CAN, the RealSense (``--camera-serial``, or ``--recording FILE.db3`` for a dry run); the object
+is whatever lies on the table (``--object NAME`` only names it in the log); the judge reads the
+hand's joints (``--judge hand``) or asks the operator (``--judge operator``). A dry run on this
+machine: ``apps/panda_lcm_sim.py``, ``apps/barrett_can_sim.py``, a recording of the twin's view
+(``apps/record_twin_view.py``) and ``--scenario hardware_dryrun``.
+
 Exit status: 0 when every trial ran to a verdict (success or a failing stage: see the summary),
-2 on bad input (nothing is logged), 3 with ``--hardware`` (not built yet), 130 / 143 when
-stopped by SIGINT / SIGTERM.
+2 on bad input or a driver that does not answer (nothing is logged), 130 / 143 when stopped by
+SIGINT / SIGTERM.
 """
 
 from __future__ import annotations
@@ -26,6 +33,7 @@ import argparse
 import dataclasses
 import logging
 import sys
+import time
 from pathlib import Path
 
 from objects.user import is_mesh_path
@@ -41,7 +49,16 @@ def _parse(argv):
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--sim", action="store_true", default=True,
                       help="run on the simulated twin (default)")
-    mode.add_argument("--hardware", action="store_true", help="run on the real cell (not built)")
+    mode.add_argument("--hardware", action="store_true",
+                      help="run on the real cell (or its stand-ins: --scenario hardware_dryrun)")
+    p.add_argument("--lcm-url", default=None,
+                   help="hardware: the Panda driver's LCM URL (default: the scenario's bus)")
+    p.add_argument("--camera-serial", default=None,
+                   help="hardware: the D435's serial (default: the only one connected)")
+    p.add_argument("--recording", type=Path, default=None,
+                   help="hardware: play this RealSense .db3 instead of a camera (dry runs)")
+    p.add_argument("--judge", choices=("hand", "operator"), default="hand",
+                   help="hardware: the hand's joint state, or ask y/n at the terminal")
     p.add_argument("--scenario", nargs="+", default=["default"], metavar="NAME|FILE",
                    help="a named scenario, or YAML files of your own merged over it in order "
                         "(e.g. default results/calibration/camera_pose.scenario.yaml); "
@@ -162,6 +179,25 @@ def _checked(args):
     if args.grasps is not None and args.grasp_source == "sa":
         raise inputs.InputError("--grasps is for a learned source (multifingan); the sa source "
                                 "keeps its best grasps")
+    if args.hardware:
+        if args.oracle_perception:
+            raise inputs.InputError("--oracle-perception reads the twin's ground truth, which "
+                                    "the cell has not")
+        if args.object is not None and is_mesh_path(args.object):
+            raise inputs.InputError("--hardware grasps what lies on the table; --object only "
+                                    "names it in the log (a name, not a mesh file)")
+        if args.recording is not None and not args.recording.is_file():
+            raise inputs.InputError(f"--recording {args.recording} does not exist")
+        from station.errors import StationError
+        from station.hardware import lcm_url_of
+        scenario = inputs.check_scenario(args.scenario, camera="camera0")
+        try:
+            lcm_url_of(scenario, args.lcm_url)
+        except StationError as error:
+            raise inputs.InputError(str(error)) from error
+        inputs.check_checkpoint(args.grasp_source, args.checkpoint)
+        completer = inputs.check_completion(args.completion, args.completion_checkpoint)
+        return scenario, False, completer
     if args.oracle_perception and args.grasp_source == "multifingan":
         raise inputs.InputError("--oracle-perception gives no camera view, which the "
                                 "multifingan source needs; use --grasp-source sa")
@@ -194,10 +230,6 @@ def _checked(args):
 def _main(argv=None) -> int:
     args = _parse(argv)
     _logging(args.verbose)
-    if args.hardware:
-        _log.error("--hardware: the hardware interface (Panda over LCM, BH8-282 over CAN, "
-                   "RealSense) is not built yet; run with --sim (the default)")
-        return 3
     from trial.log import TrialLog
     from trial.run import TrialConfig
     from trial.series import SeriesConfig, finished_trials, run_series
@@ -205,6 +237,8 @@ def _main(argv=None) -> int:
     from trial.stop import ABORTED_STAGE, exit_code, stop_on_signals
 
     base, own_mesh, completer = _checked(args)
+    if args.hardware:
+        return _run_hardware(args, base, completer)
     random_pose = None if args.pose is None else args.pose == "random"
     if own_mesh:
         random_pose = True if random_pose is None else random_pose  # rest it on the table
@@ -234,6 +268,57 @@ def _main(argv=None) -> int:
     stopped = f"; stopped by {stop.signal_name}, {aborted} trial aborted" if stop.requested \
         else ""
     print(f"success {s}/{n} = {rate}{stopped}; log: {args.log}")
+    return exit_code(stop)
+
+
+def _run_hardware(args, scenario, completer) -> int:
+    """Trials on the cell: one connection, the object as it lies, the hand's or the operator's
+    judge; each trial logged with ``hardware`` set."""
+    from station.hardware import connect_hardware
+    from station.realsense_config import RealSenseConfig
+    from trial.judge import HandJudge, OperatorJudge
+    from trial.log import TrialLog
+    from trial.run import TrialConfig, run_trial
+    from trial.series import TrialOutcome
+    from trial.setup import ObjectChoice, trial_context
+    from trial.stats import wilson_interval
+    from trial.stop import ABORTED_STAGE, exit_code, stop_on_signals
+
+    camera = RealSenseConfig(name="camera0", serial=args.camera_serial,
+                             recording=None if args.recording is None else str(args.recording))
+    runner = connect_hardware(scenario, args.lcm_url, hand=True, camera=camera)
+    choice = ObjectChoice("hardware", args.object or "unknown", None)
+    name = " + ".join(args.scenario)
+    results, aborted, hand = [], 0, None
+    try:
+        with stop_on_signals() as stop, TrialLog(args.log) as log:
+            for k in range(args.trials):
+                if stop.requested:
+                    break
+                start = time.perf_counter()
+                context = trial_context(scenario, name, choice, completer, hand)
+                judge = OperatorJudge() if args.judge == "operator" else HandJudge(runner)
+                config = TrialConfig(grasp_source=args.grasp_source,
+                                     sa_iterations=args.sa_iterations,
+                                     checkpoint=args.checkpoint, grasps=args.grasps,
+                                     seed=args.seed + k)
+                result = run_trial(runner, context, config, judge=judge, stop=stop)
+                hand = context.hand
+                trial_id = log.append(result.record)
+                if result.failed_stage == ABORTED_STAGE:
+                    aborted += 1
+                else:
+                    results.append(result.success)
+                print(_line(TrialOutcome(trial_id, choice, result,
+                                         time.perf_counter() - start)), flush=True)
+    finally:
+        runner.close()
+    n, s = len(results), int(sum(results))
+    low, high = wilson_interval(s, n)
+    rate = f"{s / n:.0%} (Wilson 95% [{low:.0%}, {high:.0%}])" if n else "n/a"
+    stopped = f"; stopped by {stop.signal_name}, {aborted} trial aborted" if stop.requested \
+        else ""
+    print(f"success {s}/{n} = {rate} [hardware, judge {args.judge}]{stopped}; log: {args.log}")
     return exit_code(stop)
 
 

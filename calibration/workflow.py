@@ -22,6 +22,7 @@ from calibration.twin import HeldBoardMount
 from calibration.views import ViewPlanConfig, plan_board_views
 from cell.board import DEFAULT_BOARD, CharucoBoardSpec
 from planner.motion import PlanningModel
+from station.cameras import configured_camera_pose
 from station.protocols import StationRunner
 
 __all__ = ["EyeToHandConfig", "EyeToHandRun", "configured_camera_pose", "run_board_extrinsics",
@@ -51,22 +52,6 @@ class EyeToHandRun:
     X_WA: RigidTransform
     X_WC: RigidTransform
     samples: list[HandEyeSample]
-
-
-def configured_camera_pose(plant, camera) -> RigidTransform:
-    """X_WC of a ``CameraConfig`` as configured in the scenario (the prior, not calibrated)."""
-    from pydrake.multibody.tree import ScopedName
-
-    context = plant.CreateDefaultContext()
-    name = camera.X_PB.base_frame
-    if not name or name == "world":
-        frame = plant.world_frame()
-    else:
-        scoped = ScopedName.Parse(name)
-        frame = plant.GetFrameByName(scoped.get_element(),
-                                     plant.GetModelInstanceByName(scoped.get_namespace()))
-    X_WP = frame.CalcPoseInWorld(context)
-    return X_WP @ camera.X_PB.GetDeterministicValue() @ camera.X_BC.GetDeterministicValue()
 
 
 def run_board_extrinsics(station: StationRunner, scenario, camera: str = "camera0",

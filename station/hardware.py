@@ -8,7 +8,7 @@ Why a runner and not ``MakeStation(hardware=True)``'s diagram with Drake's
 while drake-franka-driver ignores a command whose ``utime`` is more than ``--expire_sec`` from
 its wall clock (``cell.panda.PANDA_DRIVER_EXPIRE``): every command would be dropped. The sender
 here stamps wall-clock time and runs in its own process (see ``station.panda_lcm``). The
-camera joins as the RealSense system's ports once it is wired here (not yet).
+RealSense's ports come from ``station.hardware_camera`` (a device or a recording).
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from station.drivers_config import BarrettHandDriver, PandaDriver
 from station.errors import StationError
 from station.hardware_runner import HardwareStationRunner
 from station.panda_lcm import PandaLcmArm, PandaLcmConfig
+from station.realsense_config import RealSenseConfig
 
 __all__ = ["HardwareConfigError", "connect_hardware", "lcm_url_of"]
 
@@ -54,11 +55,12 @@ def lcm_url_of(scenario, lcm_url: str | None = None) -> str:
     return lcm_url
 
 
-def connect_hardware(scenario, lcm_url: str | None = None, hand: bool = True
-                     ) -> HardwareStationRunner:
-    """Start the Panda's command process (it holds the measured position) and, with ``hand``,
-    wake the BH8-282; the runner, to ``close()`` when done. Typed timeouts when a driver does
-    not answer; nothing moves before then."""
+def connect_hardware(scenario, lcm_url: str | None = None, hand: bool = True,
+                     camera: RealSenseConfig | None = None) -> HardwareStationRunner:
+    """Start the Panda's command process (it holds the measured position), with ``hand`` wake
+    the BH8-282, with ``camera`` open the RealSense (a device or a recording; its pose from the
+    scenario's camera of that name); the runner, to ``close()`` when done. Typed errors when a
+    driver does not answer; nothing moves before then."""
     panda = _driver(scenario, PandaDriver)
     url = lcm_url_of(scenario, lcm_url)
     arm = PandaLcmArm(PandaLcmConfig(url, panda.command_channel, panda.status_channel))
@@ -76,6 +78,17 @@ def connect_hardware(scenario, lcm_url: str | None = None, hand: bool = True
             if barrett is not None:
                 barrett.close()
             raise
-    _log.info("hardware station: Panda on %s%s", url,
-              "" if barrett is None else ", BH8-282 awake")
-    return HardwareStationRunner(arm, barrett)
+    realsense = None
+    if camera is not None:
+        from station.hardware_camera import HardwareCamera, scenario_camera_pose
+        try:
+            realsense = HardwareCamera(camera, scenario_camera_pose(scenario, camera.name))
+        except Exception:
+            arm.stop()
+            if barrett is not None:
+                barrett.close()
+            raise
+    _log.info("hardware station: Panda on %s%s%s", url,
+              "" if barrett is None else ", BH8-282 awake",
+              "" if realsense is None else f", {camera.name} open")
+    return HardwareStationRunner(arm, barrett, realsense)

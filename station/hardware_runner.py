@@ -37,6 +37,8 @@ class HardwareStationRunner:
         self.arm.stop()
         if self.hand is not None:
             self.hand.close()
+        if self.camera is not None:
+            self.camera.close()
 
     def __enter__(self) -> HardwareStationRunner:
         return self
@@ -72,6 +74,8 @@ class HardwareStationRunner:
                   "panda.state_estimated": np.concatenate([status.q, status.v])}
         if port_name in values:
             return values[port_name]
+        if self.camera is not None and port_name.startswith(f"{self.camera.name}."):
+            return self.camera.read(port_name)
         if port_name.startswith("sim."):
             raise StationError(f"{port_name}: no sim.* port exists on hardware")
         raise HardwareNotConnectedError(f"{port_name}: this hardware station drives the Panda "

@@ -305,7 +305,8 @@ def _record(trial: _Trial, stream: CommandStream, started: str) -> TrialRecord:
         chosen_grasp=chosen, chosen_index=index, epsilon=epsilon, interpenetration=volume,
         force_closure=closure, mu=ctx.scenario.contact.mu_grasp,
         num_candidates=0 if out.candidates is None else len(out.candidates.X_OH),
-        oracle_perception=config.oracle_perception, hardware=False,
+        oracle_perception=config.oracle_perception,
+        hardware=not isinstance(trial.sim, SimulatedStationRunner),
         trajectory_t=t, trajectory_q=Q, extra={**trial.extra, "arm_moved": moved,
                                                "sa_iterations": FULL_ITERATIONS
                                                if config.sa_iterations is None

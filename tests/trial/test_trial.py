@@ -218,7 +218,7 @@ def test_grasp_sources(tmp_path):
 
 
 @pytest.mark.parametrize("args, code, message", [
-    (["--hardware"], 3, "not built yet"),
+    (["--hardware"], 2, "in-process only"),
     (["--scenario", "no_such_scenario"], 2, "unknown scenario"),
 ])
 def test_app_bad_input_exits_with_a_clear_message(tmp_path, args, code, message):

@@ -1,0 +1,111 @@
+"""A whole trial on the hardware station against its stand-ins, each a process of its own:
+``apps/panda_lcm_sim.py`` (drake-franka-driver over LCM on loopback), ``apps/barrett_can_sim.py``
+(the BH8-282's pucks on python-can's udp_multicast), and a RealSense recording of the twin's view
+(``apps/record_twin_view.py``)."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from cell.panda import PANDA_READY_Q
+from cell.paths import REPO_ROOT
+
+
+def _app(name):
+    spec = importlib.util.spec_from_file_location(name, REPO_ROOT / "apps" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+class _Process:
+    def __init__(self, app: str, *args: str):
+        self.process = subprocess.Popen([sys.executable, str(REPO_ROOT / "apps" / app), *args],
+                                        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                        text=True, cwd=REPO_ROOT)
+        line = self.process.stdout.readline()
+        assert line, self.process.stderr.read()
+
+    def stop(self) -> None:
+        self.process.send_signal(signal.SIGTERM)
+        _, err = self.process.communicate(timeout=30)
+        assert self.process.returncode == 0, err
+
+
+@pytest.fixture
+def buses(tmp_path):
+    """A unique LCM URL and CAN group, and a scenario fragment naming the CAN group."""
+    k = os.getpid() % 200
+    url = f"udpm://239.255.76.67:{7860 + k}?ttl=0"
+    group = f"239.74.{180 + k % 50}.{2 + k}"
+    fragment = tmp_path / "can.yaml"
+    fragment.write_text("model_drivers:\n  bh282: !BarrettHandDriver\n"
+                        f"    can_interface: udp_multicast\n    can_channel: {group}\n")
+    return url, group, fragment
+
+
+def test_a_dry_run_trial_through_lcm_and_can_reaches_a_verdict(tmp_path, buses):
+    from planner.motion import check_command_stream
+    from trial.log import TrialLog
+
+    url, group, fragment = buses
+    recording = tmp_path / "view.db3"
+    assert _app("record_twin_view").main(["--out", str(recording), "--frames", "2"]) == 0
+    panda = _Process("panda_lcm_sim.py", "--lcm-url", url, "--record",
+                     str(tmp_path / "commands.npz"))
+    pucks = _Process("barrett_can_sim.py", "--channel", group, "--object-at", "1.3")
+    log = tmp_path / "trials.sqlite"
+    try:
+        code = _app("run_grasp_trial").main([
+            "--hardware", "--scenario", "hardware_dryrun", str(fragment), "--lcm-url", url,
+            "--recording", str(recording), "--sa-iterations", "2000", "--log", str(log)])
+    finally:
+        panda.stop()
+        pucks.stop()
+    assert code == 0
+    with TrialLog(log) as trials:
+        (row,) = trials.trials()
+    assert row.hardware and not row.oracle_perception and row.object_set == "hardware"
+    # A verdict of the protocol, not a crash: perception and grasping worked on the recording.
+    assert row.failed_stage in (None, "planning", "execution", "judge"), row.reason
+    assert row.extra["judge_kind"] == "hand"
+    record = np.load(tmp_path / "commands.npz")
+    Q = record["q"]
+    assert record["expired"] == 0 and len(Q) > 5000
+    np.testing.assert_allclose(Q[0], PANDA_READY_Q, atol=1e-9)
+    check = check_command_stream(np.arange(len(Q)) * 1e-3, Q)
+    assert check.success, check.status
+    assert np.diff(record["received"]).max() < 0.02
+    if row.failed_stage is None:  # the arm went somewhere and came back
+        assert np.abs(Q - Q[0]).max() > 0.3
+        np.testing.assert_allclose(Q[-1], Q[0], atol=1e-6)
+
+
+def test_a_hand_that_does_not_answer_stops_the_trial_before_the_arm_moves(tmp_path, buses,
+                                                                           capsys):
+    url, group, fragment = buses
+    panda = _Process("panda_lcm_sim.py", "--lcm-url", url, "--record",
+                     str(tmp_path / "commands.npz"))
+    pucks = _Process("barrett_can_sim.py", "--channel", group, "--mute")
+    recording = tmp_path / "none.db3"
+    recording.write_bytes(b"")  # never opened: the hand fails first
+    try:
+        code = _app("run_grasp_trial").main([
+            "--hardware", "--scenario", "hardware_dryrun", str(fragment), "--lcm-url", url,
+            "--recording", str(recording), "--log", str(tmp_path / "trials.sqlite")])
+    finally:
+        panda.stop()
+        pucks.stop()
+    assert code == 2
+    assert "did not answer" in capsys.readouterr().err
+    assert not (tmp_path / "trials.sqlite").exists()
+    Q = np.load(tmp_path / "commands.npz")["q"]
+    assert len(Q) > 0  # the arm was held (commanded) while the hand was woken
+    np.testing.assert_array_equal(Q, np.repeat(Q[:1], len(Q), axis=0))  # and never moved
