@@ -87,7 +87,8 @@ def _main(argv=None) -> int:
         try:
             MakeStation(scenario, hardware=True)
         except HardwareNotBuiltError as error:
-            _log.error("hardware calibration is not built yet: %s", error)
+            _log.error("hardware calibration is not built yet (the cell itself connects: "
+                       "station.hardware; calibration on it is not wired): %s", error)
             return 2
     try:
         X_WC, report = _calibrate(args, scenario)

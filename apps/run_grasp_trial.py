@@ -23,8 +23,9 @@ machine: ``apps/panda_lcm_sim.py``, ``apps/barrett_can_sim.py``, a recording of 
 (``apps/record_twin_view.py``) and ``--scenario hardware_dryrun``.
 
 Exit status: 0 when every trial ran to a verdict (success or a failing stage: see the summary),
-2 on bad input or a driver that does not answer (nothing is logged), 130 / 143 when stopped by
-SIGINT / SIGTERM.
+1 when the cell stopped a trial on hardware (the arm's watchdog, a driver that stopped
+answering: that trial is logged and the series ends), 2 on bad input or a driver that does not
+answer at the start (nothing is logged), 130 / 143 when stopped by SIGINT / SIGTERM.
 """
 
 from __future__ import annotations
@@ -271,6 +272,11 @@ def _main(argv=None) -> int:
     return exit_code(stop)
 
 
+HARDWARE_FAULTS = ("PandaFaultError", "PandaTimeoutError", "BarrettTimeoutError",
+                   "HardwareNotConnectedError", "RealSenseTimeoutError")
+"""Errors of the cell (watchdog, a driver that stopped answering): the series stops, exit 1."""
+
+
 def _run_hardware(args, scenario, completer) -> int:
     """Trials on the cell: one connection, the object as it lies, the hand's or the operator's
     judge; each trial logged with ``hardware`` set."""
@@ -311,6 +317,11 @@ def _run_hardware(args, scenario, completer) -> int:
                     results.append(result.success)
                 print(_line(TrialOutcome(trial_id, choice, result,
                                          time.perf_counter() - start)), flush=True)
+                fault = result.record.extra.get("error_type") in HARDWARE_FAULTS
+                if fault or runner.arm.fault is not None:
+                    print(f"error: trial {trial_id} stopped by the cell ({result.reason}); the "
+                          "arm holds; fix the cause before the next series", file=sys.stderr)
+                    return 1
     finally:
         runner.close()
     n, s = len(results), int(sum(results))

@@ -36,7 +36,8 @@ _log = logging.getLogger(__name__)
 
 
 class HardwareNotBuiltError(StationError, NotImplementedError):
-    """``MakeStation(..., hardware=True)``: the hardware interface does not exist yet."""
+    """``MakeStation(..., hardware=True)``: the cell is connected as a runner
+    (``station.hardware.connect_hardware``), not built as a diagram."""
 
 
 class _BodyPoseSelector(LeafSystem):
@@ -90,13 +91,16 @@ def MakeStation(scenario: Scenario | None = None, meshcat=None, hardware: bool =
     """Build the station diagram for ``scenario`` (default: ``Scenario()``).
 
     ``meshcat``: a ``pydrake.geometry.Meshcat`` to visualize in (``scenario.visualization``).
-    ``hardware=True`` raises :class:`HardwareNotBuiltError` (the hardware interface is not
-    built yet). Raises ScenarioError, UnknownObjectError, ObjectPlacementError.
+    ``hardware=True`` raises :class:`HardwareNotBuiltError`: the cell is connected with
+    ``station.hardware.connect_hardware`` (see its docstring for why it is not a diagram).
+    Raises ScenarioError, UnknownObjectError, ObjectPlacementError.
     """
     if hardware:
         raise HardwareNotBuiltError(
-            "MakeStation(hardware=True): the hardware interface (Panda over LCM, BH8-282 over "
-            "CAN, RealSense) is not built yet; use hardware=False for the simulated twin")
+            "MakeStation(hardware=True): the cell is not a Drake diagram here; connect it with "
+            "station.hardware.connect_hardware(scenario) (a StationRunner over the Panda's LCM "
+            "sender process, the BH8-282 over CAN and the RealSense), as "
+            "apps/run_grasp_trial.py --hardware does")
     scenario = (scenario or Scenario()).validate()
     builder = DiagramBuilder()
     plant, scene_graph, object_instance, object_body = _populate_plant(scenario, builder)

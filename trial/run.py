@@ -274,6 +274,7 @@ def run_trial(sim: StationRunner, context: TrialContext, config: TrialConfig = T
     except Exception as error:  # a computation failed: logged as such, the series goes on
         failed, reason = trial.current, f"error: {type(error).__name__}: {error}"
         trial.extra["error"] = True
+        trial.extra["error_type"] = type(error).__name__
         LOGGER.exception("trial stopped by an error in stage %s", failed)
     trial.out.success = failed is None
     trial.out.failed_stage, trial.out.reason = failed, reason

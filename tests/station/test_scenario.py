@@ -68,8 +68,8 @@ def test_inconsistent_fields_are_errors():
         _inline("model_drivers: {panda: !PandaDriver {}}")
 
 
-def test_hardware_is_not_built_yet():
-    with pytest.raises(HardwareNotBuiltError, match="not built yet"):
+def test_hardware_is_a_runner_not_a_diagram():
+    with pytest.raises(HardwareNotBuiltError, match="connect_hardware"):
         MakeStation(Scenario(), hardware=True)
 
 
