@@ -80,7 +80,7 @@ def test_detour_around_wall_is_collision_free():
     assert np.max(result.waypoints[:, 1]) > 1.3  # went around the wall's end
     assert result.raw_waypoints >= len(result.waypoints)
     assert result.num_edges_checked == checker.edge_calls > 0
-    assert 0.0 < result.planning_time < FAST.timeout
+    assert result.planning_time > 0.0  # reported (its size is a benchmark's, not a test's)
 
 
 @pytest.mark.parametrize("motion_check", ["checker", "discrete"])

@@ -109,3 +109,33 @@ def test_a_hand_that_does_not_answer_stops_the_trial_before_the_arm_moves(tmp_pa
     Q = np.load(tmp_path / "commands.npz")["q"]
     assert len(Q) > 0  # the arm was held (commanded) while the hand was woken
     np.testing.assert_array_equal(Q, np.repeat(Q[:1], len(Q), axis=0))  # and never moved
+
+
+def test_a_silent_arm_ends_the_trial_and_the_series_with_exit_1(tmp_path, buses, capsys):
+    """The driver stops publishing status while the host computes: the sender's watchdog
+    holds the arm, the trial is logged as failed with that reason, the app exits 1."""
+    from trial.log import TrialLog
+
+    url, group, fragment = buses
+    recording = tmp_path / "view.db3"
+    assert _app("record_twin_view").main(["--out", str(recording), "--frames", "2"]) == 0
+    panda = _Process("panda_lcm_sim.py", "--lcm-url", url, "--record",
+                     str(tmp_path / "commands.npz"), "--drop-status-after", "4")
+    pucks = _Process("barrett_can_sim.py", "--channel", group, "--object-at", "1.3")
+    log = tmp_path / "trials.sqlite"
+    try:
+        code = _app("run_grasp_trial").main([
+            "--hardware", "--scenario", "hardware_dryrun", str(fragment), "--lcm-url", url,
+            "--recording", str(recording), "--sa-iterations", "2000", "--trials", "2",
+            "--log", str(log)])
+    finally:
+        panda.stop()
+        pucks.stop()
+    assert code == 1
+    assert "stopped by the cell" in capsys.readouterr().err
+    with TrialLog(log) as trials:
+        (row,) = trials.trials()  # the series ended after the first trial
+    assert not row.success and row.extra["error_type"] == "PandaFaultError"
+    assert "silent" in row.reason
+    Q = np.load(tmp_path / "commands.npz")["q"]
+    np.testing.assert_array_equal(Q, np.repeat(Q[:1], len(Q), axis=0))  # only ever held
