@@ -139,3 +139,43 @@ def test_a_silent_arm_ends_the_trial_and_the_series_with_exit_1(tmp_path, buses,
     assert "silent" in row.reason
     Q = np.load(tmp_path / "commands.npz")["q"]
     np.testing.assert_array_equal(Q, np.repeat(Q[:1], len(Q), axis=0))  # only ever held
+
+
+def test_sigterm_during_a_hardware_trial_holds_logs_it_aborted_and_exits_143(tmp_path, buses):
+    import time
+
+    from trial.log import TrialLog
+
+    url, group, fragment = buses
+    recording = tmp_path / "view.db3"
+    assert _app("record_twin_view").main(["--out", str(recording), "--frames", "2"]) == 0
+    panda = _Process("panda_lcm_sim.py", "--lcm-url", url, "--record",
+                     str(tmp_path / "commands.npz"))
+    pucks = _Process("barrett_can_sim.py", "--channel", group, "--object-at", "1.3")
+    log = tmp_path / "trials.sqlite"
+    app = subprocess.Popen(
+        [sys.executable, str(REPO_ROOT / "apps" / "run_grasp_trial.py"), "--hardware",
+         "--scenario", "hardware_dryrun", str(fragment), "--lcm-url", url, "--recording",
+         str(recording), "--sa-iterations", "20000", "--trials", "2", "--log", str(log),
+         "--verbose"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        cwd=REPO_ROOT)
+    try:
+        deadline = time.monotonic() + 240
+        for line in app.stderr:  # stop while the annealer runs (the arm holds meanwhile)
+            if "sa:" in line and "iterations" in line:
+                app.send_signal(signal.SIGTERM)
+                break
+            assert time.monotonic() < deadline, "the trial never reached the grasp source"
+        out, err = app.communicate(timeout=240)
+    finally:
+        app.kill()
+        panda.stop()
+        pucks.stop()
+    assert app.returncode == 143, err
+    assert "stopped by SIGTERM" in out
+    with TrialLog(log) as trials:
+        (row,) = trials.trials()
+    assert row.hardware and row.failed_stage == "aborted"
+    assert row.extra["aborted"]["signal"] == "SIGTERM"
+    Q = np.load(tmp_path / "commands.npz")["q"]
+    np.testing.assert_array_equal(Q, np.repeat(Q[:1], len(Q), axis=0))  # held, never moved
