@@ -55,9 +55,11 @@ def _parse(argv):
     p.add_argument("--lcm-url", default=None,
                    help="hardware: the Panda driver's LCM URL (default: the scenario's bus)")
     p.add_argument("--camera-serial", default=None,
-                   help="hardware: the D435's serial (default: the only one connected)")
+                   help="hardware: the D435's serial (default: the scenario's realsense entry, "
+                        "else the only one connected)")
     p.add_argument("--recording", type=Path, default=None,
-                   help="hardware: play this RealSense .db3 instead of a camera (dry runs)")
+                   help="hardware: play this RealSense .db3 instead of a camera (dry runs; "
+                        "default: the scenario's realsense entry)")
     p.add_argument("--judge", choices=("hand", "operator"), default="hand",
                    help="hardware: the hand's joint state, or ask y/n at the terminal")
     p.add_argument("--scenario", nargs="+", default=["default"], metavar="NAME|FILE",
@@ -290,8 +292,11 @@ def _run_hardware(args, scenario, completer) -> int:
     from trial.stats import wilson_interval
     from trial.stop import ABORTED_STAGE, exit_code, stop_on_signals
 
-    camera = RealSenseConfig(name="camera0", serial=args.camera_serial,
-                             recording=None if args.recording is None else str(args.recording))
+    chosen = scenario.realsense.get("camera0")
+    serial = args.camera_serial or (chosen.serial if chosen else None)
+    recording = (str(args.recording) if args.recording is not None
+                 else (chosen.recording if chosen else None))
+    camera = RealSenseConfig(name="camera0", serial=serial, recording=recording)
     runner = connect_hardware(scenario, args.lcm_url, hand=True, camera=camera)
     choice = ObjectChoice("hardware", args.object or "unknown", None)
     name = " + ".join(args.scenario)

@@ -14,6 +14,7 @@ Units: metres, radians, seconds, newtons; angles in YAML ``!Rpy {deg: [...]}`` a
 
 
 import dataclasses
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -40,6 +41,7 @@ __all__ = [
     "ContactConfig",
     "ObjectConfig",
     "RandomPlacement",
+    "RealSenseSelection",
     "Scenario",
     "ScenarioError",
     "d435_camera_config",
@@ -66,6 +68,15 @@ class RandomPlacement:
     """Range [m] of the object's y in world."""
     random_yaw: bool = True
     """Draw the yaw uniformly in [-pi, pi) (else 0)."""
+
+
+@dataclass
+class RealSenseSelection:
+    """Which RealSense feeds a camera's ports on the hardware station: a device by ``serial``
+    (None: the only one connected) or a ``recording`` (.db3) for dry runs."""
+
+    serial: typing.Optional[str] = None  # noqa: UP045 (Drake's YAML reads typing.Optional)
+    recording: typing.Optional[str] = None  # noqa: UP045
 
 
 @dataclass
@@ -179,6 +190,9 @@ class Scenario:
     """D435 depth noise on every simulated depth image (``enabled: false``: exact depth)."""
     board: BoardConfig = field(default_factory=BoardConfig)
     object: ObjectConfig | None = field(default_factory=ObjectConfig)
+    realsense: dict[str, RealSenseSelection] = field(default_factory=dict)
+    """Hardware: the RealSense of each camera (keys of ``cameras``); the apps'
+    ``--camera-serial`` / ``--recording`` override it. Unused by the twin."""
     lcm_buses: dict[str, DrakeLcmParams] = field(
         default_factory=lambda: {"default": DrakeLcmParams(lcm_url="memq://null")})
     """LCM buses of the hardware interface (unused by the simulated twin)."""

@@ -16,7 +16,8 @@ hardware_dryrun:
       can_channel: 239.74.163.2
 
 # The lab's cell: drake-franka-driver on the host's LCM (default multicast URL), the hand on
-# SocketCAN can0 at 1 Mbit/s (set with `ip link set can0 type can bitrate 1000000`).
+# SocketCAN can0 at 1 Mbit/s (set with `ip link set can0 type can bitrate 1000000`), the only
+# connected D435 as camera0 (give its serial to pick one: realsense: {camera0: {serial: "..."}}).
 hardware:
   lcm_buses:
     default:

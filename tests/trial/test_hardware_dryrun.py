@@ -58,6 +58,9 @@ def test_a_dry_run_trial_through_lcm_and_can_reaches_a_verdict(tmp_path, buses):
     url, group, fragment = buses
     recording = tmp_path / "view.db3"
     assert _app("record_twin_view").main(["--out", str(recording), "--frames", "2"]) == 0
+    # The recording named by the scenario (the realsense map), not on the command line.
+    fragment.write_text(fragment.read_text()
+                        + f"realsense:\n  camera0: {{recording: {recording}}}\n")
     panda = _Process("panda_lcm_sim.py", "--lcm-url", url, "--record",
                      str(tmp_path / "commands.npz"))
     pucks = _Process("barrett_can_sim.py", "--channel", group, "--object-at", "1.3")
@@ -65,7 +68,7 @@ def test_a_dry_run_trial_through_lcm_and_can_reaches_a_verdict(tmp_path, buses):
     try:
         code = _app("run_grasp_trial").main([
             "--hardware", "--scenario", "hardware_dryrun", str(fragment), "--lcm-url", url,
-            "--recording", str(recording), "--sa-iterations", "2000", "--log", str(log)])
+            "--sa-iterations", "2000", "--log", str(log)])
     finally:
         panda.stop()
         pucks.stop()
