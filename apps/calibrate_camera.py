@@ -8,11 +8,12 @@ Usage (from the repository root):
 ``board``: one image of the board lying at the scenario's ``board.X_WB``. ``eye-to-hand``: the
 board held by the hand (on the twin: welded to the palm), N robot poses, each reached by a
 collision-checked, Franka-limited motion of the planner streamed to ``panda.position``.
-Writes ``<out>/camera_pose.scenario.yaml`` (a scenario fragment) and
+``--hardware``: the board method on the real D435 (or a ``.db3`` recording), its intrinsics the
+device's. Writes ``<out>/camera_pose.scenario.yaml`` (a scenario fragment) and
 ``<out>/report.json`` (reprojection error, per-pose residuals); feed the fragment to a trial
 with ``apps/run_grasp_trial.py --scenario default <out>/camera_pose.scenario.yaml``. Exit code 0
-on success, 1 when calibration failed, 2 on bad input (checked before the twin starts) or when
-the hardware interface is not built yet.
+on success, 1 when calibration failed, 2 on bad input (checked before the twin starts), e.g.
+``--hardware`` with eye-to-hand (not wired on the cell yet).
 """
 
 from __future__ import annotations
@@ -37,7 +38,6 @@ from calibration import (
 )
 from calibration.hand_eye import HandEyeConfig
 from planner.motion import PlanningModel
-from station.builder import HardwareNotBuiltError, MakeStation
 from station.runner import StationSimulation
 from trial import inputs
 from trial.cli import run_app
@@ -54,8 +54,28 @@ def _parse(argv):
     parser.add_argument("--camera", default="camera0")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("results/calibration"))
-    parser.add_argument("--hardware", action="store_true", help="the real cell (not built yet)")
+    parser.add_argument("--hardware", action="store_true",
+                        help="the real camera (board method; eye-to-hand on the cell is not "
+                             "wired yet)")
+    parser.add_argument("--camera-serial", default=None,
+                        help="hardware: the D435 (default: the scenario's realsense entry)")
+    parser.add_argument("--recording", type=Path, default=None,
+                        help="hardware: a RealSense .db3 instead of the camera (dry runs)")
     return parser.parse_args(argv)
+
+
+def _calibrate_hardware(args, scenario):
+    from station.hardware import CameraStation, realsense_of
+    from station.hardware_camera import scenario_camera_pose
+
+    station = CameraStation(scenario, realsense_of(scenario, args.camera, args.camera_serial,
+                                                   args.recording))
+    try:
+        result = run_board_extrinsics(station, scenario, args.camera)
+    finally:
+        station.close()
+    reference = scenario_camera_pose(scenario, args.camera)
+    return result.X_WC, extrinsics_report(result, reference)
 
 
 def _calibrate(args, scenario):
@@ -84,14 +104,15 @@ def _main(argv=None) -> int:
     inputs.check_output("--out", args.out / "report.json")
     scenario = inputs.check_scenario(args.scenario, camera=args.camera)
     if args.hardware:
-        try:
-            MakeStation(scenario, hardware=True)
-        except HardwareNotBuiltError as error:
-            _log.error("hardware calibration is not built yet (the cell itself connects: "
-                       "station.hardware; calibration on it is not wired): %s", error)
-            return 2
+        if args.method != "board":
+            raise inputs.InputError("--hardware calibrates with --method board (the board at "
+                                    "the scenario's board.X_WB); eye-to-hand on the cell is not "
+                                    "wired yet")
+        if args.recording is not None and not args.recording.is_file():
+            raise inputs.InputError(f"--recording {args.recording} does not exist")
     try:
-        X_WC, report = _calibrate(args, scenario)
+        X_WC, report = (_calibrate_hardware(args, scenario) if args.hardware
+                        else _calibrate(args, scenario))
     except CalibrationError as error:
         _log.error("calibration failed: %s", error)
         return 1

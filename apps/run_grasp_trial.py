@@ -282,8 +282,7 @@ HARDWARE_FAULTS = ("PandaFaultError", "PandaTimeoutError", "BarrettTimeoutError"
 def _run_hardware(args, scenario, completer) -> int:
     """Trials on the cell: one connection, the object as it lies, the hand's or the operator's
     judge; each trial logged with ``hardware`` set."""
-    from station.hardware import connect_hardware
-    from station.realsense_config import RealSenseConfig
+    from station.hardware import connect_hardware, realsense_of
     from trial.judge import HandJudge, OperatorJudge
     from trial.log import TrialLog
     from trial.run import TrialConfig, run_trial
@@ -292,11 +291,7 @@ def _run_hardware(args, scenario, completer) -> int:
     from trial.stats import wilson_interval
     from trial.stop import ABORTED_STAGE, exit_code, stop_on_signals
 
-    chosen = scenario.realsense.get("camera0")
-    serial = args.camera_serial or (chosen.serial if chosen else None)
-    recording = (str(args.recording) if args.recording is not None
-                 else (chosen.recording if chosen else None))
-    camera = RealSenseConfig(name="camera0", serial=serial, recording=recording)
+    camera = realsense_of(scenario, "camera0", args.camera_serial, args.recording)
     runner = connect_hardware(scenario, args.lcm_url, hand=True, camera=camera)
     choice = ObjectChoice("hardware", args.object or "unknown", None)
     name = " + ".join(args.scenario)

@@ -58,9 +58,10 @@ def run_board_extrinsics(station: StationRunner, scenario, camera: str = "camera
                          spec: CharucoBoardSpec = DEFAULT_BOARD,
                          detection: BoardDetectionConfig = BoardDetectionConfig(),
                          frame_period: float = 0.1) -> ExtrinsicsResult:
-    """X_WC from the board lying at ``scenario.board.X_WB``; raises BoardNotVisibleError."""
+    """X_WC from the board lying at ``scenario.board.X_WB``; raises BoardNotVisibleError. The
+    intrinsics are the camera's own (its ``camera_info`` port: the device's on hardware)."""
     station.advance(frame_period)
-    intrinsics = CameraIntrinsics.from_camera_config(scenario.cameras[camera])
+    intrinsics = CameraIntrinsics.from_camera_info(station.read(f"{camera}.camera_info"))
     X_WB = scenario.board.X_WB.GetDeterministicValue()
     return camera_pose_from_board(station.read(f"{camera}.rgb_image"), intrinsics, X_WB, spec,
                                   detection)

@@ -14,6 +14,7 @@ RealSense's ports come from ``station.hardware_camera`` (a device or a recording
 from __future__ import annotations
 
 import logging
+import time
 
 from station.barrett_can import BarrettCanConfig, BarrettCanHand
 from station.drivers_config import BarrettHandDriver, PandaDriver
@@ -22,7 +23,8 @@ from station.hardware_runner import HardwareStationRunner
 from station.panda_lcm import PandaLcmArm, PandaLcmConfig
 from station.realsense_config import RealSenseConfig
 
-__all__ = ["HardwareConfigError", "connect_hardware", "lcm_url_of"]
+__all__ = ["CameraStation", "HardwareConfigError", "connect_hardware", "lcm_url_of",
+           "realsense_of"]
 
 _log = logging.getLogger(__name__)
 
@@ -53,6 +55,42 @@ def lcm_url_of(scenario, lcm_url: str | None = None) -> str:
             "udpm://239.255.76.67:7667?ttl=0) or a hardware scenario (hardware, "
             "hardware_dryrun)")
     return lcm_url
+
+
+def realsense_of(scenario, camera: str = "camera0", serial: str | None = None,
+                 recording: str | None = None) -> RealSenseConfig:
+    """The RealSense of ``camera``: ``serial`` / ``recording`` if given, else the scenario's
+    ``realsense`` entry, else the only connected device."""
+    chosen = scenario.realsense.get(camera)
+    return RealSenseConfig(name=camera, serial=serial or (chosen.serial if chosen else None),
+                           recording=str(recording) if recording is not None
+                           else (chosen.recording if chosen else None))
+
+
+class CameraStation:
+    """The camera alone as a station (reads and waits), for what needs no arm: the board
+    extrinsics of ``calibration.run_board_extrinsics``."""
+
+    def __init__(self, scenario, camera: RealSenseConfig) -> None:
+        from station.hardware_camera import HardwareCamera, scenario_camera_pose
+
+        self.camera = HardwareCamera(camera, scenario_camera_pose(scenario, camera.name))
+        self._start = time.monotonic()
+
+    @property
+    def time(self) -> float:
+        return time.monotonic() - self._start
+
+    def advance(self, duration: float) -> None:
+        time.sleep(max(0.0, duration))
+
+    def read(self, port_name: str):
+        if not port_name.startswith(f"{self.camera.name}."):
+            raise HardwareConfigError(f"{port_name}: only the camera is connected")
+        return self.camera.read(port_name)
+
+    def close(self) -> None:
+        self.camera.close()
 
 
 def connect_hardware(scenario, lcm_url: str | None = None, hand: bool = True,

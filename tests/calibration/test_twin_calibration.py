@@ -86,17 +86,31 @@ def test_board_missing_from_the_twin_is_a_typed_error(base_scenario):
         run_board_extrinsics(StationSimulation(scenario), scenario)
 
 
-def test_app_hardware_exits_with_not_built_yet(caplog):
+def test_app_on_hardware_finds_the_camera_from_a_recording(tmp_path, capsys):
+    """--hardware --method board on a RealSense recording of the twin's view (what a D435
+    would see): X_WC within millimetres of where the twin placed it; eye-to-hand on the cell is
+    refused as not wired."""
     import importlib.util
+    import json
 
     from cell.paths import REPO_ROOT
 
-    spec = importlib.util.spec_from_file_location(
-        "calibrate_camera", REPO_ROOT / "apps" / "calibrate_camera.py")
-    app = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(app)
-    assert app.main(["--hardware"]) == 2
-    assert "not built yet" in caplog.text
+    def load(name):
+        spec = importlib.util.spec_from_file_location(name, REPO_ROOT / "apps" / f"{name}.py")
+        app = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(app)
+        return app
+
+    recording = tmp_path / "view.db3"
+    assert load("record_twin_view").main(["--out", str(recording), "--frames", "2"]) == 0
+    app = load("calibrate_camera")
+    assert app.main(["--hardware", "--method", "board", "--recording", str(recording),
+                     "--out", str(tmp_path / "cal")]) == 0
+    report = json.loads((tmp_path / "cal" / "report.json").read_text())
+    assert report["error_to_reference_mm"] < 10.0 and report["error_to_reference_deg"] < 1.0
+    assert (tmp_path / "cal" / "camera_pose.scenario.yaml").is_file()
+    assert app.main(["--hardware", "--out", str(tmp_path / "cal2")]) == 2
+    assert "not wired yet" in capsys.readouterr().err
 
 
 def test_planned_mover_reaches_views_within_franka_limits(base_scenario):
