@@ -8,12 +8,13 @@ Usage (from the repository root):
 ``board``: one image of the board lying at the scenario's ``board.X_WB``. ``eye-to-hand``: the
 board held by the hand (on the twin: welded to the palm), N robot poses, each reached by a
 collision-checked, Franka-limited motion of the planner streamed to ``panda.position``.
-``--hardware``: the board method on the real D435 (or a ``.db3`` recording), its intrinsics the
-device's. Writes ``<out>/camera_pose.scenario.yaml`` (a scenario fragment) and
-``<out>/report.json`` (reprojection error, per-pose residuals); feed the fragment to a trial
-with ``apps/run_grasp_trial.py --scenario default <out>/camera_pose.scenario.yaml``. Exit code 0
-on success, 1 when calibration failed, 2 on bad input (checked before the twin starts), e.g.
-``--hardware`` with eye-to-hand (not wired on the cell yet).
+``--hardware``: on the cell (``--scenario hardware``): the board method on the D435 (or a ``.db3``
+recording), or eye-to-hand with the board in the hand, the arm over LCM and the hand over CAN;
+the intrinsics are the device's. Writes ``<out>/camera_pose.scenario.yaml`` (a scenario
+fragment) and ``<out>/report.json`` (reprojection error, per-pose residuals); feed the fragment
+to a trial with ``apps/run_grasp_trial.py --scenario default <out>/camera_pose.scenario.yaml``.
+Exit code 0 on success, 1 when calibration failed, 2 on bad input (checked before the twin
+starts) or a driver that does not answer.
 """
 
 from __future__ import annotations
@@ -55,8 +56,10 @@ def _parse(argv):
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("results/calibration"))
     parser.add_argument("--hardware", action="store_true",
-                        help="the real camera (board method; eye-to-hand on the cell is not "
-                             "wired yet)")
+                        help="the real cell: the D435 (board) and the arm over LCM with the "
+                             "hand holding the board (eye-to-hand)")
+    parser.add_argument("--lcm-url", default=None,
+                        help="hardware: the Panda driver's LCM URL (default: the scenario's)")
     parser.add_argument("--camera-serial", default=None,
                         help="hardware: the D435 (default: the scenario's realsense entry)")
     parser.add_argument("--recording", type=Path, default=None,
@@ -65,11 +68,24 @@ def _parse(argv):
 
 
 def _calibrate_hardware(args, scenario):
-    from station.hardware import CameraStation, realsense_of
-    from station.hardware_camera import scenario_camera_pose
+    from station.hardware import CameraStation, connect_hardware, realsense_of
+    from station.hardware_camera import scenario_camera_pose, scenario_plant
 
-    station = CameraStation(scenario, realsense_of(scenario, args.camera, args.camera_serial,
-                                                   args.recording))
+    camera = realsense_of(scenario, args.camera, args.camera_serial, args.recording)
+    if args.method == "eye-to-hand":  # the board held by the hand, N planned, checked moves
+        held = held_board_scenario(scenario)
+        runner = connect_hardware(held, args.lcm_url, hand=True, camera=camera)
+        try:
+            plant = scenario_plant(held)
+            model = PlanningModel.for_scenario(held)
+            run = run_eye_to_hand(runner, plant, held, PlannedMover(runner, model),
+                                  EyeToHandConfig(n_poses=args.poses, seed=args.seed),
+                                  model=model)
+        finally:
+            runner.close()
+        reference = scenario_camera_pose(scenario, args.camera)
+        return run.X_WC, hand_eye_report(run.result, run.X_WA, reference)
+    station = CameraStation(scenario, camera)
     try:
         result = run_board_extrinsics(station, scenario, args.camera)
     finally:
@@ -104,10 +120,6 @@ def _main(argv=None) -> int:
     inputs.check_output("--out", args.out / "report.json")
     scenario = inputs.check_scenario(args.scenario, camera=args.camera)
     if args.hardware:
-        if args.method != "board":
-            raise inputs.InputError("--hardware calibrates with --method board (the board at "
-                                    "the scenario's board.X_WB); eye-to-hand on the cell is not "
-                                    "wired yet")
         if args.recording is not None and not args.recording.is_file():
             raise inputs.InputError(f"--recording {args.recording} does not exist")
     try:

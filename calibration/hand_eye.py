@@ -105,8 +105,15 @@ def _linear(samples, method) -> tuple[RigidTransform, RigidTransform]:
     def translations(poses):
         return [X.translation().reshape(3, 1) for X in poses]
 
-    R_CA, t_CA, R_BG, t_BG = cv2.calibrateRobotWorldHandEye(
-        rotations(X_BC), translations(X_BC), rotations(X_GA), translations(X_GA), method=method)
+    try:
+        R_CA, t_CA, R_BG, t_BG = cv2.calibrateRobotWorldHandEye(
+            rotations(X_BC), translations(X_BC), rotations(X_GA), translations(X_GA),
+            method=method)
+    except cv2.error as error:  # degenerate samples (e.g. a board that does not move)
+        raise HandEyeError(
+            "the samples do not determine the camera (OpenCV: "
+            f"{str(error).strip().splitlines()[-1]}): does the board move with the hand in "
+            "the images?") from error
     X_CA = rigid_from_rvec(cv2.Rodrigues(R_CA)[0], t_CA)
     X_BG = rigid_from_rvec(cv2.Rodrigues(R_BG)[0], t_BG)
     return X_CA, X_BG.inverse()

@@ -77,7 +77,8 @@ def run_eye_to_hand(station: StationRunner, plant, scenario,
     with ``move_to`` (e.g. :class:`calibration.motion.PlannedMover`), detect the board and
     solve eye-to-hand. Raises HandEyeError with too few usable poses."""
     camera = scenario.cameras[config.collection.camera]
-    intrinsics = CameraIntrinsics.from_camera_config(camera)
+    intrinsics = CameraIntrinsics.from_camera_info(
+        station.read(f"{config.collection.camera}.camera_info"))  # the device's on hardware
     X_WC_nominal = configured_camera_pose(plant, camera)
     model = model or PlanningModel(scenario.directives)
     targets = plan_board_views(model, X_WC_nominal, config.mount.X_PB, config.n_poses,

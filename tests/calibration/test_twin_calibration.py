@@ -88,8 +88,8 @@ def test_board_missing_from_the_twin_is_a_typed_error(base_scenario):
 
 def test_app_on_hardware_finds_the_camera_from_a_recording(tmp_path, capsys):
     """--hardware --method board on a RealSense recording of the twin's view (what a D435
-    would see): the X_WC the board method finds on the twin itself; eye-to-hand on the cell is
-    refused as not wired."""
+    would see): the X_WC the board method finds on the twin itself; eye-to-hand on the cell
+    needs an LCM bus (the default scenario's is in-process)."""
     import importlib.util
     import json
 
@@ -115,8 +115,8 @@ def test_app_on_hardware_finds_the_camera_from_a_recording(tmp_path, capsys):
     np.testing.assert_allclose(report["X_WC"]["translation"], twin.translation(), atol=5e-4)
     assert report["error_to_reference_mm"] < 15.0
     assert (tmp_path / "cal" / "camera_pose.scenario.yaml").is_file()
-    assert app.main(["--hardware", "--out", str(tmp_path / "cal2")]) == 2
-    assert "not wired yet" in capsys.readouterr().err
+    assert app.main(["--hardware", "--out", str(tmp_path / "cal2")]) == 2  # default: memq
+    assert "in-process only" in capsys.readouterr().err
 
 
 def test_planned_mover_reaches_views_within_franka_limits(base_scenario):

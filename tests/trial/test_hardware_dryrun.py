@@ -182,3 +182,32 @@ def test_sigterm_during_a_hardware_trial_holds_logs_it_aborted_and_exits_143(tmp
     assert row.extra["aborted"]["signal"] == "SIGTERM"
     Q = np.load(tmp_path / "commands.npz")["q"]
     np.testing.assert_array_equal(Q, np.repeat(Q[:1], len(Q), axis=0))  # held, never moved
+
+
+def test_eye_to_hand_on_the_cell_moves_planned_and_checked_and_fails_cleanly(tmp_path, buses):
+    """calibrate_camera --hardware (eye-to-hand) against the stand-ins: every calibration pose
+    is reached by a planned, checked motion streamed over LCM; the recording's board lies on
+    the table (it does not move with the hand), so the solve fails as a calibration failure
+    (exit 1, a message), not a traceback."""
+    from planner.motion import check_command_stream
+
+    url, group, fragment = buses
+    recording = tmp_path / "view.db3"
+    assert _app("record_twin_view").main(["--out", str(recording), "--frames", "2"]) == 0
+    panda = _Process("panda_lcm_sim.py", "--lcm-url", url, "--record",
+                     str(tmp_path / "commands.npz"))
+    pucks = _Process("barrett_can_sim.py", "--channel", group)
+    try:
+        code = _app("calibrate_camera").main([
+            "--hardware", "--scenario", "hardware_dryrun", str(fragment), "--lcm-url", url,
+            "--recording", str(recording), "--poses", "4", "--out", str(tmp_path / "cal")])
+    finally:
+        panda.stop()
+        pucks.stop()
+    assert code == 1
+    record = np.load(tmp_path / "commands.npz")
+    Q = record["q"]
+    assert np.abs(Q - Q[0]).max() > 0.3  # it went to the calibration poses
+    check = check_command_stream(np.arange(len(Q)) * 1e-3, Q)
+    assert check.success, check.status
+    assert np.diff(record["received"]).max() < 0.02
