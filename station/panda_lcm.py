@@ -14,10 +14,12 @@ every tick,
   the checked 1 kHz samples (none skipped or repeated), and the lateness shows as a gap between
   sends (``max_gap``, measured);
 - reads the status (non-blocking) and runs the watchdog: a status older than
-  ``status_timeout`` (100 ms), or a fresh one further than ``tracking_tolerance`` from the
-  command sent, stops the motion at once: from the next tick it sends the last measured
-  position, held, refuses further motions and reports the fault; :meth:`PandaLcmArm.check`
-  raises it in the host (``PandaFaultError``) so the trial fails with that reason.
+  ``status_timeout`` (100 ms), or a fresh one whose measured position is further than
+  ``tracking_tolerance`` from the command the driver reports it was tracking
+  (``joint_position_desired``), stops the motion at once: from the next tick it sends the
+  last measured position, held, refuses further motions and reports the fault;
+  :meth:`PandaLcmArm.check` raises it in the host (``PandaFaultError``) so the trial fails with
+  that reason.
 
 Host and sender share the tick, the last status and the last command through shared memory and
 talk through a pipe (motions and holds in, faults out).
@@ -55,9 +57,8 @@ N = len(PANDA_JOINTS)
 
 
 FRESH_STATUS = 0.01
-"""[s] the tracking watchdog compares only a status this fresh with the command just sent (a
-stale one would be compared with a command the arm has not seen yet; staleness itself is the
-status watchdog's)."""
+"""[s] the tracking watchdog reads only a status this fresh (staleness itself is the status
+watchdog's)."""
 
 
 class PandaFaultError(StationError):
@@ -93,6 +94,8 @@ class PandaStatus:
     q: np.ndarray
     v: np.ndarray
     tau: np.ndarray
+    q_desired: np.ndarray
+    """[rad] the command the driver was tracking when it measured ``q``."""
     utime: int
     """[us] the driver's wall clock."""
     control_mode: int
@@ -128,9 +131,12 @@ def decode_status(data: bytes, received: float) -> PandaStatus:
     msg = lcmt_panda_status.decode(data)
     if msg.num_joints != N:
         raise PandaFaultError(f"PANDA_STATUS has {msg.num_joints} joints, expected {N}")
+    desired = np.array(msg.joint_position_desired, dtype=float)
+    if desired.shape != (N,):
+        desired = np.full(N, np.nan)
     return PandaStatus(np.array(msg.joint_position), np.array(msg.joint_velocity),
-                       np.array(msg.joint_torque), int(msg.utime), int(msg.control_mode),
-                       int(msg.robot_mode), received)
+                       np.array(msg.joint_torque), desired, int(msg.utime),
+                       int(msg.control_mode), int(msg.robot_mode), received)
 
 
 class PandaLcmArm:
@@ -206,7 +212,8 @@ class PandaLcmArm:
             raise PandaTimeoutError(f"no {self.config.status_channel} received on "
                                     f"{self.config.lcm_url}")
         return PandaStatus(values[_Q:_Q + N].copy(), values[_V:_V + N].copy(),
-                           values[_TAU:_TAU + N].copy(), int(values[_UTIME]),
+                           values[_TAU:_TAU + N].copy(), np.full(N, np.nan),
+                           int(values[_UTIME]),
                            int(values[_MODE]), int(values[_ROBOT_MODE]),
                            float(values[_RECEIVED]))
 
@@ -377,7 +384,11 @@ class _Sender:
             self._fault(f"{self.config.status_channel} silent for {age * 1e3:.0f} ms (> "
                         f"{self.config.status_timeout * 1e3:.0f} ms)")
         elif self.moving and age <= FRESH_STATUS:
-            error = float(np.abs(status.q - q_sent).max())
+            # The driver's own tracking error: the measured position against the command it
+            # was following when it measured (free of the transport's delay); the command just
+            # sent when the driver does not report it.
+            reference = status.q_desired if np.all(np.isfinite(status.q_desired)) else q_sent
+            error = float(np.abs(status.q - reference).max())
             if error > self.config.tracking_tolerance:
                 self._fault(f"measured position {error:.3f} rad from the command (> "
                             f"{self.config.tracking_tolerance} rad)")

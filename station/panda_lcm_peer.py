@@ -124,8 +124,7 @@ class PandaLcmPeer:
         """Tick at 1 kHz until ``duration``, ``stop_after`` or KeyboardInterrupt."""
         config, dt = self.config, PANDA_COMMAND_PERIOD
         start = time.monotonic()
-        next_tick = start
-        alpha = 1.0 - np.exp(-dt / max(config.lag, 1e-9))
+        next_tick, last_step = start, start
         try:
             while True:
                 now = time.monotonic()
@@ -137,9 +136,14 @@ class PandaLcmPeer:
                     break
                 self._handle()
                 if now >= next_tick:
+                    # The lag over the wall time since the last step (a late loop does not slow
+                    # the simulated arm down).
+                    step = max(now - last_step, 1e-6)
+                    alpha = 1.0 - np.exp(-step / max(config.lag, 1e-9))
                     q_before = self.q.copy()
                     self.q = self.q + alpha * (self.q_command - self.q)
-                    self.v = (self.q - q_before) / dt
+                    self.v = (self.q - q_before) / step
+                    last_step = now
                     silent = (config.drop_status_after is not None
                               and elapsed >= config.drop_status_after)
                     if not silent:

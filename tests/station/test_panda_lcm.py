@@ -180,3 +180,24 @@ def test_move_arm_refuses_an_in_process_lcm_url(capsys):
     assert "in-process only" in capsys.readouterr().err
     assert app.main(["--to", "0.1", "0.2"]) == 2
     assert "7 joint positions" in capsys.readouterr().err
+
+
+def test_an_arm_that_does_not_follow_stops_the_motion(tmp_path):
+    """A sluggish arm (0.5 s lag): its measured position falls > 0.05 rad behind the command
+    the driver reports tracking, and the watchdog stops the motion."""
+    from station.hardware_runner import HardwareStationRunner
+    from station.streaming import CommandStream
+
+    url = _url(5)
+    peer = _Peer(url, tmp_path / "commands.npz", "--lag", "0.5")
+    arm = PandaLcmArm(PandaLcmConfig(url))
+    try:
+        arm.start()
+        runner = HardwareStationRunner(arm)
+        stream = CommandStream(runner)
+        trajectory = _trajectory(runner.panda_q(), np.array([1.0, 0, 0, 0, 0, 0, 0]))
+        with pytest.raises(PandaFaultError, match="from the command"):
+            stream.play(trajectory, settle_time=0.0)
+    finally:
+        arm.stop()
+        peer.stop()
