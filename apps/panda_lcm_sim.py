@@ -52,11 +52,12 @@ def _main(argv=None) -> int:
     args = _parse(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
-    for option in ("--lag", "--expire"):
-        inputs.check_number(option, getattr(args, option[2:].replace("-", "_")), 0,
-                            exclusive_minimum=True)
-    for option in ("--drop-status-after", "--stop-after", "--latency", "--duration"):
-        inputs.check_number(option, getattr(args, option[2:].replace("-", "_")), 0)
+    inputs.check_number("--lag", args.lag, 0, exclusive_minimum=True)
+    inputs.check_number("--expire", args.expire, 0, exclusive_minimum=True)
+    inputs.check_number("--drop-status-after", args.drop_status_after, 0)
+    inputs.check_number("--stop-after", args.stop_after, 0)
+    inputs.check_number("--latency", args.latency, 0)
+    inputs.check_number("--duration", args.duration, 0)
     if args.record is not None:
         inputs.check_output("--record", args.record)
 

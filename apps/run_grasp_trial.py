@@ -236,7 +236,6 @@ def _main(argv=None) -> int:
     from trial.log import TrialLog
     from trial.run import TrialConfig
     from trial.series import SeriesConfig, finished_trials, run_series
-    from trial.stats import wilson_interval
     from trial.stop import ABORTED_STAGE, exit_code, stop_on_signals
 
     base, own_mesh, completer = _checked(args)
@@ -265,18 +264,20 @@ def _main(argv=None) -> int:
             else:
                 results.append(outcome.result.success)
             print(_line(outcome), flush=True)
+    _summary(results, aborted, stop, args.log)
+    return exit_code(stop)
+
+
+def _summary(results: list[bool], aborted: int, stop, log, tag: str = "") -> None:
+    """The series' success rate with its Wilson interval (aborted trials are no verdict)."""
+    from trial.stats import wilson_interval
+
     n, s = len(results), int(sum(results))
     low, high = wilson_interval(s, n)
     rate = f"{s / n:.0%} (Wilson 95% [{low:.0%}, {high:.0%}])" if n else "n/a"
     stopped = f"; stopped by {stop.signal_name}, {aborted} trial aborted" if stop.requested \
         else ""
-    print(f"success {s}/{n} = {rate}{stopped}; log: {args.log}")
-    return exit_code(stop)
-
-
-HARDWARE_FAULTS = ("PandaFaultError", "PandaTimeoutError", "BarrettTimeoutError",
-                   "HardwareNotConnectedError", "RealSenseTimeoutError")
-"""Errors of the cell (watchdog, a driver that stopped answering): the series stops, exit 1."""
+    print(f"success {s}/{n} = {rate}{tag}{stopped}; log: {log}")
 
 
 def _run_hardware(args, scenario, completer) -> int:
@@ -288,7 +289,6 @@ def _run_hardware(args, scenario, completer) -> int:
     from trial.run import TrialConfig, run_trial
     from trial.series import TrialOutcome
     from trial.setup import ObjectChoice, trial_context
-    from trial.stats import wilson_interval
     from trial.stop import ABORTED_STAGE, exit_code, stop_on_signals
 
     camera = realsense_of(scenario, "camera0", args.camera_serial, args.recording)
@@ -317,19 +317,13 @@ def _run_hardware(args, scenario, completer) -> int:
                     results.append(result.success)
                 print(_line(TrialOutcome(trial_id, choice, result,
                                          time.perf_counter() - start)), flush=True)
-                fault = result.record.extra.get("error_type") in HARDWARE_FAULTS
-                if fault or runner.arm.fault is not None:
+                if result.record.extra.get("cell_fault") or runner.arm.fault is not None:
                     print(f"error: trial {trial_id} stopped by the cell ({result.reason}); the "
                           "arm holds; fix the cause before the next series", file=sys.stderr)
                     return 1
     finally:
         runner.close()
-    n, s = len(results), int(sum(results))
-    low, high = wilson_interval(s, n)
-    rate = f"{s / n:.0%} (Wilson 95% [{low:.0%}, {high:.0%}])" if n else "n/a"
-    stopped = f"; stopped by {stop.signal_name}, {aborted} trial aborted" if stop.requested \
-        else ""
-    print(f"success {s}/{n} = {rate} [hardware, judge {args.judge}]{stopped}; log: {args.log}")
+    _summary(results, aborted, stop, args.log, f" [hardware, judge {args.judge}]")
     return exit_code(stop)
 
 

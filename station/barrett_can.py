@@ -38,7 +38,7 @@ from cell.barrett import (
     HAND_MOTORS,
     PROXIMAL_MAX,
 )
-from station.errors import StationError
+from station.errors import CellFaultError, StationError
 from station.ports import HandMode, HandState
 
 __all__ = ["BarrettCanConfig", "BarrettCanHand", "BarrettTimeoutError", "counts_to_rad",
@@ -47,7 +47,7 @@ __all__ = ["BarrettCanConfig", "BarrettCanHand", "BarrettTimeoutError", "counts_
 _log = logging.getLogger(__name__)
 
 
-class BarrettTimeoutError(StationError):
+class BarrettTimeoutError(CellFaultError):
     """A puck did not answer within the timeout: is the hand powered and on this CAN bus?"""
 
 

@@ -5,3 +5,8 @@ from __future__ import annotations
 
 class StationError(Exception):
     """Base class of every error raised by the ``station`` package."""
+
+
+class CellFaultError(StationError):
+    """The real cell stopped a trial: a watchdog tripped or a driver stopped answering (the arm
+    holds). A series on hardware ends at the first one."""

@@ -17,14 +17,14 @@ from typing import Any
 
 import numpy as np
 
-from station.errors import StationError
+from station.errors import CellFaultError, StationError
 from station.panda_lcm import PandaLcmArm
 from station.ports import HandState
 
 __all__ = ["HardwareNotConnectedError", "HardwareStationRunner"]
 
 
-class HardwareNotConnectedError(StationError):
+class HardwareNotConnectedError(CellFaultError):
     """A part of the cell that this hardware station does not drive yet was asked for."""
 
 
@@ -103,7 +103,8 @@ class HardwareStationRunner:
         self.arm.hold(first)
 
     def command_samples(self, start_tick: int, samples: np.ndarray) -> None:
-        """Stream ``samples`` (checked at the arm's period) from tick ``start_tick``; refused
+        """Stream ``samples`` (checked at the arm's period) from tick ``start_tick`` (or the
+        tick the sender gets them, when later: ``PandaLcmArm.play``); refused
         (nothing sent) when the first is off the measured position."""
         self.arm.check_start(samples[0])
         self.arm.play(start_tick, samples)

@@ -22,7 +22,8 @@ every tick,
   that reason.
 
 Host and sender share the tick, the last status and the last command through shared memory and
-talk through a pipe (motions and holds in, faults out).
+talk through a pipe (motions and holds in, faults out). The sender is a ``spawn`` process: a
+script that uses :class:`PandaLcmArm` needs the ``if __name__ == "__main__":`` guard.
 
 Command ``utime`` is wall-clock time in microseconds since the epoch, as the driver compares it
 with its own clock (``cell.panda.PANDA_DRIVER_EXPIRE``). Station time (:attr:`PandaLcmArm.time`)
@@ -47,7 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cell.panda import PANDA_COMMAND_PERIOD, PANDA_CONTROL_MODE_POSITION, PANDA_JOINTS
-from station.errors import StationError
+from station.errors import CellFaultError
 
 __all__ = ["PandaFaultError", "PandaLcmArm", "PandaLcmConfig", "PandaStatus",
            "PandaTimeoutError", "decode_status", "position_command", "wall_utime"]
@@ -61,7 +62,7 @@ FRESH_STATUS = 0.01
 watchdog's)."""
 
 
-class PandaFaultError(StationError):
+class PandaFaultError(CellFaultError):
     """The arm stopped streaming motion (status silent, tracking lost, start too far); the
     message says which and what the arm does now (it holds)."""
 
@@ -219,7 +220,8 @@ class PandaLcmArm:
 
     @property
     def sent(self) -> int:
-        return int(self._read()[_SENT])
+        """Commands sent since start (one per tick)."""
+        return int(self._read()[_TICK])
 
     @property
     def max_gap(self) -> float:
@@ -237,8 +239,10 @@ class PandaLcmArm:
         self._conn.send(("hold", np.asarray(q, dtype=float).copy()))
 
     def play(self, start_tick: int, samples: np.ndarray) -> None:
-        """Send ``samples[k - start_tick]`` at tick k (the first before start_tick, the last
-        after the end): a checked trajectory's 1 kHz samples."""
+        """Send ``samples[k - start]`` at tick k, ``start`` = ``start_tick`` or, when the
+        sender gets the samples after that tick, the tick it gets them (so no sample is ever
+        skipped; the motion then runs that many ms late); the first before, the last after:
+        a checked trajectory's 1 kHz samples."""
         self.check()
         self._conn.send(("play", int(start_tick), np.asarray(samples, dtype=float).copy()))
 
@@ -283,9 +287,9 @@ class PandaLcmArm:
 
 
 # -- the sender process ----------------------------------------------------------------------
-(_TICK, _SENT, _MAX_GAP, _HAS_STATUS, _RECEIVED, _UTIME, _MODE, _ROBOT_MODE) = range(8)
-_Q, _V, _TAU, _LAST = 8, 8 + N, 8 + 2 * N, 8 + 3 * N
-_SHARED_SIZE = 8 + 4 * N
+(_TICK, _MAX_GAP, _HAS_STATUS, _RECEIVED, _UTIME, _MODE, _ROBOT_MODE) = range(7)
+_Q, _V, _TAU, _LAST = 7, 7 + N, 7 + 2 * N, 7 + 3 * N
+_SHARED_SIZE = 7 + 4 * N
 
 
 class _Sender:
@@ -335,7 +339,9 @@ class _Sender:
             if kind == "hold":
                 self.segment, self.moving = (0, rest[0][None]), False
             elif kind == "play":
-                self.segment, self.moving = (rest[0], rest[1]), True
+                # The pipe takes a few ms: a start tick already passed would skip the first
+                # samples (a jump); the motion starts at this tick instead, sample 0 first.
+                self.segment, self.moving = (max(rest[0], tick), rest[1]), True
         return True
 
     def _command(self, tick: int) -> np.ndarray:
@@ -369,7 +375,7 @@ class _Sender:
                 last_send, tick, next_send = sent_at, tick + 1, next_send + period
                 with self.shared.get_lock():
                     values = np.frombuffer(self.shared.get_obj(), dtype=float)
-                    values[_TICK], values[_SENT], values[_MAX_GAP] = tick, tick, max_gap
+                    values[_TICK], values[_MAX_GAP] = tick, max_gap
                     values[_LAST:_LAST + N] = q
                 self.lcm.HandleSubscriptions(0)
                 self._watch(q)

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from station.errors import StationError
+from station.errors import CellFaultError, StationError
 
 __all__ = [
     "RECORDING_SUFFIXES",
@@ -57,7 +57,7 @@ class RealSenseDeviceNotFoundError(RealSenseError):
     """No device with the requested serial is connected (the message lists the connected ones)."""
 
 
-class RealSenseTimeoutError(RealSenseError):
+class RealSenseTimeoutError(RealSenseError, CellFaultError):
     """No frameset arrived within ``RealSenseConfig.timeout_ms`` (or a recording has ended)."""
 
 

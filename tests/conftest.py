@@ -32,3 +32,34 @@ def _seed_rngs() -> None:
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(0)
+
+
+def sigterm_while_annealing(command: list[str], timeout: float = 240.0):
+    """Run ``command`` (an app with ``--verbose``), send it SIGTERM once its annealer reports
+    progress, and return ``(returncode, stdout, stderr after that line)``."""
+    import signal
+    import subprocess
+    import time
+
+    from cell.paths import REPO_ROOT
+
+    app = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                           cwd=REPO_ROOT)
+    try:
+        deadline = time.monotonic() + timeout
+        for line in app.stderr:
+            if "sa:" in line and "iterations" in line:
+                app.send_signal(signal.SIGTERM)
+                break
+            assert time.monotonic() < deadline, "the app never reached the grasp source"
+        out, err = app.communicate(timeout=timeout)
+    finally:
+        app.kill()
+    return app.returncode, out, err
+
+
+@pytest.fixture
+def sigterm_during_annealing():
+    """:func:`sigterm_while_annealing` for tests."""
+    return sigterm_while_annealing
+

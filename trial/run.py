@@ -26,6 +26,7 @@ from planner.motion.model import PlanningModel
 from planner.motion.plan import GraspCandidate, MotionPlanConfig, PlanResult, plan_grasp_motion
 from planner.quality import QualityConfig
 from planner.ranking import RankingConfig
+from station.errors import CellFaultError
 from station.protocols import SimulatedStationRunner, StationRunner
 from station.scenario import Scenario
 from station.streaming import CommandStream
@@ -275,6 +276,7 @@ def run_trial(sim: StationRunner, context: TrialContext, config: TrialConfig = T
         failed, reason = trial.current, f"error: {type(error).__name__}: {error}"
         trial.extra["error"] = True
         trial.extra["error_type"] = type(error).__name__
+        trial.extra["cell_fault"] = isinstance(error, CellFaultError)
         LOGGER.exception("trial stopped by an error in stage %s", failed)
     trial.out.success = failed is None
     trial.out.failed_stage, trial.out.reason = failed, reason

@@ -5,6 +5,7 @@ missing driver is a timeout, a start off the measured position sends nothing."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -49,6 +50,21 @@ class _Peer:
         return dict(np.load(self.record))
 
 
+@contextlib.contextmanager
+def _streaming(url: str):
+    """The arm connected on ``url`` and a command stream on its runner; stopped after."""
+    from station.hardware_runner import HardwareStationRunner
+    from station.streaming import CommandStream
+
+    arm = PandaLcmArm(PandaLcmConfig(url))
+    try:
+        arm.start()
+        runner = HardwareStationRunner(arm)
+        yield arm, runner, CommandStream(runner)
+    finally:
+        arm.stop()
+
+
 def _trajectory(q0, dq, duration=None):
     from planner.motion import time_joint_path
 
@@ -79,24 +95,18 @@ def test_no_driver_is_a_timeout_and_nothing_is_sent():
 
 def test_a_checked_motion_reaches_the_driver_sample_by_sample(tmp_path):
     from planner.motion import check_command_stream
-    from station.hardware_runner import HardwareStationRunner
-    from station.streaming import CommandStream
 
     url = _url(2)
     peer = _Peer(url, tmp_path / "commands.npz")
-    arm = PandaLcmArm(PandaLcmConfig(url))
     try:
-        arm.start()
-        runner = HardwareStationRunner(arm)
-        stream = CommandStream(runner)
-        start = runner.panda_q()
-        trajectory = _trajectory(start, np.array([0.3, -0.2, 0.0, 0.2, 0.0, 0.1, 0.0]))
-        result = stream.follow(trajectory, settle_time=0.2, tolerance=0.01)
-        assert result.success, result.status
-        with pytest.raises(PandaFaultError, match="from the planned start"):
-            arm.check_start(start)  # the arm is now at the trajectory's end
+        with _streaming(url) as (arm, runner, stream):
+            start = runner.panda_q()
+            trajectory = _trajectory(start, np.array([0.3, -0.2, 0.0, 0.2, 0.0, 0.1, 0.0]))
+            result = stream.follow(trajectory, settle_time=0.2, tolerance=0.01)
+            assert result.success, result.status
+            with pytest.raises(PandaFaultError, match="from the planned start"):
+                arm.check_start(start)  # the arm is now at the trajectory's end
     finally:
-        arm.stop()
         record = peer.stop()
     assert record["expired"] == 0
     Q = record["q"]
@@ -112,28 +122,19 @@ def test_a_checked_motion_reaches_the_driver_sample_by_sample(tmp_path):
 
 
 def test_a_silent_status_stops_the_motion_within_150_ms(tmp_path):
-    from station.hardware_runner import HardwareStationRunner
-    from station.streaming import CommandStream
-
     url = _url(3)
     peer = _Peer(url, tmp_path / "commands.npz", "--drop-status-after", "1.0")
-    arm = PandaLcmArm(PandaLcmConfig(url))
     try:
-        arm.start()
-        runner = HardwareStationRunner(arm)
-        stream = CommandStream(runner)
-        trajectory = _trajectory(runner.panda_q(), np.array([1.0, 0, 0, 0, 0, 0, 0]))
-        assert trajectory.duration > 1.0
-        last_status = None
-        with pytest.raises(PandaFaultError, match="silent"):
-            stream.play(trajectory, settle_time=0.0)
-        last_status = arm.status.received
-        assert arm.fault_time - last_status <= 0.15
-        time.sleep(0.2)  # the thread keeps sending the hold
-        with pytest.raises(PandaFaultError):
-            arm.play(0, np.zeros((2, 7)))  # refused after a fault
+        with _streaming(url) as (arm, runner, stream):
+            trajectory = _trajectory(runner.panda_q(), np.array([1.0, 0, 0, 0, 0, 0, 0]))
+            assert trajectory.duration > 1.0
+            with pytest.raises(PandaFaultError, match="silent"):
+                stream.play(trajectory, settle_time=0.0)
+            assert arm.fault_time - arm.status.received <= 0.15
+            time.sleep(0.2)  # the sender keeps sending the hold
+            with pytest.raises(PandaFaultError):
+                arm.play(0, np.zeros((2, 7)))  # refused after a fault
     finally:
-        arm.stop()
         record = peer.stop()
     received, Q = record["received"], record["q"]
     after = received > arm.fault_time + 0.005
@@ -185,19 +186,12 @@ def test_move_arm_refuses_an_in_process_lcm_url(capsys):
 def test_an_arm_that_does_not_follow_stops_the_motion(tmp_path):
     """A sluggish arm (0.5 s lag): its measured position falls > 0.05 rad behind the command
     the driver reports tracking, and the watchdog stops the motion."""
-    from station.hardware_runner import HardwareStationRunner
-    from station.streaming import CommandStream
-
     url = _url(5)
     peer = _Peer(url, tmp_path / "commands.npz", "--lag", "0.5")
-    arm = PandaLcmArm(PandaLcmConfig(url))
     try:
-        arm.start()
-        runner = HardwareStationRunner(arm)
-        stream = CommandStream(runner)
-        trajectory = _trajectory(runner.panda_q(), np.array([1.0, 0, 0, 0, 0, 0, 0]))
-        with pytest.raises(PandaFaultError, match="from the command"):
-            stream.play(trajectory, settle_time=0.0)
+        with _streaming(url) as (_, runner, stream):
+            trajectory = _trajectory(runner.panda_q(), np.array([1.0, 0, 0, 0, 0, 0, 0]))
+            with pytest.raises(PandaFaultError, match="from the command"):
+                stream.play(trajectory, settle_time=0.0)
     finally:
-        arm.stop()
         peer.stop()

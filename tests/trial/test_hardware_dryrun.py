@@ -139,14 +139,14 @@ def test_a_silent_arm_ends_the_trial_and_the_series_with_exit_1(tmp_path, buses,
     with TrialLog(log) as trials:
         (row,) = trials.trials()  # the series ended after the first trial
     assert not row.success and row.extra["error_type"] == "PandaFaultError"
+    assert row.extra["cell_fault"] is True  # a station.errors.CellFaultError
     assert "silent" in row.reason
     Q = np.load(tmp_path / "commands.npz")["q"]
     np.testing.assert_array_equal(Q, np.repeat(Q[:1], len(Q), axis=0))  # only ever held
 
 
-def test_sigterm_during_a_hardware_trial_holds_logs_it_aborted_and_exits_143(tmp_path, buses):
-    import time
-
+def test_sigterm_during_a_hardware_trial_holds_logs_it_aborted_and_exits_143(
+        tmp_path, buses, sigterm_during_annealing):
     from trial.log import TrialLog
 
     url, group, fragment = buses
@@ -156,25 +156,16 @@ def test_sigterm_during_a_hardware_trial_holds_logs_it_aborted_and_exits_143(tmp
                      str(tmp_path / "commands.npz"))
     pucks = _Process("barrett_can_sim.py", "--channel", group, "--object-at", "1.3")
     log = tmp_path / "trials.sqlite"
-    app = subprocess.Popen(
-        [sys.executable, str(REPO_ROOT / "apps" / "run_grasp_trial.py"), "--hardware",
-         "--scenario", "hardware_dryrun", str(fragment), "--lcm-url", url, "--recording",
-         str(recording), "--sa-iterations", "20000", "--trials", "2", "--log", str(log),
-         "--verbose"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        cwd=REPO_ROOT)
     try:
-        deadline = time.monotonic() + 240
-        for line in app.stderr:  # stop while the annealer runs (the arm holds meanwhile)
-            if "sa:" in line and "iterations" in line:
-                app.send_signal(signal.SIGTERM)
-                break
-            assert time.monotonic() < deadline, "the trial never reached the grasp source"
-        out, err = app.communicate(timeout=240)
+        code, out, err = sigterm_during_annealing(
+            [sys.executable, str(REPO_ROOT / "apps" / "run_grasp_trial.py"), "--hardware",
+             "--scenario", "hardware_dryrun", str(fragment), "--lcm-url", url, "--recording",
+             str(recording), "--sa-iterations", "20000", "--trials", "2", "--log", str(log),
+             "--verbose"])
     finally:
-        app.kill()
         panda.stop()
         pucks.stop()
-    assert app.returncode == 143, err
+    assert code == 143, err
     assert "stopped by SIGTERM" in out
     with TrialLog(log) as trials:
         (row,) = trials.trials()

@@ -4,9 +4,7 @@ of the success rates), the series stops, the app prints its summary and exits 12
 from __future__ import annotations
 
 import signal
-import subprocess
 import sys
-import time
 
 import pytest
 
@@ -68,24 +66,14 @@ def test_a_stop_during_a_stage_aborts_the_trial_and_ends_the_series(monkeypatch,
     assert success_table(rows, by=("grasp_source",)) == []  # no verdict to count
 
 
-def test_sigterm_to_the_app_holds_logs_aborted_and_exits_143(tmp_path):
+def test_sigterm_to_the_app_holds_logs_aborted_and_exits_143(tmp_path,
+                                                             sigterm_during_annealing):
     log = tmp_path / "trials.sqlite"
-    app = subprocess.Popen(
+    code, out, err = sigterm_during_annealing(
         [sys.executable, str(REPO_ROOT / "apps" / "run_grasp_trial.py"), "--log", str(log),
          "--scenario", "no_camera", "--oracle-perception", "--trials", "3",
-         "--sa-iterations", "20000", "--verbose"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO_ROOT)
-    try:
-        deadline = time.monotonic() + 240
-        for line in app.stderr:  # wait until the annealer is running, then stop
-            if "sa:" in line and "iterations" in line:
-                app.send_signal(signal.SIGTERM)
-                break
-            assert time.monotonic() < deadline, "the trial never reached the grasp source"
-        out, err = app.communicate(timeout=240)
-    finally:
-        app.kill()
-    assert app.returncode == 143, err
+         "--sa-iterations", "20000", "--verbose"])
+    assert code == 143, err
     assert "stopped by SIGTERM" in out and "success 0/0" in out
     with TrialLog(log) as trials:
         (row,) = trials.trials()
