@@ -26,7 +26,8 @@ from objects.manifest import MANIFEST_NAME, ObjectRecord, find_object, load_mani
 from objects.mesh_tools import repair_mesh
 
 __all__ = ["DEFAULT_USER_ROOT", "MESH_SUFFIXES", "USER_SET", "UserMeshConfig",
-           "check_mesh_units", "is_mesh_path", "read_mesh", "read_user_mesh", "user_object"]
+           "check_mesh_units", "is_mesh_path", "read_mesh", "read_user_mesh", "user_object",
+           "watertight_mesh"]
 
 _log = logging.getLogger(__name__)
 
@@ -104,18 +105,27 @@ def read_user_mesh(path: str | Path, scale: float = 1.0, repair: bool = False
     mesh = read_mesh(path)
     mesh.apply_scale(scale)
     check_mesh_units(mesh, path, scale)
-    watertight, step = mesh.is_watertight, "none"
-    if not watertight:
-        if not repair:
-            raise MeshProcessingError(
-                f"mesh {path} is not watertight, so its inside (mass, signed distances) is "
-                "undefined; rerun with --repair to fill holes and remove stray faces, or fix "
-                "the file")
-        mesh, step = repair_mesh(mesh)
-        if not mesh.is_watertight:
-            raise MeshProcessingError(f"mesh {path} could not be made watertight (repair step "
-                                      f"{step!r}); fix the file")
+    watertight = mesh.is_watertight
+    mesh, step = watertight_mesh(mesh, path, repair)
     return mesh, watertight, step
+
+
+def watertight_mesh(mesh: trimesh.Trimesh, path: str | Path, repair: bool = False
+                    ) -> tuple[trimesh.Trimesh, str]:
+    """``mesh`` if watertight, else (with ``repair``) the object sets' repair of it: (mesh, the
+    repair step or 'none'). MeshProcessingError names ``--repair`` when it is off."""
+    if mesh.is_watertight:
+        return mesh, "none"
+    if not repair:
+        raise MeshProcessingError(
+            f"mesh {path} is not watertight, so its inside (mass, signed distances) is "
+            "undefined; rerun with --repair to fill holes and remove stray faces, or fix "
+            "the file")
+    mesh, step = repair_mesh(mesh)
+    if not mesh.is_watertight:
+        raise MeshProcessingError(f"mesh {path} could not be made watertight (repair step "
+                                  f"{step!r}); fix the file")
+    return mesh, step
 
 
 def _object_name(path: Path, config: UserMeshConfig) -> str:

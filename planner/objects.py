@@ -8,9 +8,9 @@ from pathlib import Path
 
 import trimesh
 
-from objects import DEFAULT_OUTPUT_ROOT, find_object, repair_mesh
+from objects import DEFAULT_OUTPUT_ROOT, find_object
 from objects.errors import MeshProcessingError
-from objects.user import MESH_SUFFIXES, read_mesh, read_user_mesh
+from objects.user import MESH_SUFFIXES, read_mesh, read_user_mesh, watertight_mesh
 from planner.evaluate import ObjectInfo
 from planner.sdf_grid import MeshError, ObjectSdf, SdfGridConfig
 
@@ -39,34 +39,18 @@ def load_object(spec: str, root: str | Path = DEFAULT_OUTPUT_ROOT, repair: bool 
     is tried first). The size and watertightness are checked before any grid is built.
     """
     path = Path(spec)
-    if path.suffix.lower() in MESH_SUFFIXES or path.exists():
-        try:
-            mesh, _, step = read_user_mesh(path, scale, repair)
-        except MeshProcessingError as err:
-            if type(err) is MeshProcessingError:
-                raise MeshError(str(err)) from err
-            raise
-        if step != "none":
-            _log.info("repaired %s: %s", path, step)
-        return LoadedObject(path.stem, path, mesh,
-                            ObjectInfo.from_sdf(ObjectSdf.from_mesh(mesh, grid)))
-    record = find_object(spec, root)
-    name, path = record.name, record.obj_path
-    mesh = _read_mesh(path)
-    if not mesh.is_watertight:
-        if not repair:
-            raise MeshError(f"Mesh {path} is not watertight, so its inside is undefined. Rerun "
-                            "with --repair to fill holes and remove stray faces (or a voxel "
-                            "remesh), or fix the file.")
-        mesh, step = repair_mesh(mesh)
-        _log.info("repaired %s: %s", path, step)
-        if not mesh.is_watertight:
-            raise MeshError(f"Mesh {path} could not be made watertight (repair step: {step}).")
-    return LoadedObject(name, path, mesh, ObjectInfo.from_sdf(ObjectSdf.from_mesh(mesh, grid)))
-
-
-def _read_mesh(path: Path) -> trimesh.Trimesh:
     try:
-        return read_mesh(path)
+        if path.suffix.lower() in MESH_SUFFIXES or path.exists():
+            name = path.stem
+            mesh, _, step = read_user_mesh(path, scale, repair)
+        else:
+            record = find_object(spec, root)
+            name, path = record.name, record.obj_path
+            mesh, step = watertight_mesh(read_mesh(path), path, repair)
     except MeshProcessingError as err:
-        raise MeshError(str(err)) from err
+        if type(err) is MeshProcessingError:  # unreadable, not watertight: the planner's error
+            raise MeshError(str(err)) from err
+        raise  # e.g. MeshUnitsError, which names --scale
+    if step != "none":
+        _log.info("repaired %s: %s", path, step)
+    return LoadedObject(name, path, mesh, ObjectInfo.from_sdf(ObjectSdf.from_mesh(mesh, grid)))

@@ -45,7 +45,7 @@ def write_report_plots(rows: Sequence, folder: str | Path) -> list[Path]:
     written = []
 
     # Success by source and set, Wilson intervals.
-    table = [r for r in success_table(rows, by=("mode", "object_set"), totals=False)]
+    table = success_table(rows, by=("mode", "object_set"), totals=False)
     fig, ax = plt.subplots(figsize=(max(5.0, 1.1 * len(table) + 2), 4))
     if table:
         labels = [f"{r.group['mode']}\n{r.group['object_set']}" for r in table]
