@@ -74,7 +74,9 @@ def _assert_valid(checker: ToyChecker, result, qs, qg) -> None:
 def test_detour_around_wall_is_collision_free():
     checker = ToyChecker(balls=[(_q(0.0, 1.7, 0.9), 0.25)])
     assert not checker.edge_free(START, GOAL, step=DENSE_STEP)
-    result = plan_joint_path(checker, START, GOAL, FAST)
+    # Its budget is not the point here: at 2 s (FAST) this detour ran out of time on a loaded
+    # 2-core CI machine (no_path after 2.01 s; 2.04 s to success on another run).
+    result = plan_joint_path(checker, START, GOAL, PathPlannerConfig(timeout=10.0, attempts=1))
     _assert_valid(checker, result, START, GOAL)
     assert len(result.waypoints) >= 3
     assert np.max(result.waypoints[:, 1]) > 1.3  # went around the wall's end
