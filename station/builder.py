@@ -30,14 +30,14 @@ from station.ports import station_port_names
 from station.scenario import Scenario, ScenarioError
 from station.scene_object import add_object, check_object_placement
 
-__all__ = ["HardwareNotBuiltError", "MakeStation", "station_plant"]
+__all__ = ["HardwareNotADiagramError", "MakeStation", "station_plant"]
 
 _log = logging.getLogger(__name__)
 
 
-class HardwareNotBuiltError(StationError, NotImplementedError):
+class HardwareNotADiagramError(StationError, NotImplementedError):
     """``MakeStation(..., hardware=True)``: the cell is connected as a runner
-    (``station.hardware.connect_hardware``), not built as a diagram."""
+    (``station.hardware.connect_hardware``); its Panda diagram runs in a process of its own."""
 
 
 class _BodyPoseSelector(LeafSystem):
@@ -91,16 +91,18 @@ def MakeStation(scenario: Scenario | None = None, meshcat=None, hardware: bool =
     """Build the station diagram for ``scenario`` (default: ``Scenario()``).
 
     ``meshcat``: a ``pydrake.geometry.Meshcat`` to visualize in (``scenario.visualization``).
-    ``hardware=True`` raises :class:`HardwareNotBuiltError`: the cell is connected with
-    ``station.hardware.connect_hardware`` (see its docstring for why it is not a diagram).
+    ``hardware=True`` raises :class:`HardwareNotADiagramError`: the cell is connected with
+    ``station.hardware.connect_hardware`` (see its docstring for why: the Panda's diagram runs in
+    a real-time process of its own, ``station.panda_lcm_diagram``).
     Raises ScenarioError, UnknownObjectError, ObjectPlacementError.
     """
     if hardware:
-        raise HardwareNotBuiltError(
-            "MakeStation(hardware=True): the cell is not a Drake diagram here; connect it with "
-            "station.hardware.connect_hardware(scenario) (a StationRunner over the Panda's LCM "
-            "sender process, the BH8-282 over CAN and the RealSense), as "
-            "apps/run_grasp_trial.py --hardware does")
+        raise HardwareNotADiagramError(
+            "MakeStation(hardware=True): the cell is not returned as a diagram to run in this "
+            "process (it would pause the arm's 1 kHz stream while this process computes); "
+            "connect it with station.hardware.connect_hardware(scenario), a StationRunner over "
+            "the Panda's diagram in its own real-time process, the BH8-282 over CAN and the "
+            "RealSense, as apps/run_grasp_trial.py --hardware does (docs/hardware.md)")
     scenario = (scenario or Scenario()).validate()
     builder = DiagramBuilder()
     plant, scene_graph, object_instance, object_body = _populate_plant(scenario, builder)

@@ -2,13 +2,14 @@
 (``station.panda_lcm``) on the scenario's ``lcm_buses`` URL and ``PandaDriver`` channels, the
 BH8-282 over CAN (``station.barrett_can``) on its ``BarrettHandDriver`` bus.
 
-Why a runner and not ``MakeStation(hardware=True)``'s diagram with Drake's
-``PandaCommandSender`` / ``PandaStatusReceiver``: ``PandaCommandSender`` stamps each command's
-``utime`` with the diagram's time (0 at start: 8000, 9000, 10 000 us after 10 ms, measured),
-while drake-franka-driver ignores a command whose ``utime`` is more than ``--expire_sec`` from
-its wall clock (``cell.panda.PANDA_DRIVER_EXPIRE``): every command would be dropped. The sender
-here stamps wall-clock time and runs in its own process (see ``station.panda_lcm``). The
-RealSense's ports come from ``station.hardware_camera`` (a device or a recording).
+Why a runner and not a diagram returned by ``MakeStation(hardware=True)``: the arm needs a
+command every 1 ms while the host computes for seconds (perception, grasp sampling, planning in
+Python, which holds its interpreter's lock for tens of ms: a thread gave 32 ms gaps, measured).
+So the Panda's Drake diagram (``station.panda_lcm_diagram``: ``LcmInterfaceSystem``,
+``PandaStatusReceiver``, ``PandaCommandSender`` on the scenario's bus) runs in real time on the
+wall clock in a process of its own, and the host reaches it through this runner, which is the
+``StationRunner`` the twin's code already drives. The RealSense's ports come from
+``station.hardware_camera`` (a device or a recording).
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 """``StationRunner`` over the real drivers: what the trial, calibration and the demo call, on the
-Panda's LCM command thread (``station.panda_lcm``); the hand and the camera join it as their
-drivers are built (until then they are absent, and asking for them is a clear error).
+Panda's LCM command process (``station.panda_lcm``); the hand and the camera join it when they
+are connected (when absent, asking for them is a clear error).
 
-Station time is the arm thread's tick clock, so ``station.streaming.CommandStream`` plays a
+Station time is the arm process's tick clock, so ``station.streaming.CommandStream`` plays a
 checked trajectory sample by sample on it; :meth:`HardwareStationRunner.advance` waits on that
 clock and raises the arm's fault (``PandaFaultError``) as soon as the watchdog sees one, so a
 trial stops with the reason while the arm holds. A motion whose first sample is further than

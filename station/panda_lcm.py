@@ -2,32 +2,35 @@
 ``PANDA_COMMAND``, ``lcmt_panda_status`` in on ``PANDA_STATUS`` (channel names from the scenario's
 ``PandaDriver``, the URL from its ``lcm_bus``), position mode.
 
-Design (why a process of its own and not a diagram or a thread): the host computes for seconds
-at a time (perception, grasp sampling, planning, in Python that holds its interpreter's lock for
-tens of ms), and the arm must receive a command every 1 ms all the while. So
-:class:`PandaLcmArm` starts a sender process that ticks at 1 kHz on the monotonic clock and,
-every tick,
+Design (why the diagram runs in a process of its own): the host computes for seconds at a
+time (perception, grasp sampling, planning, in Python that holds its interpreter's lock for tens
+of ms; a thread gave 32 ms gaps, measured), and the arm must receive a command every 1 ms all
+the while. So :class:`PandaLcmArm` starts a sender process that runs the Panda's hardware
+diagram (``station.panda_lcm_diagram``: Drake's ``LcmInterfaceSystem``, ``PandaStatusReceiver``
+and ``PandaCommandSender``, the C++-serialized LCM subscriber and 1 kHz publisher) in real time
+on the wall clock. Every tick it
 
 - publishes the command of that tick: the sample of the checked trajectory being streamed
   (:meth:`PandaLcmArm.play`: samples and the tick of the first), or the hold position; when it
-  wakes late it sends every tick it owes, in order, so the *sequence* of commands is exactly
-  the checked 1 kHz samples (none skipped or repeated), and the lateness shows as a gap between
-  sends (``max_gap``, measured);
-- reads the status (non-blocking) and runs the watchdog: a status older than
-  ``status_timeout`` (100 ms), or a fresh one whose measured position is further than
-  ``tracking_tolerance`` from the command the driver reports it was tracking
-  (``joint_position_desired``), stops the motion at once: from the next tick it sends the
-  last measured position, held, refuses further motions and reports the fault;
-  :meth:`PandaLcmArm.check` raises it in the host (``PandaFaultError``) so the trial fails with
-  that reason.
+  wakes late the simulator runs every tick it owes, in order, so the *sequence* of commands is
+  exactly the checked 1 kHz samples (none skipped or repeated), and the lateness shows as a gap
+  between sends (``max_gap``, measured);
+- runs the watchdog: a status older than ``status_timeout`` (100 ms), a fresh one whose
+  measured position is further than ``tracking_tolerance`` from the command the driver reports
+  it was tracking (``joint_position_desired``), or a process ``stall_timeout`` behind the wall
+  clock while moving, stops the motion: from the next tick it sends the last measured
+  position, held, refuses further motions and reports the fault; :meth:`PandaLcmArm.check`
+  raises it in the host (``PandaFaultError``) so the trial fails with that reason.
 
 Host and sender share the tick, the last status and the last command through shared memory and
 talk through a pipe (motions and holds in, faults out). The sender is a ``spawn`` process: a
 script that uses :class:`PandaLcmArm` needs the ``if __name__ == "__main__":`` guard.
 
 Command ``utime`` is wall-clock time in microseconds since the epoch, as the driver compares it
-with its own clock (``cell.panda.PANDA_DRIVER_EXPIRE``). Station time (:attr:`PandaLcmArm.time`)
-is the tick clock ``k * period`` from the first tick, the clock the ``function`` of
+with its own clock (``cell.panda.PANDA_DRIVER_EXPIRE``): ``PandaCommandSender`` stamps the
+context's time, and the context starts at the wall-clock time. Station time
+(:attr:`PandaLcmArm.time`) is the tick clock ``k * period`` from the first tick, the clock the
+``function`` of
 :meth:`PandaLcmArm.command` is evaluated on (``station.streaming.CommandStream`` plays
 trajectories on it).
 
@@ -47,19 +50,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cell.panda import PANDA_COMMAND_PERIOD, PANDA_CONTROL_MODE_POSITION, PANDA_JOINTS
+from cell.panda import (
+    PANDA_COMMAND_PERIOD,
+    PANDA_DRIVER_EXPIRE,
+    PANDA_JOINTS,
+)
 from station.errors import CellFaultError
 
 __all__ = ["PandaFaultError", "PandaLcmArm", "PandaLcmConfig", "PandaStatus",
-           "PandaTimeoutError", "decode_status", "position_command", "wall_utime"]
+           "PandaTimeoutError", "decode_status", "wall_utime"]
 
 _log = logging.getLogger(__name__)
 N = len(PANDA_JOINTS)
-
-
-FRESH_STATUS = 0.01
-"""[s] the tracking watchdog reads only a status this fresh (staleness itself is the status
-watchdog's)."""
 
 
 class PandaFaultError(CellFaultError):
@@ -88,6 +90,9 @@ class PandaLcmConfig:
     """[rad] a motion starts only if the measured position is this close to its first sample."""
     connect_timeout: float = 3.0
     """[s] waited for the first status."""
+    stall_timeout: float = PANDA_DRIVER_EXPIRE
+    """[s] a command process this far behind the wall clock while streaming a motion stops it
+    (the driver would drop its commands as stale)."""
 
 
 @dataclass(frozen=True)
@@ -108,22 +113,6 @@ class PandaStatus:
 def wall_utime() -> int:
     """[us] wall clock since the epoch (what the driver compares a command's utime with)."""
     return int(time.time() * 1e6)
-
-
-def position_command(q, utime: int):
-    """An ``lcmt_panda_command`` for position mode (7 positions, no velocity, no torque)."""
-    from drake import lcmt_panda_command
-
-    q = np.asarray(q, dtype=float).reshape(-1)
-    if q.shape != (N,) or not np.all(np.isfinite(q)):
-        raise PandaFaultError(f"a Panda position command needs {N} finite joints, got {q}")
-    msg = lcmt_panda_command()
-    msg.utime = int(utime)
-    msg.control_mode_expected = PANDA_CONTROL_MODE_POSITION
-    msg.num_joint_position, msg.joint_position = N, [float(v) for v in q]
-    msg.num_joint_velocity, msg.joint_velocity = 0, []
-    msg.num_joint_torque, msg.joint_torque = 0, []
-    return msg
 
 
 def decode_status(data: bytes, received: float) -> PandaStatus:
@@ -292,112 +281,117 @@ _Q, _V, _TAU, _LAST = 7, 7 + N, 7 + 2 * N, 7 + 3 * N
 _SHARED_SIZE = 7 + 4 * N
 
 
+class _StatusTap:
+    """The latest ``PANDA_STATUS`` decoded in Python (its arrival time, ``utime``, modes and
+    the joint count, which ``PandaStatusReceiver`` does not give), for the watchdog and the
+    host."""
+
+    def __init__(self, shared) -> None:
+        self.shared = shared
+        self.latest: PandaStatus | None = None
+        self.error: str | None = None
+
+    def __call__(self, data: bytes) -> None:
+        try:
+            status = decode_status(data, time.monotonic())
+        except (PandaFaultError, ValueError) as error:
+            self.error = self.error or str(error)
+            return
+        self.latest = status
+        with self.shared.get_lock():
+            values = np.frombuffer(self.shared.get_obj(), dtype=float)
+            values[_Q:_Q + N], values[_V:_V + N] = status.q, status.v
+            values[_TAU:_TAU + N] = status.tau
+            values[_HAS_STATUS], values[_RECEIVED] = 1.0, status.received
+            values[_UTIME], values[_MODE] = status.utime, status.control_mode
+            values[_ROBOT_MODE] = status.robot_mode
+
+
 class _Sender:
-    """Runs in its own process, so the host's computing (which holds its interpreter's lock)
-    never delays a command."""
+    """Runs the Panda's hardware diagram (``station.panda_lcm_diagram``) in real time on the
+    wall clock, in its own process, so the host's computing (which holds its interpreter's
+    lock) never delays a command."""
 
     def __init__(self, config: PandaLcmConfig, conn, shared) -> None:
         from pydrake.lcm import DrakeLcm
 
         self.config, self.conn, self.shared = config, conn, shared
         self.lcm = DrakeLcm(config.lcm_url)
-        self.status: PandaStatus | None = None
-        self.segment: tuple[int, np.ndarray] | None = None
-        self.moving = False
-        self.faulted = False
-        self.lcm.Subscribe(config.status_channel, self._on_status)
+        self.tap = _StatusTap(shared)
+        self.lcm.Subscribe(config.status_channel, self.tap)
+        self.last_send: float | None = None
+        self.max_gap = 0.0
+        self.reported = False
+        self.first_tick: int | None = None
 
-    def _on_status(self, data: bytes) -> None:
-        try:
-            self.status = decode_status(data, time.monotonic())
-        except (PandaFaultError, ValueError) as error:
-            self._fault(f"bad {self.config.status_channel}: {error}")
-            return
-        s = self.status
+    def _on_tick(self, tick: int, q: np.ndarray) -> None:
+        """After tick ``tick`` (periods since the epoch) was published: the host counts ticks
+        from the first one (station time)."""
+        if self.first_tick is None:
+            self.first_tick = tick
+        tick -= self.first_tick
+        sent_at = time.monotonic()
+        if self.last_send is not None:
+            self.max_gap = max(self.max_gap, sent_at - self.last_send)
+        self.last_send = sent_at
         with self.shared.get_lock():
             values = np.frombuffer(self.shared.get_obj(), dtype=float)
-            values[_Q:_Q + N], values[_V:_V + N], values[_TAU:_TAU + N] = s.q, s.v, s.tau
-            values[_HAS_STATUS], values[_RECEIVED], values[_UTIME] = 1.0, s.received, s.utime
-            values[_MODE], values[_ROBOT_MODE] = s.control_mode, s.robot_mode
+            values[_TICK], values[_MAX_GAP] = tick + 1, self.max_gap
+            values[_LAST:_LAST + N] = q
 
-    def _fault(self, reason: str) -> None:
-        if self.faulted:
-            return
-        self.faulted = True
-        q = self.status.q if self.status is not None else None
-        if q is not None:
-            self.segment, self.moving = (0, np.array(q)[None]), False
-        self.conn.send(("fault", reason, time.monotonic()))
+    def _messages(self, player, player_context, tick: int) -> bool:
+        """The host's messages; ``tick``: the last published (periods since the epoch), the
+        host's ticks are counted from the first."""
+        from station.panda_lcm_diagram import with_hold, with_play
 
-    def _messages(self, tick: int) -> bool:
         while self.conn.poll(0):
             kind, *rest = self.conn.recv()
             if kind == "stop":
                 return False
-            if self.faulted:
+            if player.fault is not None:
                 continue  # after a fault only the hold of the last measured position
+            stream = player.stream(player_context)
             if kind == "hold":
-                self.segment, self.moving = (0, rest[0][None]), False
+                player.set_stream(player_context, with_hold(stream, rest[0]))
             elif kind == "play":
                 # The pipe takes a few ms: a start tick already passed would skip the first
-                # samples (a jump); the motion starts at this tick instead, sample 0 first.
-                self.segment, self.moving = (max(rest[0], tick), rest[1]), True
+                # samples (a jump); the motion starts at the next tick instead, sample 0 first.
+                start = max(rest[0] + self.first_tick, tick + 1)
+                player.set_stream(player_context, with_play(stream, start, rest[1]))
         return True
 
-    def _command(self, tick: int) -> np.ndarray:
-        start, samples = self.segment
-        return samples[min(max(tick - start, 0), len(samples) - 1)]
+    def _report(self, player) -> None:
+        if player.fault is not None and not self.reported:
+            self.reported = True
+            self.conn.send(("fault", player.fault, player.fault_time))
 
     def run(self) -> None:
+        from station.panda_lcm_diagram import MakePandaLcmDiagram, start_on_wall_clock
+
         config = self.config
         deadline = time.monotonic() + config.connect_timeout
-        while self.status is None and time.monotonic() < deadline:
+        while self.tap.latest is None and time.monotonic() < deadline:
             self.lcm.HandleSubscriptions(10)
-        if self.status is None:
+        if self.tap.latest is None:
             self.conn.send(("timeout", f"no {config.status_channel} on {config.lcm_url} within "
                             f"{config.connect_timeout:.1f} s: start drake-franka-driver (or "
                             "apps/panda_lcm_sim.py for a dry run) with the same --lcm_url and "
                             "channels"))
             return
-        self.segment = (0, self.status.q.copy()[None])
+        station = MakePandaLcmDiagram(config, self.lcm, self.tap, self._on_tick)
+        simulator = start_on_wall_clock(station, self.tap.latest.q)
+        context = simulator.get_mutable_context()
+        player, player_context = station.player, station.player.GetMyMutableContextFromRoot(
+            context)
         self.conn.send(("ready",))
-        period, tick = config.period, 0
-        next_send, last_send, max_gap = time.monotonic(), None, 0.0
-        while self._messages(tick):
-            now = time.monotonic()
-            while next_send <= now:
-                q = self._command(tick)
-                self.lcm.Publish(config.command_channel,
-                                 position_command(q, wall_utime()).encode())
-                sent_at = time.monotonic()
-                if last_send is not None:
-                    max_gap = max(max_gap, sent_at - last_send)
-                last_send, tick, next_send = sent_at, tick + 1, next_send + period
-                with self.shared.get_lock():
-                    values = np.frombuffer(self.shared.get_obj(), dtype=float)
-                    values[_TICK], values[_MAX_GAP] = tick, max_gap
-                    values[_LAST:_LAST + N] = q
-                self.lcm.HandleSubscriptions(0)
-                self._watch(q)
-            time.sleep(max(0.0, next_send - time.monotonic() - 2e-4))
-
-    def _watch(self, q_sent: np.ndarray) -> None:
-        status = self.status
-        if self.faulted:
-            return
-        age = time.monotonic() - status.received
-        if age > self.config.status_timeout:
-            self._fault(f"{self.config.status_channel} silent for {age * 1e3:.0f} ms (> "
-                        f"{self.config.status_timeout * 1e3:.0f} ms)")
-        elif self.moving and age <= FRESH_STATUS:
-            # The driver's own tracking error: the measured position against the command it
-            # was following when it measured (free of the transport's delay); the command just
-            # sent when the driver does not report it.
-            reference = status.q_desired if np.all(np.isfinite(status.q_desired)) else q_sent
-            error = float(np.abs(status.q - reference).max())
-            if error > self.config.tracking_tolerance:
-                self._fault(f"measured position {error:.3f} rad from the command (> "
-                            f"{self.config.tracking_tolerance} rad)")
+        try:
+            while self._messages(player, player_context, player.tick(context.get_time())):
+                simulator.AdvanceTo(context.get_time() + 4 * config.period)
+                self._report(player)
+        except Exception as error:  # the diagram failed: nothing more is sent
+            _log.exception("the Panda command process failed")
+            self.conn.send(("fault", f"the Panda command process failed ({error}); the driver "
+                            "keeps the last command it received", time.monotonic()))
 
 
 def _sender_main(config: PandaLcmConfig, conn, shared) -> None:

@@ -23,7 +23,6 @@ from station.panda_lcm import (
     PandaLcmConfig,
     PandaTimeoutError,
     decode_status,
-    position_command,
 )
 
 PEER = REPO_ROOT / "apps" / "panda_lcm_sim.py"
@@ -74,16 +73,41 @@ def _trajectory(q0, dq, duration=None):
     return result.trajectory
 
 
-def test_messages_are_the_drivers_position_mode():
-    msg = position_command(PANDA_READY_Q, 123)
-    assert msg.control_mode_expected == 1 and msg.num_joint_position == 7
-    assert msg.num_joint_velocity == 0 and msg.num_joint_torque == 0 and msg.utime == 123
-    with pytest.raises(PandaFaultError, match="7 finite joints"):
-        position_command([0.0] * 6, 0)
+def test_the_status_message_decodes():
+    """(The commands' position-mode fields are checked by the stand-in driver on every command
+    it receives: a wrong one ends it with PandaProtocolError, which fails the streaming tests.)"""
     from station.panda_lcm_peer import PandaLcmPeer, PandaPeerConfig
     peer = PandaLcmPeer(PandaPeerConfig("udpm://239.255.76.67:7699?ttl=0"))
     status = decode_status(peer._status(99).encode(), 1.0)
     assert status.utime == 99 and np.allclose(status.q, PANDA_READY_Q)
+
+
+def test_the_sender_is_a_drake_diagram_of_drakes_panda_lcm_systems():
+    """The sender process runs this diagram: Drake's LCM interface, status receiver and command
+    sender; the measured ports are the twin's ``panda.*`` names; no ``sim.`` port and no free
+    command input (only checked samples reach the command sender)."""
+    from pydrake.lcm import DrakeLcm
+
+    from station.panda_lcm_diagram import MakePandaLcmDiagram
+    from station.ports import STATION_PORTS
+
+    class _Tap:
+        latest, error = None, None
+
+    station = MakePandaLcmDiagram(PandaLcmConfig("memq://"), DrakeLcm("memq://"), _Tap())
+    kinds = {type(s).__name__ for s in station.diagram.GetSystems()}
+    assert {"LcmInterfaceSystem", "LcmSubscriberSystem", "PandaStatusReceiver",
+            "PandaCommandSender", "LcmPublisherSystem", "CheckedStreamPlayer"} <= kinds
+    diagram = station.diagram
+    outputs = {diagram.get_output_port(i).get_name() for i in range(diagram.num_output_ports())}
+    twin = {p.name for p in STATION_PORTS if p.direction == "out"}
+    assert outputs == {"panda.position_measured", "panda.velocity_estimated",
+                       "panda.torque_measured", "panda.torque_external"} and outputs <= twin
+    assert diagram.num_input_ports() == 0
+    from pydrake.manipulation import PandaControlMode
+
+    from cell.panda import PANDA_CONTROL_MODE_POSITION
+    assert PandaControlMode.kPosition == PANDA_CONTROL_MODE_POSITION
 
 
 def test_no_driver_is_a_timeout_and_nothing_is_sent():
@@ -97,7 +121,9 @@ def test_a_checked_motion_reaches_the_driver_sample_by_sample(tmp_path):
     from planner.motion import check_command_stream
 
     url = _url(2)
-    peer = _Peer(url, tmp_path / "commands.npz")
+    # The lab runs the driver with --expire_sec=0.05: every command's utime (the diagram's
+    # context time, which runs on the wall clock) is that fresh when it arrives.
+    peer = _Peer(url, tmp_path / "commands.npz", "--expire", "0.05")
     try:
         with _streaming(url) as (arm, runner, stream):
             start = runner.panda_q()

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from objects import UnknownObjectError
-from station.builder import HardwareNotBuiltError, MakeStation
+from station.builder import HardwareNotADiagramError, MakeStation
 from station.ports import station_port_names
 from station.scenario import Scenario, ScenarioError, load_scenario, scenario_names
 from station.scene_object import ObjectPlacementError
@@ -69,7 +69,7 @@ def test_inconsistent_fields_are_errors():
 
 
 def test_hardware_is_a_runner_not_a_diagram():
-    with pytest.raises(HardwareNotBuiltError, match="connect_hardware"):
+    with pytest.raises(HardwareNotADiagramError, match="connect_hardware"):
         MakeStation(Scenario(), hardware=True)
 
 
