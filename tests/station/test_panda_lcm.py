@@ -6,6 +6,7 @@ missing driver is a timeout, a start off the measured position sends nothing."""
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import os
 import signal
 import subprocess
@@ -221,3 +222,48 @@ def test_an_arm_that_does_not_follow_stops_the_motion(tmp_path):
                 stream.play(trajectory, settle_time=0.0)
     finally:
         peer.stop()
+
+
+class _FakeTap:
+    def __init__(self, q, q_desired=None, age=0.0, error=None):
+        from station.panda_lcm import PandaStatus
+
+        q = np.asarray(q, float)
+        desired = q if q_desired is None else np.asarray(q_desired, float)
+        self.latest = PandaStatus(q, np.zeros(7), np.zeros(7), desired, 0, 1, 2, 0.0)
+        self.age, self.error = age, error
+
+
+def _player_verdict(tap, lag=0.0, moving=True):
+    """One tick of the player alone, its context ``lag`` behind the wall clock."""
+    from pydrake.systems.analysis import Simulator
+
+    from station.panda_lcm_diagram import CheckedStreamPlayer, StreamState
+
+    player = CheckedStreamPlayer(PandaLcmConfig("memq://"), tap)
+    simulator = Simulator(player)
+    context = simulator.get_mutable_context()
+    t = round((time.time() - lag) / 1e-3) * 1e-3
+    context.SetTime(t)
+    samples = np.array(PANDA_READY_Q)[None] + np.linspace(0, 0.01, 20)[:, None]
+    player.set_stream(context, StreamState(player.tick(t), samples, moving))
+    tap.latest = dataclasses.replace(tap.latest, received=time.monotonic() - tap.age)
+    simulator.Initialize()
+    simulator.AdvanceTo(t + 2.5e-3)
+    return player.fault, player.get_output_port().Eval(context)
+
+
+def test_the_watchdog_rules_of_the_player():
+    """Each rule on its own: silent status, tracking error, a process behind the wall clock
+    (only while moving), an undecodable status; a fault holds the last measured position."""
+    q = np.array(PANDA_READY_Q)
+    fault, command = _player_verdict(_FakeTap(q))
+    assert fault is None and np.abs(command - q).max() > 0  # streaming the samples
+    fault, command = _player_verdict(_FakeTap(q + 0.02, age=0.2))
+    assert "silent" in fault
+    np.testing.assert_array_equal(command, q + 0.02)  # the last measured position, held
+    fault, _ = _player_verdict(_FakeTap(q + 0.08, q_desired=q))
+    assert "from the command" in fault
+    assert "behind the wall clock" in _player_verdict(_FakeTap(q), lag=0.3)[0]
+    assert _player_verdict(_FakeTap(q), lag=0.3, moving=False)[0] is None  # holding
+    assert "bad PANDA_STATUS" in _player_verdict(_FakeTap(q, error="7 joints"))[0]
