@@ -40,9 +40,12 @@ def _pool(workers: int) -> ProcessPoolExecutor:
 
 
 @atexit.register
-def _shutdown() -> None:
+def shutdown_pool() -> None:
+    """Stop the pool's processes (at exit, or earlier by a process that must end promptly)."""
+    global _POOL
     if _POOL is not None:
         _POOL.shutdown(cancel_futures=True)
+        _POOL = None
 
 
 def _chunk(args: tuple) -> list[QualityResult]:

@@ -106,6 +106,14 @@ CASES = [
     ("move_arm", ["--hardware", "--to", "ready"], "in-process only"),
     ("panda_lcm_sim", ["--lag", "0"], "--lag must be > 0"),
     ("barrett_can_sim", ["--speed", "-1"], "--speed must be > 0"),
+    # the benchmark experiment
+    ("benchmark", ["--sources", "graspit", "--out", "{tmp}/b"], "--sources graspit: valid are"),
+    ("benchmark", ["--sets", "ycb,shapenet", "--out", "{tmp}/b"], "valid are ycb, egad"),
+    ("benchmark", ["--poses", "0", "--out", "{tmp}/b"], "--poses must be >= 1"),
+    ("benchmark", ["--ablation", "nolosses", "--out", "{tmp}/b"], "give NAME=CHECKPOINT"),
+    ("benchmark", ["--ablation", "a={tmp}/missing.pt", "--out", "{tmp}/b"], "--checkpoint"),
+    ("benchmark", ["--objects-root", "{tmp}/none", "--out", "{tmp}/b"], "make_objects"),
+    ("benchmark", ["--report-only", "--out", "{tmp}/b"], "no log"),
 ]
 
 

@@ -16,7 +16,8 @@ LAYERS: dict[str, int] = {
     "station": 1,
     "models": 2, "perception": 2, "planner": 2, "calibration": 2,
     "trial": 3, "grasp_data": 3,
-    "apps": 4, "benchmarks": 4,
+    "experiment": 4,
+    "apps": 5, "benchmarks": 5,
 }
 """Rank of each top-level package (and of the program folders ``apps``, ``benchmarks``)."""
 

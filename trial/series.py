@@ -29,7 +29,8 @@ from trial.stop import ABORTED_STAGE, StopRequest
 if TYPE_CHECKING:
     from station.runner import StationSimulation
 
-__all__ = ["SeriesConfig", "TrialOutcome", "finished_trials", "run_series"]
+__all__ = ["SeriesConfig", "SeriesTrial", "TrialOutcome", "finished_trials", "run_series",
+           "run_series_trial"]
 
 LOGGER = logging.getLogger(__name__)
 
@@ -138,6 +139,50 @@ class _Recorder:
         return html
 
 
+@dataclass
+class SeriesTrial:
+    """Trial ``k`` of a series, run but not logged (``run_series`` logs it)."""
+
+    choice: ObjectChoice
+    result: TrialResult
+    hand: object
+    """The planner's hand model, to share with the next trial."""
+    grasp_source: str
+    html: str | None
+    """The Meshcat recording, when one was made."""
+
+
+def run_series_trial(base_scenario, config: SeriesConfig, k: int, completer=None, hand=None,
+                     meshcat=None, stop: StopRequest | None = None) -> SeriesTrial:
+    """Trial ``k`` of the series ``config``: its object and pose drawn from seed
+    ``config.seed + k``, the twin built, the trial run; its record carries
+    ``extra["series"]``. Nothing is logged."""
+    stop = stop or StopRequest()
+    seed = config.seed + k
+    rng = np.random.default_rng(seed)
+    choice = _choice(config, base_scenario, rng)
+    check_object(choice, base_scenario)
+    random_pose = config.random_pose
+    if random_pose is None:
+        random_pose = config.object is not None
+    if meshcat is not None:
+        meshcat.Delete()
+    scenario, sim = _placed(base_scenario, choice, rng if random_pose else None, meshcat,
+                            config.placement_draws)
+    recorder = _Recorder(sim, meshcat, _record_path(config.record, k),
+                         keep=config.artifacts is not None)
+    context = trial_context(scenario, config.scenario_name, choice, completer, hand)
+    trial_config = config.trial or TrialConfig()
+    trial_config = TrialConfig(**{**trial_config.__dict__, "seed": seed})
+    result = run_trial(sim, context, trial_config, stop=stop)
+    result.record.extra["series"] = {"key": config.key(), "k": k}
+    if recorder.active:
+        from trial.overlay import draw_trial_overlay
+        draw_trial_overlay(meshcat, result, context.hand)
+    html = recorder.finish()
+    return SeriesTrial(choice, result, context.hand, trial_config.grasp_source, html)
+
+
 def finished_trials(log: TrialLog, key: str) -> dict[int, int]:
     """{k: trial id} of the trials of series ``key`` in ``log`` that reached a verdict."""
     done = {}
@@ -169,31 +214,10 @@ def run_series(base_scenario, config: SeriesConfig, log: TrialLog, completer=Non
         if stop.requested:
             break
         start = time.perf_counter()
-        seed = config.seed + k
-        rng = np.random.default_rng(seed)
-        choice = _choice(config, base_scenario, rng)
-        check_object(choice, base_scenario)
-        random_pose = config.random_pose
-        if random_pose is None:
-            random_pose = config.object is not None
-        if meshcat is not None:
-            meshcat.Delete()
-        scenario, sim = _placed(base_scenario, choice, rng if random_pose else None, meshcat,
-                                config.placement_draws)
-        recorder = _Recorder(sim, meshcat, _record_path(config.record, k),
-                             keep=config.artifacts is not None)
-        context = trial_context(scenario, config.scenario_name, choice, completer, hand)
-        trial_config = config.trial or TrialConfig()
-        trial_config = TrialConfig(**{**trial_config.__dict__, "seed": seed})
-        result = run_trial(sim, context, trial_config, stop=stop)
-        result.record.extra["series"] = {"key": key, "k": k}
-        hand = context.hand
-        if recorder.active:
-            from trial.overlay import draw_trial_overlay
-            draw_trial_overlay(meshcat, result, hand)
-        html = recorder.finish()
-        trial_id = log.append(result.record)
+        trial = run_series_trial(base_scenario, config, k, completer, hand, meshcat, stop)
+        hand = trial.hand
+        trial_id = log.append(trial.result.record)
         if config.artifacts is not None:
-            write_artifacts(config.artifacts / f"trial_{trial_id:05d}", result, choice.name,
-                            trial_config.grasp_source, html)
-        yield TrialOutcome(trial_id, choice, result, time.perf_counter() - start)
+            write_artifacts(config.artifacts / f"trial_{trial_id:05d}", trial.result,
+                            trial.choice.name, trial.grasp_source, trial.html)
+        yield TrialOutcome(trial_id, trial.choice, trial.result, time.perf_counter() - start)

@@ -1,0 +1,118 @@
+"""What one benchmark run is: its settings (:class:`BenchmarkConfig`) and its units
+(:class:`Unit`: one object at one pose with one grasp source).
+
+A unit's seed is ``seed + pose``: every source of an (object, pose) sees the same rendered views
+and the same placement in its physics trial, so the sources are compared pair by pair.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from trial.errors import TrialError
+
+__all__ = ["BenchmarkConfig", "BenchmarkError", "Unit", "list_units", "source_label"]
+
+ABLATION_PREFIX = "multifingan:"
+"""A source ``multifingan:<name>`` is Multi-FinGAN with the checkpoint ``<name>`` of
+``BenchmarkConfig.ablations`` (Table II)."""
+
+
+class BenchmarkError(TrialError):
+    """The benchmark cannot run as asked (bad settings, a log made with other settings)."""
+
+
+@dataclass(frozen=True)
+class BenchmarkConfig:
+    sources: tuple[str, ...] = ("multifingan", "sa")
+    sets: tuple[str, ...] = ("ycb", "egad")
+    split: str | None = "test"
+    poses: int = 2
+    """Seeded random upright poses per object."""
+    views: int = 5
+    """Rendered views per unit for the Table I metrics."""
+    grasps: int = 110
+    """Multi-FinGAN grasps per view (SA runs its schedule once, on the first view)."""
+    sa_iterations: int | None = None
+    """None: GraspIt!'s full schedule (``planner.annealing.FULL_ITERATIONS``)."""
+    checkpoint: str | None = None
+    """Multi-FinGAN's checkpoint (None: the committed one)."""
+    ablations: tuple[tuple[str, str], ...] = ()
+    """(name, checkpoint path) of Table II's variants; each is the source
+    ``multifingan:<name>``, run on the EGAD set only (as the paper's Table II)."""
+    seed: int = 0
+    scenario: str = "default"
+    objects_root: str = "data/objects"
+    objects: int | None = None
+    """At most this many objects per set (manifest order); None: all of the split."""
+    physics_trial: bool = True
+    """Run each unit's trial in the twin (the success rate); False: Table I metrics only."""
+    names: tuple[str, ...] = field(default=())
+    """Only these objects (of the sets), when given."""
+
+    def key(self) -> str:
+        """What decides a unit's result (not which units run: ``poses``, ``objects``,
+        ``names`` and the sources may grow between a run and its ``--resume``)."""
+        fields = asdict(self)
+        for name in ("poses", "objects", "names", "sources", "sets", "ablations"):
+            fields.pop(name)
+        fields["objects_root"] = str(Path(self.objects_root).resolve())
+        text = json.dumps(fields, sort_keys=True, default=str)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def checkpoint_of(self, source: str) -> str | None:
+        if source.startswith(ABLATION_PREFIX):
+            name = source[len(ABLATION_PREFIX):]
+            found = dict(self.ablations).get(name)
+            if found is None:
+                raise BenchmarkError(f"source {source}: no ablation checkpoint named {name!r} "
+                                     f"(given: {', '.join(dict(self.ablations)) or 'none'})")
+            return found
+        return self.checkpoint if source == "multifingan" else None
+
+
+def source_label(source: str) -> str:
+    """The registry's source name that a unit's source runs (``multifingan:<x>`` runs
+    ``multifingan``)."""
+    return "multifingan" if source.startswith(ABLATION_PREFIX) else source
+
+
+@dataclass(frozen=True)
+class Unit:
+    object_set: str
+    object_name: str
+    split: str | None
+    pose: int
+    source: str
+
+    @property
+    def key(self) -> str:
+        return f"{self.object_set}/{self.object_name}/pose{self.pose}/{self.source}"
+
+    def seed(self, config: BenchmarkConfig) -> int:
+        return config.seed + self.pose
+
+
+def list_units(config: BenchmarkConfig) -> list[Unit]:
+    """Every unit of ``config``, object by object, pose by pose, source by source (so that the
+    first finished units already pair the sources)."""
+    from trial.setup import object_names
+
+    sources = list(config.sources) + [ABLATION_PREFIX + name for name, _ in config.ablations]
+    units = []
+    for object_set in config.sets:
+        names = object_names(object_set, None if object_set == "primitives" else config.split,
+                             config.objects_root)
+        if config.names:
+            names = [n for n in names if n in config.names]
+        for name in names[:config.objects]:
+            split = None if object_set == "primitives" else config.split
+            for pose in range(config.poses):
+                for source in sources:
+                    if source.startswith(ABLATION_PREFIX) and object_set != "egad":
+                        continue
+                    units.append(Unit(object_set, name, split, pose, source))
+    return units
