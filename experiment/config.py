@@ -8,6 +8,7 @@ and the same placement in its physics trial, so the sources are compared pair by
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -97,22 +98,22 @@ class Unit:
 
 
 def list_units(config: BenchmarkConfig) -> list[Unit]:
-    """Every unit of ``config``, object by object, pose by pose, source by source (so that the
-    first finished units already pair the sources)."""
+    """Every unit of ``config``: pose 0 of every object first (the sets interleaved), then pose
+    1, ..., the sources of an (object, pose) one after the other; so a run stopped early has
+    paired sources over as many objects of every set as it could."""
     from trial.setup import object_names
 
     sources = list(config.sources) + [ABLATION_PREFIX + name for name, _ in config.ablations]
-    units = []
+    per_set = []
     for object_set in config.sets:
-        names = object_names(object_set, None if object_set == "primitives" else config.split,
-                             config.objects_root)
+        split = None if object_set == "primitives" else config.split
+        names = object_names(object_set, split, config.objects_root)
         if config.names:
             names = [n for n in names if n in config.names]
-        for name in names[:config.objects]:
-            split = None if object_set == "primitives" else config.split
-            for pose in range(config.poses):
-                for source in sources:
-                    if source.startswith(ABLATION_PREFIX) and object_set != "egad":
-                        continue
-                    units.append(Unit(object_set, name, split, pose, source))
-    return units
+        per_set.append([(object_set, name, split) for name in names[:config.objects]])
+    objects = [entry for group in itertools.zip_longest(*per_set) for entry in group
+               if entry is not None]
+    return [Unit(object_set, name, split, pose, source)
+            for pose in range(config.poses) for object_set, name, split in objects
+            for source in sources
+            if not (source.startswith(ABLATION_PREFIX) and object_set != "egad")]

@@ -233,6 +233,7 @@ def build_report(rows, config=None) -> dict:
     return {
         "config": None if config is None else {k: v for k, v in vars(config).items()},
         "units": len(rows), "sources": sources, "sets": sets,
+        "views": sorted({_quality(r).get("views") for r in rows} - {None}),
         "no_usable_view": dict(Counter(_source(r) for r in rows
                                        if _quality(r).get("status") != "ok")),
         "table_one": table_one, "table_two": _table_two(rows), "table_three": table_three,
@@ -257,7 +258,10 @@ def _markdown(report: dict, pngs: list[Path]) -> str:
     lines = ["# Benchmark report", "",
              f"{report['units']} units; sources {', '.join(report['sources'])}; sets "
              f"{', '.join(report['sets'])}.", ""]
-    lines += ["## Table I: grasp quality and sampling time (5 views per unit)", "",
+    lines += ["## Table I: grasp quality and sampling time", "",
+              f"Per unit: {', '.join(map(str, report['views'])) or '—'} rendered views; the "
+              "mean of the 10 best grasps by ε, evaluated with close-hand on the true mesh; "
+              "p: one-sided Wilcoxon signed-rank over the units paired with SA.", "",
               "| set | source | units (ok) | top-10 ε | top-10 interp. [cm³] | FC share | "
               "sampling [s] | evaluation [s] | p(ε > SA) | p(interp. < SA) | SA time / time |",
               "|---|---|---|---|---|---|---|---|---|---|---|"]

@@ -2,7 +2,8 @@
 
 1. **Table I metrics.** ``views`` rendered views of the object through the twin's camera
    perception (segmentation, completion). The source samples on them: Multi-FinGAN ``grasps``
-   per view, SA its schedule on the first usable view. Every grasp is evaluated with close-hand
+   per view, SA its schedule on the first usable view (each source warmed up once per process,
+   so that first-call costs are not timed). Every grasp is evaluated with close-hand
    on the object's true mesh: 6-D epsilon, interpenetration, force closure. The unit keeps the
    mean of the 10 best by epsilon, the force-closure share and the times.
 2. **Physics trial.** The stack's own trial in the twin with that source: camera perception,
@@ -85,6 +86,10 @@ def _quality(config: BenchmarkConfig, unit: Unit, base, completer, hand) -> dict
         checkpoint = config.checkpoint_of(unit.source) or str(DEFAULT_CHECKPOINT)
         model = _cached(("multifingan", checkpoint), lambda: MultiFinGan.load(checkpoint))
     try:
+        if ("warm", source) not in _CACHE:  # first-call costs (torch, numba's JIT) are not timed
+            sample_on_views(source, views[:1], 2, seed, model, sa_iterations=50,
+                            mu=base.contact.mu_grasp, hand=hand)
+            _CACHE[("warm", source)] = True
         grasps = sample_on_views(source, views, config.grasps, seed, model,
                                  sa_iterations=config.sa_iterations, mu=base.contact.mu_grasp,
                                  hand=hand)
