@@ -1,14 +1,21 @@
-"""Run the simulated station's close-lift-rotate sequence (every arm motion planned, timed and
-checked by the motion planner), optionally in Meshcat.
+"""Run the station's close-lift-rotate sequence (every arm motion planned, timed and checked by
+the motion planner) on the twin, optionally in Meshcat, or on the cell.
 
 Examples::
 
     python apps/station_demo.py --meshcat                      # live on http://localhost:7000
     python apps/station_demo.py --record results/station.html  # standalone HTML recording
     python apps/station_demo.py --scenario point_contact --object box_6x6x12 --test
+    python apps/station_demo.py --hardware --scenario hardware # the cell (docs/hardware.md)
+
+On the twin the arm is placed with the open hand over the object. On the cell (``--hardware``)
+the object must stand where the scenario puts it; the arm moves there from its measured
+position, planned (``trial.demo``), the hand closes, and the hand's joints judge each phase.
+Ctrl-C or SIGTERM on the cell stops after the current phase with the arm holding (exit 130 or
+143).
 
 Exit status 0 when the object stays in the hand, 1 otherwise, 2 on bad input (scenario, object,
-port: checked before the twin starts).
+port: checked before the twin starts) or a driver that does not answer.
 """
 
 from __future__ import annotations
@@ -41,6 +48,9 @@ def _parse(argv):
     parser.add_argument("--record", type=Path, default=None,
                         help="save a standalone HTML recording here (implies Meshcat)")
     parser.add_argument("--test", action="store_true", help="quick run: no camera")
+    parser.add_argument("--hardware", action="store_true",
+                        help="the cell over LCM/CAN (or its stand-ins: --scenario hardware_dryrun)")
+    parser.add_argument("--lcm-url", default=None, help="hardware: the Panda driver's LCM URL")
     return parser.parse_args(argv)
 
 
@@ -59,6 +69,10 @@ def _main(argv=None) -> int:
         inputs.check_object(args.object, scenario.object.set, None,
                             scenario.object.resolved_root())
         scenario.object = dataclasses.replace(scenario.object, name=args.object)
+    if args.hardware:
+        if args.meshcat or args.record:
+            raise inputs.InputError("--meshcat and --record show the twin; not with --hardware")
+        return _on_the_cell(scenario, args.lcm_url)
     if args.test:
         scenario.cameras = {}
     meshcat = None
@@ -86,6 +100,35 @@ def _main(argv=None) -> int:
         args.record.write_text(meshcat.StaticHtml())
         _log.info("recording written to %s", args.record)
     return 0 if result.success else 1
+
+
+def _on_the_cell(scenario, lcm_url) -> int:
+    from station.hardware import connect_hardware, lcm_url_of
+    from trial.demo import GripJudge, hover_over_object
+    from trial.stop import TrialAborted, exit_code, stop_on_signals
+
+    lcm_url_of(scenario, lcm_url)  # a bad URL before connecting
+    model = PlanningModel.for_scenario(scenario)
+    runner = connect_hardware(scenario, lcm_url, hand=True)
+    with stop_on_signals() as stop:
+        try:
+            hover = hover_over_object(runner, scenario, model)
+            if not hover.success:
+                _log.error("hand not brought over the object: %s", hover.status)
+                return exit_code(stop) or 1
+            stop.check("over the object, before closing")
+            judge = GripJudge(runner, stop)
+            result = close_lift_rotate(runner, model, judge=judge)
+        except TrialAborted as aborted:
+            _log.error("%s; the arm holds", aborted)
+            return exit_code(stop)
+        finally:
+            runner.close()
+    verdict = judge.result()
+    _log.info("%s: phases %s; judge: %s", result.status, result.phases, verdict.status)
+    print(f"{'held' if result.success and verdict.success else 'not held'}: {result.status}; "
+          f"judge (hand): {verdict.status}")
+    return 0 if result.success and verdict.success else 1
 
 
 def _visualizers(sim):

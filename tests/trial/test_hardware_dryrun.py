@@ -202,3 +202,31 @@ def test_eye_to_hand_on_the_cell_moves_planned_and_checked_and_fails_cleanly(tmp
     check = check_command_stream(np.arange(len(Q)) * 1e-3, Q)
     assert check.success, check.status
     assert np.diff(record["received"]).max() < 0.02
+
+
+def test_the_demo_runs_on_the_cell_planned_checked_and_judged_by_the_hand(tmp_path, buses,
+                                                                          capsys):
+    """apps/station_demo.py --hardware against the stand-ins: the arm goes from its measured
+    position over the scenario's object (planned, then a straight descent), the hand closes
+    until the pucks stall, lift and rotations follow; every command within Franka's limits."""
+    from planner.motion import check_command_stream
+
+    url, group, fragment = buses
+    panda = _Process("panda_lcm_sim.py", "--lcm-url", url, "--record",
+                     str(tmp_path / "commands.npz"))
+    pucks = _Process("barrett_can_sim.py", "--channel", group, "--object-at", "1.3")
+    try:
+        code = _app("station_demo").main(["--hardware", "--scenario", "hardware_dryrun",
+                                          str(fragment), "--lcm-url", url])
+    finally:
+        panda.stop()
+        pucks.stop()
+    out = capsys.readouterr().out
+    assert code == 0, out
+    assert "held" in out and "judge (hand): held" in out
+    record = np.load(tmp_path / "commands.npz")
+    Q = record["q"]
+    assert record["expired"] == 0
+    np.testing.assert_allclose(Q[0], PANDA_READY_Q, atol=1e-9)
+    assert check_command_stream(np.arange(len(Q)) * 1e-3, Q).success
+    assert np.abs(Q[:, 6] - Q[0, 6]).max() > 1.2  # joint 7 rotated by about 90 degrees
