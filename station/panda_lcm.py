@@ -281,6 +281,10 @@ _Q, _V, _TAU, _LAST = 7, 7 + N, 7 + 2 * N, 7 + 3 * N
 _SHARED_SIZE = 7 + 4 * N
 
 
+HOST_POLL_TICKS = 4
+"""Ticks the sender's simulator advances between two reads of the host's pipe."""
+
+
 class _StatusTap:
     """The latest ``PANDA_STATUS`` decoded in Python (its arrival time, ``utime``, modes and
     the joint count, which ``PandaStatusReceiver`` does not give), for the watchdog and the
@@ -386,7 +390,9 @@ class _Sender:
         self.conn.send(("ready",))
         try:
             while self._messages(player, player_context, player.tick(context.get_time())):
-                simulator.AdvanceTo(context.get_time() + 4 * config.period)
+                # The host's messages are read every HOST_POLL_TICKS ticks (each return to
+                # Python costs ~0.1 ms of the 1 ms tick); the commands go out every tick.
+                simulator.AdvanceTo(context.get_time() + HOST_POLL_TICKS * config.period)
                 self._report(player)
         except Exception as error:  # the diagram failed: nothing more is sent
             _log.exception("the Panda command process failed")
