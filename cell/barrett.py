@@ -36,6 +36,11 @@ __all__ = [
     "SPREAD_EFFORT_MAX",
     "SPREAD_MAX",
     "SPREAD_VELOCITY_MAX",
+    "SERIAL_BAUD",
+    "SERIAL_FINGER_COUNTS",
+    "SERIAL_MOTOR_PREFIX",
+    "SERIAL_PROMPT",
+    "SERIAL_SPREAD_COUNTS",
 ]
 
 HAND_MODEL = "bh282"
@@ -120,3 +125,17 @@ CAN_FINGER_RATIO = 125.0
 CAN_SPREAD_RATIO = 17.5
 """Motor turns per turn of the spread."""
 
+
+# -- the older BH8-262's serial protocol (ASCII over RS-232; Barrett BH8-series documentation) --
+SERIAL_BAUD = 9600
+"""[bit/s] the hand's default rate."""
+SERIAL_PROMPT = "=> "
+"""Ends every answer: the hand is ready for the next command (after a motion: it has ended)."""
+SERIAL_MOTOR_PREFIX: dict[str, str] = {"spread": "S", "finger1": "1", "finger2": "2",
+                                       "finger3": "3"}
+"""Command prefix of each of ``HAND_MOTORS``; ``G`` addresses the three fingers, none all four.
+A command is ``[prefix]CMD [args]\r``; the hand echoes it, answers, then prompts."""
+SERIAL_FINGER_COUNTS = 17_800
+"""Encoder counts of a finger's proximal joint at ``PROXIMAL_MAX`` (0 counts: open)."""
+SERIAL_SPREAD_COUNTS = 3_150
+"""Encoder counts of the spread at ``SPREAD_MAX``."""

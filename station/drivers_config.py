@@ -6,7 +6,7 @@ Plain dataclasses without pydrake imports so that the hardware side can share th
 
 from dataclasses import dataclass, field
 
-from cell.barrett import DISTAL_COUPLING, HAND_MODEL
+from cell.barrett import DISTAL_COUPLING, HAND_MODEL, SERIAL_BAUD
 
 __all__ = ["BarrettHandDriver", "PandaDriver"]
 
@@ -89,3 +89,8 @@ class BarrettHandDriver:
     (SocketCAN's is set with ``ip link``)."""
     can_timeout: float = 0.5
     """Hardware: [s] a puck has to answer."""
+    serial_port: str = ""
+    """Hardware: the older BH8-262's serial device (e.g. ``/dev/ttyUSB0``); when given, the
+    hand is driven over it (``station.barrett_serial``) instead of CAN."""
+    serial_baud: int = SERIAL_BAUD
+    """Hardware: [bit/s] of the serial line."""

@@ -1,6 +1,8 @@
 """Connecting the real cell (or its stand-ins) as a ``StationRunner``: the Panda over LCM
 (``station.panda_lcm``) on the scenario's ``lcm_buses`` URL and ``PandaDriver`` channels, the
-BH8-282 over CAN (``station.barrett_can``) on its ``BarrettHandDriver`` bus.
+BH8-282 over CAN (``station.barrett_can``) on its ``BarrettHandDriver`` bus, or the older
+BH8-262 over its serial line (``station.barrett_serial``) when the driver names a
+``serial_port``.
 
 Why a runner and not a diagram returned by ``MakeStation(hardware=True)``: the arm needs a
 command every 1 ms while the host computes for seconds (perception, grasp sampling, planning in
@@ -94,6 +96,17 @@ class CameraStation:
         self.camera.close()
 
 
+def _hand_driver(driver: BarrettHandDriver):
+    """The BH8-262 over its serial line when the driver names a ``serial_port``, else the
+    BH8-282 over CAN."""
+    if driver.serial_port:
+        from station.barrett_serial import BarrettSerialConfig, BarrettSerialHand
+        return BarrettSerialHand(BarrettSerialConfig(driver.serial_port, driver.serial_baud,
+                                                     timeout=max(driver.can_timeout, 1.0)))
+    return BarrettCanHand(BarrettCanConfig(driver.can_interface, driver.can_channel,
+                                           driver.can_bitrate or None, driver.can_timeout))
+
+
 def connect_hardware(scenario, lcm_url: str | None = None, hand: bool = True,
                      camera: RealSenseConfig | None = None) -> HardwareStationRunner:
     """Start the Panda's command process (it holds the measured position), with ``hand`` wake
@@ -108,9 +121,7 @@ def connect_hardware(scenario, lcm_url: str | None = None, hand: bool = True,
     if hand:
         driver = _driver(scenario, BarrettHandDriver)
         try:
-            barrett = BarrettCanHand(BarrettCanConfig(
-                driver.can_interface, driver.can_channel, driver.can_bitrate or None,
-                driver.can_timeout))
+            barrett = _hand_driver(driver)
             barrett.wake()
         except Exception:
             arm.stop()

@@ -106,6 +106,7 @@ CASES = [
     ("move_arm", ["--hardware", "--to", "ready"], "in-process only"),
     ("panda_lcm_sim", ["--lag", "0"], "--lag must be > 0"),
     ("barrett_can_sim", ["--speed", "-1"], "--speed must be > 0"),
+    ("barrett_serial_sim", ["--object-at", "-1"], "--object-at must be >= 0"),
     # the benchmark experiment
     ("benchmark", ["--sources", "graspit", "--out", "{tmp}/b"], "--sources graspit: valid are"),
     ("benchmark", ["--sets", "ycb,shapenet", "--out", "{tmp}/b"], "valid are ycb, egad"),

@@ -230,3 +230,26 @@ def test_the_demo_runs_on_the_cell_planned_checked_and_judged_by_the_hand(tmp_pa
     np.testing.assert_allclose(Q[0], PANDA_READY_Q, atol=1e-9)
     assert check_command_stream(np.arange(len(Q)) * 1e-3, Q).success
     assert np.abs(Q[:, 6] - Q[0, 6]).max() > 1.2  # joint 7 rotated by about 90 degrees
+
+
+def test_move_arm_with_the_serial_bh8_262_wakes_it_and_moves(tmp_path, buses, capsys):
+    """The older hand behind the same runner: apps/barrett_serial_sim.py's device as the
+    scenario's serial_port, apps/move_arm.py --with-hand wakes it (HI) and plans with its
+    measured posture."""
+    url, _, _ = buses
+    hand = _Process("barrett_serial_sim.py")
+    device = hand.process.stdout.readline().strip()
+    fragment = tmp_path / "serial.yaml"
+    fragment.write_text("model_drivers:\n  bh282: !BarrettHandDriver\n"
+                        f"    serial_port: {device}\n")
+    panda = _Process("panda_lcm_sim.py", "--lcm-url", url)
+    try:
+        code = _app("move_arm").main(["--hardware", "--scenario", "hardware_dryrun",
+                                      str(fragment), "--lcm-url", url, "--with-hand", "--to",
+                                      "0.1", "-0.7", "0", "-2.3", "0", "1.6", "0.8"])
+    finally:
+        panda.stop()
+        hand.stop()
+    out = capsys.readouterr().out
+    assert code == 0, out
+    assert out.startswith("arrived")
