@@ -105,6 +105,7 @@ def _config(args):
 
 def _main(argv=None) -> int:
     from experiment import benchmark_rows, run_benchmark, write_report
+    from experiment.report import EXCLUDED_STAGES
     from trial.log import TrialLog
 
     args = _parse(argv)
@@ -126,7 +127,7 @@ def _main(argv=None) -> int:
     with TrialLog(log_path) as log:
         rows = benchmark_rows(log, config)
     measured = [r.extra["benchmark"]["quality"].get("eps10") for r in rows]
-    measured += [float(r.success) for r in rows if r.failed_stage not in ("not_run", "aborted")]
+    measured += [float(r.success) for r in rows if r.failed_stage not in EXCLUDED_STAGES]
     require_results("benchmark", measured)
     report, files = write_report(rows, args.out, config)
     print(Path(args.out / "report.md").read_text())

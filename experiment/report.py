@@ -27,15 +27,18 @@ from pathlib import Path
 
 import numpy as np
 
+from experiment.unit import NOT_RUN
 from trial.stats import wilson_interval
+from trial.stop import ABORTED_STAGE
 
-__all__ = ["GOALS", "build_report", "write_report"]
+__all__ = ["EXCLUDED_STAGES", "GOALS", "build_report", "write_report"]
 
 _log = logging.getLogger(__name__)
 
 BASELINE = "sa"
 LEARNED = "multifingan"
-EXCLUDED_STAGES = ("not_run", "aborted")
+EXCLUDED_STAGES = (NOT_RUN, ABORTED_STAGE)
+"""``failed_stage`` of units without a verdict: left out of the success rates."""
 
 GOALS = {"speed_ratio": 30.0, "success_rate": 0.80, "success_margin": 0.15, "alpha": 0.05}
 """The project's goals: Multi-FinGAN's epsilon above SA's and its interpenetration no worse
