@@ -12,6 +12,8 @@ PNGs.
   overall and per set; a one-sided Fisher exact test against ``sa``; the median shape-completion,
   sampling, evaluation and planning times of its trials.
 - Fig. 5-style histograms, the per-object success grid, the failure stages.
+- The executed grasps (``executed``): from above or from the side, hand links at the grip,
+  grips touching nothing, force closure, each with its successes (why the trials failed).
 - The project's goals, each met or not, with the figure behind it.
 
 Units whose physics trial did not run (``not_run``) or was aborted are left out of the success
@@ -184,6 +186,50 @@ def _failure(row) -> str:
     return row.failed_stage or "unknown"
 
 
+TOP_DOWN_COS = 0.7071
+"""An executed grasp approaches from above when its approach axis is within 45 deg of straight
+down (world)."""
+
+
+def _grip(row) -> dict | None:
+    """What the judge saw at the grip (``close``) of a trial that executed a grasp."""
+    return (((row.extra or {}).get("judge") or {}).get("phases") or {}).get("close")
+
+
+def _from_above(row) -> bool | None:
+    grasp = row.chosen_grasp or {}
+    if "X_OH" not in grasp or "X_WO_estimate" not in grasp:
+        return None
+    X_WH = np.asarray(grasp["X_WO_estimate"], dtype=float) @ np.asarray(grasp["X_OH"], float)
+    return bool(-X_WH[2, 2] > TOP_DOWN_COS)
+
+
+def _executed(rows, sources) -> dict:
+    """Per source, the executed grasps as the physics saw them: approach from above or from the
+    side (each with its success), hand links touching at the grip, grips touching nothing
+    (the object missed or pushed away by the approach or the closing fingers), force closure
+    (on the estimated mesh) and its success."""
+    out = {}
+    for source in sources:
+        mine = [r for r in _judged(rows) if _source(r) == source and _grip(r) is not None]
+        if not mine:
+            continue
+        above = [r for r in mine if _from_above(r)]
+        side = [r for r in mine if _from_above(r) is False]
+        links = [_grip(r).get("hand_links") for r in mine]
+        links = [n for n in links if n is not None]
+        closure = [r for r in mine if r.force_closure]
+        out[source] = {
+            "executed": len(mine),
+            "from_above": _rate(above), "from_side": _rate(side),
+            "grip_links_median": _median(links),
+            "grip_touching_nothing": sum(n == 0 for n in links),
+            "grip_touching_nothing_successes": sum(
+                bool(r.success) for r in mine if _grip(r).get("hand_links") == 0),
+            "force_closure": _rate(closure)}
+    return out
+
+
 def _goals(table_one, table_three) -> dict:
     goals = {}
     alpha = GOALS["alpha"]
@@ -242,6 +288,7 @@ def build_report(rows, config=None) -> dict:
         "table_one": table_one, "table_two": _table_two(rows), "table_three": table_three,
         "failures": {s: dict(Counter(_failure(r) for r in _judged(rows)
                                      if _source(r) == s).most_common()) for s in sources},
+        "executed": _executed(rows, sources),
         "success_grid": grid, "goals": _goals(table_one, table_three)}
 
 
@@ -312,6 +359,23 @@ def _markdown(report: dict, pngs: list[Path]) -> str:
     if report["no_usable_view"]:
         lines.append("- units without a usable view (left out of Table I): " + ", ".join(
             f"{k} {v}" for k, v in report["no_usable_view"].items()))
+    if report.get("executed"):
+        lines += ["", "## Executed grasps", "",
+                  "From above: the approach axis within 45° of straight down. Links: hand links "
+                  "touching the object at the grip (the judge's `close`); none touching means "
+                  "the fingers missed it or the approach or the closing pushed it away. Force "
+                  "closure: after close-hand on the estimated mesh.", "",
+                  "| source | executed | from above (success) | from the side (success) | "
+                  "median links at grip | grips touching nothing | force closure (success) |",
+                  "|---|---|---|---|---|---|---|"]
+
+        def cell(r):
+            return f"{r['trials']} ({r['successes']})"
+        for source, e in report["executed"].items():
+            lines.append(
+                f"| {source} | {e['executed']} | {cell(e['from_above'])} | "
+                f"{cell(e['from_side'])} | {_seconds(e['grip_links_median'])} | "
+                f"{e['grip_touching_nothing']} | {cell(e['force_closure'])} |")
     lines += ["", "## Success per object", ""]
     columns = sorted({c for cells in report["success_grid"].values() for c in cells})
     lines += ["| object | " + " | ".join(columns) + " |",

@@ -199,6 +199,33 @@ def test_the_report_tests_are_the_textbook_ones():
     assert report["no_usable_view"] == {"multifingan": 10, "sa": 10}
 
 
+def test_the_report_splits_executed_grasps_by_approach_and_grip():
+    from experiment.config import Unit
+
+    config = BenchmarkConfig(sets=("egad",), poses=1)
+    down = np.diag([1.0, -1.0, -1.0, 1.0])  # approach axis straight down
+    side = np.eye(4)[[1, 2, 0, 3]].T  # approach axis along world x
+    records = []
+    for k, (X_OH, success, links, closure) in enumerate(
+            [(down, True, 3, True), (down, False, 0, True), (down, False, 0, False),
+             (side, True, 4, True), (side, True, 2, False)]):
+        unit = Unit("egad", f"egad_{k}", "test", 0, "multifingan")
+        record = fake_record(unit, config, success=success)
+        record.chosen_grasp = {"X_OH": X_OH.tolist(), "X_WO_estimate": np.eye(4).tolist()}
+        record.force_closure = closure
+        record.extra["judge"] = {"phases": {"close": {"hand_links": links}}}
+        records.append(record)
+    unit = Unit("egad", "egad_9", "test", 0, "multifingan")
+    records.append(fake_record(unit, config, success=False))  # nothing executed: left out
+    e = build_report(_rows(records))["executed"]["multifingan"]
+    assert e["executed"] == 5
+    assert (e["from_above"]["trials"], e["from_above"]["successes"]) == (3, 1)
+    assert (e["from_side"]["trials"], e["from_side"]["successes"]) == (2, 2)
+    assert e["grip_links_median"] == 2.0
+    assert (e["grip_touching_nothing"], e["grip_touching_nothing_successes"]) == (2, 0)
+    assert (e["force_closure"]["trials"], e["force_closure"]["successes"]) == (3, 2)
+
+
 def test_one_real_unit_through_the_app_writes_the_report(tmp_path, capsys):
     """The app on one primitive with Multi-FinGAN: 2 views x 20 grasps evaluated on the true
     mesh, then the physics trial; the report and the trial log agree."""
