@@ -34,12 +34,15 @@ context's time, and the context starts at the wall-clock time. Station time
 :meth:`PandaLcmArm.command` is evaluated on (``station.streaming.CommandStream`` plays
 trajectories on it).
 
-The sender is not a real-time process: the gap between two sends is measured (``max_gap``;
-``tests/station/test_panda_lcm.py`` requires < 20 ms while the host computes), the driver keeps
-the last command while none arrives, and the jitter within a gap reaches the robot as the
-driver sees the latest command at each of its ticks, through libfranka's rate limiter and its
-30 Hz low-pass. A real-time sender (a C++ or SCHED_FIFO process) would remove that jitter; the
-protocol to it would stay this one.
+The sender asks for ``SCHED_FIFO`` (``station.realtime``; ``PandaLcmConfig.realtime_priority``)
+before its threads start, and falls back to nice -10, then to normal priority with a warning.
+Under three busy processes and a busy host on 2 cores, the largest gap between two sends was
+2.4-2.7 ms with it and 46-52 ms without. The gap is measured (``max_gap``;
+``tests/station/test_panda_lcm.py`` requires < 20 ms while the host computes). The driver keeps
+the last command while none arrives, and the jitter within a gap reaches the robot smoothed:
+the driver takes the latest command at each of its ticks, through libfranka's rate limiter and
+its 30 Hz low-pass. A C++ sender would bound the jitter; the protocol to it would stay this
+one.
 """
 
 from __future__ import annotations
@@ -56,6 +59,7 @@ from cell.panda import (
     PANDA_JOINTS,
 )
 from station.errors import CellFaultError
+from station.realtime import DEFAULT_REALTIME_PRIORITY
 
 __all__ = ["PandaFaultError", "PandaLcmArm", "PandaLcmConfig", "PandaStatus",
            "PandaTimeoutError", "decode_status", "wall_utime"]
@@ -93,6 +97,8 @@ class PandaLcmConfig:
     stall_timeout: float = PANDA_DRIVER_EXPIRE
     """[s] a command process this far behind the wall clock while streaming a motion stops it
     (the driver would drop its commands as stale)."""
+    realtime_priority: int = DEFAULT_REALTIME_PRIORITY
+    """``SCHED_FIFO`` priority the command process asks for (``station.realtime``; 0: none)."""
 
 
 @dataclass(frozen=True)
@@ -141,6 +147,8 @@ class PandaLcmArm:
         self._conn = None
         self._process = None
         self._fault: str | None = None
+        self.scheduling: str | None = None
+        """What the command process was granted (``station.realtime``), once started."""
         self._fault_time: float | None = None
 
     # -- life cycle ------------------------------------------------------------------------
@@ -161,7 +169,9 @@ class PandaLcmArm:
         if kind != "ready":
             self.stop()
             raise PandaTimeoutError(rest[0])
-        _log.info("Panda over LCM: holding %s", np.round(self.status.q, 3).tolist())
+        self.scheduling = rest[0]
+        _log.info("Panda over LCM: holding %s (command process: %s)",
+                  np.round(self.status.q, 3).tolist(), self.scheduling)
 
     def stop(self) -> None:
         """Stop sending (the driver then holds the last command it received)."""
@@ -327,6 +337,8 @@ class _Sender:
         self.max_gap = 0.0
         self.reported = False
         self.first_tick: int | None = None
+        self.scheduling = "normal"
+        """What ``station.realtime.request_realtime`` granted this process."""
 
     def _on_tick(self, tick: int, q: np.ndarray) -> None:
         """After tick ``tick`` (periods since the epoch) was published: the host counts ticks
@@ -387,7 +399,7 @@ class _Sender:
         context = simulator.get_mutable_context()
         player, player_context = station.player, station.player.GetMyMutableContextFromRoot(
             context)
-        self.conn.send(("ready",))
+        self.conn.send(("ready", self.scheduling))
         try:
             while self._messages(player, player_context, player.tick(context.get_time())):
                 # The host's messages are read every HOST_POLL_TICKS ticks (each return to
@@ -403,5 +415,11 @@ class _Sender:
 def _sender_main(config: PandaLcmConfig, conn, shared) -> None:
     import signal
 
+    from station.realtime import request_realtime
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the host decides when to stop
-    _Sender(config, conn, shared).run()
+    # Before the LCM's threads start, so that they inherit the policy.
+    scheduling = request_realtime(config.realtime_priority, "the Panda command process")
+    sender = _Sender(config, conn, shared)
+    sender.scheduling = scheduling
+    sender.run()

@@ -37,6 +37,7 @@ from cell.panda import (
 )
 from station.errors import StationError
 from station.panda_lcm import wall_utime
+from station.realtime import DEFAULT_REALTIME_PRIORITY, request_realtime
 
 __all__ = ["PandaLcmPeer", "PandaPeerConfig", "PandaProtocolError"]
 
@@ -62,6 +63,9 @@ class PandaPeerConfig:
     duration: float | None = None
     """[s] run this long, then stop (None: until stopped)."""
     record: Path | None = None
+    realtime_priority: int = DEFAULT_REALTIME_PRIORITY
+    """``SCHED_FIFO`` priority asked for (``station.realtime``; the real driver runs on a
+    real-time kernel); 0: none."""
 
 
 class PandaLcmPeer:
@@ -123,6 +127,7 @@ class PandaLcmPeer:
     def run(self) -> None:
         """Tick at 1 kHz until ``duration``, ``stop_after`` or KeyboardInterrupt."""
         config, dt = self.config, PANDA_COMMAND_PERIOD
+        request_realtime(config.realtime_priority, "the Panda driver stand-in")
         start = time.monotonic()
         next_tick, last_step = start, start
         try:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -127,6 +128,8 @@ def test_a_checked_motion_reaches_the_driver_sample_by_sample(tmp_path):
     peer = _Peer(url, tmp_path / "commands.npz", "--expire", "0.05")
     try:
         with _streaming(url) as (arm, runner, stream):
+            # What the OS granted the command process (SCHED_FIFO where allowed).
+            assert re.fullmatch(r"SCHED_FIFO \d+|nice -\d+|normal", arm.scheduling)
             start = runner.panda_q()
             trajectory = _trajectory(start, np.array([0.3, -0.2, 0.0, 0.2, 0.0, 0.1, 0.0]))
             result = stream.follow(trajectory, settle_time=0.2, tolerance=0.01)

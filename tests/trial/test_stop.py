@@ -31,12 +31,15 @@ def test_stop_request_and_exit_codes():
 
 
 def test_signal_handler_sets_the_request_then_a_second_one_interrupts():
+    # Restored to what it was: the default, or SIG_IGN when pytest runs in the background of
+    # a shell without job control.
+    before = signal.getsignal(signal.SIGINT)
     with stop_on_signals() as stop:
         signal.raise_signal(signal.SIGINT)
         assert stop.requested and stop.signal_name == "SIGINT"
         with pytest.raises(KeyboardInterrupt):
             signal.raise_signal(signal.SIGINT)
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+    assert signal.getsignal(signal.SIGINT) is before  # restored
 
 
 def test_a_stop_during_a_stage_aborts_the_trial_and_ends_the_series(monkeypatch, tmp_path):
