@@ -59,7 +59,7 @@ from cell.panda import (
     PANDA_JOINTS,
 )
 from station.errors import CellFaultError
-from station.realtime import DEFAULT_REALTIME_PRIORITY
+from station.realtime import DEFAULT_REALTIME_PRIORITY, check_priority
 
 __all__ = ["PandaFaultError", "PandaLcmArm", "PandaLcmConfig", "PandaStatus",
            "PandaTimeoutError", "decode_status", "wall_utime"]
@@ -99,6 +99,9 @@ class PandaLcmConfig:
     (the driver would drop its commands as stale)."""
     realtime_priority: int = DEFAULT_REALTIME_PRIORITY
     """``SCHED_FIFO`` priority the command process asks for (``station.realtime``; 0: none)."""
+
+    def __post_init__(self) -> None:
+        check_priority(self.realtime_priority)  # here, not first in the command process
 
 
 @dataclass(frozen=True)

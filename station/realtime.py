@@ -16,7 +16,7 @@ import os
 
 from station.errors import StationError
 
-__all__ = ["DEFAULT_REALTIME_PRIORITY", "NICE_FALLBACK", "request_realtime"]
+__all__ = ["DEFAULT_REALTIME_PRIORITY", "NICE_FALLBACK", "check_priority", "request_realtime"]
 
 _log = logging.getLogger(__name__)
 
@@ -27,14 +27,19 @@ NICE_FALLBACK = -10
 """The nice value asked for when ``SCHED_FIFO`` is refused."""
 
 
+def check_priority(priority: int) -> None:
+    """StationError unless ``priority`` is 0 (ask for nothing) or a SCHED_FIFO priority."""
+    if not isinstance(priority, int) or not 0 <= priority <= 99:
+        raise StationError(f"realtime_priority must be 0 (ask for none) or 1-99 (SCHED_FIFO), "
+                           f"got {priority!r}")
+
+
 def request_realtime(priority: int = DEFAULT_REALTIME_PRIORITY, who: str = "this process"
                      ) -> str:
     """Ask for ``SCHED_FIFO`` at ``priority`` for the calling thread (and the threads it
     starts later); ``priority`` 0: ask for nothing. Returns what was granted:
     ``"SCHED_FIFO <n>"``, ``"nice <n>"`` or ``"normal"``."""
-    if not 0 <= priority <= 99:
-        raise StationError(f"realtime_priority must be 0 (ask for none) or 1-99 (SCHED_FIFO), "
-                           f"got {priority}")
+    check_priority(priority)
     if priority == 0:
         return "normal"
     try:

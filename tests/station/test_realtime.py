@@ -9,6 +9,7 @@ import os
 import pytest
 
 from station.errors import StationError
+from station.panda_lcm import PandaLcmConfig
 from station.realtime import NICE_FALLBACK, request_realtime
 
 
@@ -48,6 +49,8 @@ def test_nice_when_fifo_is_refused_then_normal_with_a_warning(calls, monkeypatch
 
 def test_priority_zero_asks_for_nothing_and_bad_ones_are_refused(calls):
     assert request_realtime(0) == "normal" and calls == []
-    for bad in (-1, 100):
+    for bad in (-1, 100, 2.5):
         with pytest.raises(StationError, match="1-99"):
             request_realtime(bad)
+    with pytest.raises(StationError, match="1-99"):  # before any process starts
+        PandaLcmConfig("udpm://239.255.76.67:7667?ttl=0", realtime_priority=120)
