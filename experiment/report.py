@@ -211,22 +211,20 @@ def _executed(rows, sources) -> dict:
     (on the estimated mesh) and its success."""
     out = {}
     for source in sources:
-        mine = [r for r in _judged(rows) if _source(r) == source and _grip(r) is not None]
+        mine = [(r, grip, _from_above(r)) for r in _judged(rows) if _source(r) == source
+                for grip in [_grip(r)] if grip is not None]
         if not mine:
             continue
-        above = [r for r in mine if _from_above(r)]
-        side = [r for r in mine if _from_above(r) is False]
-        links = [_grip(r).get("hand_links") for r in mine]
-        links = [n for n in links if n is not None]
-        closure = [r for r in mine if r.force_closure]
+        links = [(r, grip.get("hand_links")) for r, grip, _ in mine]
+        nothing = [r for r, n in links if n == 0]
         out[source] = {
             "executed": len(mine),
-            "from_above": _rate(above), "from_side": _rate(side),
-            "grip_links_median": _median(links),
-            "grip_touching_nothing": sum(n == 0 for n in links),
-            "grip_touching_nothing_successes": sum(
-                bool(r.success) for r in mine if _grip(r).get("hand_links") == 0),
-            "force_closure": _rate(closure)}
+            "from_above": _rate([r for r, _, above in mine if above]),
+            "from_side": _rate([r for r, _, above in mine if above is False]),
+            "grip_links_median": _median([n for _, n in links if n is not None]),
+            "grip_touching_nothing": len(nothing),
+            "grip_touching_nothing_successes": sum(bool(r.success) for r in nothing),
+            "force_closure": _rate([r for r, _, _ in mine if r.force_closure])}
     return out
 
 

@@ -329,10 +329,12 @@ class _Sender:
     wall clock, in its own process, so the host's computing (which holds its interpreter's
     lock) never delays a command."""
 
-    def __init__(self, config: PandaLcmConfig, conn, shared) -> None:
+    def __init__(self, config: PandaLcmConfig, conn, shared, scheduling: str) -> None:
         from pydrake.lcm import DrakeLcm
 
         self.config, self.conn, self.shared = config, conn, shared
+        self.scheduling = scheduling
+        """What ``station.realtime.request_realtime`` granted this process."""
         self.lcm = DrakeLcm(config.lcm_url)
         self.tap = _StatusTap(shared)
         self.lcm.Subscribe(config.status_channel, self.tap)
@@ -340,8 +342,6 @@ class _Sender:
         self.max_gap = 0.0
         self.reported = False
         self.first_tick: int | None = None
-        self.scheduling = "normal"
-        """What ``station.realtime.request_realtime`` granted this process."""
 
     def _on_tick(self, tick: int, q: np.ndarray) -> None:
         """After tick ``tick`` (periods since the epoch) was published: the host counts ticks
@@ -423,6 +423,4 @@ def _sender_main(config: PandaLcmConfig, conn, shared) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the host decides when to stop
     # Before the LCM's threads start, so that they inherit the policy.
     scheduling = request_realtime(config.realtime_priority, "the Panda command process")
-    sender = _Sender(config, conn, shared)
-    sender.scheduling = scheduling
-    sender.run()
+    _Sender(config, conn, shared, scheduling).run()
