@@ -11,12 +11,11 @@ Exit 0 when stopped (Ctrl-C, SIGTERM, --duration), 2 on bad input.
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 
 from station.barrett_can_peer import BarrettCanPeer, BarrettPeerConfig
 from trial import inputs
-from trial.cli import run_app
+from trial.cli import run_app, stop_with_signals
 
 
 def _main(argv=None) -> int:
@@ -34,12 +33,9 @@ def _main(argv=None) -> int:
     inputs.check_number("--object-at", args.object_at, 0)
     inputs.check_number("--duration", args.duration, 0)
 
-    def terminate(signum, frame):
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGTERM, terminate)
     peer = BarrettCanPeer(BarrettPeerConfig(args.interface, args.channel, args.speed,
                                             args.object_at, args.mute, args.duration))
+    stop_with_signals(peer.stop)
     print(f"barrett_can_sim: pucks 11-14 on {args.interface}:{args.channel}", flush=True)
     peer.run()
     return 0

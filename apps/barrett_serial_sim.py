@@ -13,12 +13,11 @@ from __future__ import annotations
 
 import argparse
 import os
-import signal
 import sys
 import time
 
 from trial import inputs
-from trial.cli import run_app
+from trial.cli import run_app, stop_with_signals
 
 
 def _main(argv=None) -> int:
@@ -35,10 +34,8 @@ def _main(argv=None) -> int:
     inputs.check_number("--object-at", args.object_at, 0)
     inputs.check_number("--duration", args.duration, 0)
 
-    def terminate(signum, frame):
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGTERM, terminate)
+    stopping = []
+    stop_with_signals(lambda: stopping.append(True))
     master, device = open_pty()
     peer = BarrettSerialPeer(master, BarrettSerialPeerConfig(args.speed, args.object_at,
                                                              mute=args.mute)).start()
@@ -46,10 +43,8 @@ def _main(argv=None) -> int:
     print(device, flush=True)
     try:
         end = None if args.duration is None else time.monotonic() + args.duration
-        while end is None or time.monotonic() < end:
-            time.sleep(0.1)
-    except KeyboardInterrupt:
-        pass
+        while not stopping and (end is None or time.monotonic() < end):
+            time.sleep(0.01)
     finally:
         peer.stop()
         os.close(master)

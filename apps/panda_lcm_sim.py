@@ -7,21 +7,25 @@ of the hardware station and its tests (``station.panda_lcm_peer``).
 It publishes PANDA_STATUS at 1 kHz, takes fresh position-mode PANDA_COMMANDs (as the driver:
 anything else is a protocol error and exits 1), and with ``--record FILE.npz`` writes every
 command it took when it stops (Ctrl-C, SIGTERM, ``--duration``). Exit 0 when stopped, 1 on a
-protocol error, 2 on bad input.
+protocol error (or an LCM socket that keeps failing), 2 on bad input.
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
-import signal
 import sys
 from pathlib import Path
 
 from cell.panda import PANDA_DRIVER_EXPIRE, PANDA_READY_Q
-from station.panda_lcm_peer import PandaLcmPeer, PandaPeerConfig, PandaProtocolError
+from station.panda_lcm_peer import (
+    PandaLcmPeer,
+    PandaPeerConfig,
+    PandaPeerLcmError,
+    PandaProtocolError,
+)
 from trial import inputs
-from trial.cli import run_app
+from trial.cli import run_app, stop_with_signals
 
 DEFAULT_URL = "udpm://239.255.76.67:7667?ttl=0"
 
@@ -61,18 +65,15 @@ def _main(argv=None) -> int:
     if args.record is not None:
         inputs.check_output("--record", args.record)
 
-    def terminate(signum, frame):
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGTERM, terminate)
     peer = PandaLcmPeer(PandaPeerConfig(
         args.lcm_url, args.command_channel, args.status_channel, tuple(args.initial_q),
         args.lag, args.expire, args.drop_status_after, args.stop_after, args.latency,
         args.duration, args.record))
+    stop_with_signals(peer.stop)
     print(f"panda_lcm_sim: {args.status_channel} at 1 kHz on {args.lcm_url}", flush=True)
     try:
         peer.run()
-    except PandaProtocolError as error:
+    except (PandaProtocolError, PandaPeerLcmError) as error:
         peer.save()
         print(f"error: {error}", file=sys.stderr)
         return 1

@@ -61,6 +61,11 @@ class BarrettCanPeer:
                            receive_own_messages=False)
         self.pucks = {CAN_PUCK_IDS[m]: _Puck(m) for m in CAN_PUCK_IDS}
         self.messages = 0
+        self._stopping = False
+
+    def stop(self) -> None:
+        """End :meth:`run` at its next step (only sets a flag: safe from a signal handler)."""
+        self._stopping = True
 
     def _reply(self, puck: _Puck, prop_id: int) -> None:
         import can
@@ -96,9 +101,12 @@ class BarrettCanPeer:
                 puck.mode = CAN_MODE["IDLE"]
 
     def run(self) -> None:
+        """Serve the pucks until :meth:`stop`, ``duration`` or KeyboardInterrupt; the bus is
+        shut down in every case."""
         start = last = time.monotonic()
         try:
-            while self.config.duration is None or time.monotonic() - start < self.config.duration:
+            while not self._stopping and (self.config.duration is None
+                                          or time.monotonic() - start < self.config.duration):
                 message = self.bus.recv(0.002)
                 if message is not None:
                     self._handle(message)

@@ -190,6 +190,8 @@ class PandaLcmArm:
                 self._process.terminate()
         self._poll()
         self._process = None
+        _log.info("the Panda command process (%s) sent %d commands; the largest gap between "
+                  "two sends was %.1f ms", self.scheduling, self.sent, self.max_gap * 1e3)
 
     def __enter__(self) -> PandaLcmArm:
         self.start()

@@ -16,7 +16,12 @@ few-ms delay), which is all the host can observe of it.
 Faults to rehearse the host's watchdog: ``drop_status_after`` [s] stops publishing status while
 still taking commands, ``stop_after`` [s] stops everything, ``latency`` [s] delays each status.
 Every command taken is recorded (receive time, utime, q) and written to ``record`` (``.npz``)
-when the peer stops.
+when the peer stops, with the count of expired commands and the peer's own largest stall
+(``loop_max_gap``).
+
+:meth:`PandaLcmPeer.stop` (safe from a signal handler) ends :meth:`PandaLcmPeer.run` at its next
+tick. A signal that lands while LCM is reading makes ``handle_timeout`` fail once (EINTR); the
+peer reads again, and only :data:`MAX_READ_FAILURES` failures in a row end it with an error.
 """
 
 from __future__ import annotations
@@ -39,13 +44,22 @@ from station.errors import StationError
 from station.panda_lcm import wall_utime
 from station.realtime import DEFAULT_REALTIME_PRIORITY, request_realtime
 
-__all__ = ["PandaLcmPeer", "PandaPeerConfig", "PandaProtocolError"]
+__all__ = ["MAX_READ_FAILURES", "PandaLcmPeer", "PandaPeerConfig", "PandaPeerLcmError",
+           "PandaProtocolError"]
 
 _log = logging.getLogger(__name__)
+
+MAX_READ_FAILURES = 50
+"""LCM reads failing in a row (each one tick apart) before the peer gives up: one failure is a
+signal interrupting the read; this many is a broken socket."""
 
 
 class PandaProtocolError(StationError):
     """A command the real driver would throw on (wrong mode or sizes)."""
+
+
+class PandaPeerLcmError(StationError):
+    """The peer's LCM socket kept failing (:data:`MAX_READ_FAILURES` reads in a row)."""
 
 
 @dataclass(frozen=True)
@@ -80,12 +94,31 @@ class PandaLcmPeer:
         self.received: list[tuple[float, int, np.ndarray]] = []
         self.expired = 0
         self._pending: deque = deque()
+        self._stopping = False
+        self._read_failures = 0
+        self.loop_max_gap = 0.0
+        """[s] the longest time between two turns of :meth:`run`'s loop: how late the stand-in
+        itself was (a gap in ``received`` longer than this was the sender's)."""
         subscription = self._lcm.subscribe(config.command_channel, self._on_command)
         subscription.set_queue_capacity(100_000)
 
+    def stop(self) -> None:
+        """End :meth:`run` at its next tick (only sets a flag: safe from a signal handler)."""
+        self._stopping = True
+
     def _handle(self) -> None:
-        while self._lcm.handle_timeout(0) > 0:
-            pass
+        try:
+            while self._lcm.handle_timeout(0) > 0:
+                pass
+        except OSError as error:  # pylcm reports EINTR (a signal during the read) this way
+            self._read_failures += 1
+            if self._read_failures >= MAX_READ_FAILURES:
+                raise PandaPeerLcmError(
+                    f"LCM on {self.config.lcm_url} failed {self._read_failures} reads in a row "
+                    f"({error}): check the network interface and the URL") from error
+            _log.debug("peer: LCM read failed (%s); reading again", error)
+            return
+        self._read_failures = 0
 
     def _on_command(self, channel: str, data: bytes) -> None:
         from drake import lcmt_panda_command
@@ -125,14 +158,17 @@ class PandaLcmPeer:
         return msg
 
     def run(self) -> None:
-        """Tick at 1 kHz until ``duration``, ``stop_after`` or KeyboardInterrupt."""
+        """Tick at 1 kHz until :meth:`stop`, ``duration``, ``stop_after`` or
+        KeyboardInterrupt; the record is written in every case."""
         config, dt = self.config, PANDA_COMMAND_PERIOD
         request_realtime(config.realtime_priority, "the Panda driver stand-in")
         start = time.monotonic()
         next_tick, last_step = start, start
         try:
-            while True:
+            last_turn = start
+            while not self._stopping:
                 now = time.monotonic()
+                self.loop_max_gap, last_turn = max(self.loop_max_gap, now - last_turn), now
                 elapsed = now - start
                 if config.duration is not None and elapsed >= config.duration:
                     break
@@ -171,6 +207,6 @@ class PandaLcmPeer:
         q = np.array([r[2] for r in self.received]).reshape(-1, 7)
         self.config.record.parent.mkdir(parents=True, exist_ok=True)
         np.savez(self.config.record, received=received, utime=utime, q=q,
-                 expired=self.expired)
+                 expired=self.expired, loop_max_gap=self.loop_max_gap)
         _log.info("peer: %d commands recorded in %s (%d expired)", len(q), self.config.record,
                   self.expired)

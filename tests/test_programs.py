@@ -107,6 +107,24 @@ def test_run_app_exit_codes():
         run_app(raising(RuntimeError("bug")), [])
 
 
+def test_stop_with_signals_calls_stop_on_sigint_and_sigterm_and_raises_nothing():
+    import os
+    import signal
+
+    from trial.cli import stop_with_signals
+
+    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    stops = []
+    try:
+        stop_with_signals(lambda: stops.append(True))
+        for signum in (signal.SIGTERM, signal.SIGINT):
+            os.kill(os.getpid(), signum)  # handled at the loop's next bytecode check
+        assert stops == [True, True]
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
 def test_a_closed_pipe_ends_a_report_quietly(tmp_path):
     import subprocess
     import sys

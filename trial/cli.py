@@ -8,6 +8,10 @@ and one line on stderr, never a traceback for a user's mistake:
   of the project's typed errors: the message says what to change), 130 / 143 stopped by
   SIGINT / SIGTERM (``trial.stop``), 141 quietly when the reader of stdout went away
   (``| head``).
+
+``stop_with_signals(stop)``: for the stand-ins (``apps/*_sim.py``), SIGINT and SIGTERM call
+``stop`` (which only sets a flag) instead of raising ``KeyboardInterrupt`` wherever the process
+happens to be, so that a stand-in always ends through its own clean-up and exits 0.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ from __future__ import annotations
 import logging
 import math
 import os
+import signal
 import sys
 from collections.abc import Callable, Sequence
 
@@ -22,7 +27,7 @@ from trial.errors import TrialError
 from trial.inputs import EXIT_BAD_INPUT, InputError
 
 __all__ = ["EXIT_BROKEN_PIPE", "EXIT_INTERRUPTED", "EmptyResultError", "project_errors",
-           "require_results", "run_app"]
+           "require_results", "run_app", "stop_with_signals"]
 
 _log = logging.getLogger(__name__)
 
@@ -105,6 +110,18 @@ def run_app(main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | N
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+
+
+def stop_with_signals(stop: Callable[[], None]) -> None:
+    """From now on SIGINT and SIGTERM call ``stop()`` (it must only set a flag that the
+    process's loop reads)."""
+
+    def handler(signum, frame) -> None:
+        _log.info("%s: stopping", signal.Signals(signum).name)
+        stop()
+
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, handler)
 
 
 def _quiet_stdout() -> None:

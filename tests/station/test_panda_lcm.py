@@ -270,3 +270,62 @@ def test_the_watchdog_rules_of_the_player():
     assert "behind the wall clock" in _player_verdict(_FakeTap(q), lag=0.3)[0]
     assert _player_verdict(_FakeTap(q), lag=0.3, moving=False)[0] is None  # holding
     assert "bad PANDA_STATUS" in _player_verdict(_FakeTap(q, error="7 joints"))[0]
+
+
+class _FailingReads:
+    """The peer's LCM with reads that fail as pylcm's do when a signal interrupts them
+    (``OSError``) on the calls in ``fail_on`` (1-based; "all": every call), and that ask the
+    peer to stop on call ``stop_on``."""
+
+    def __init__(self, peer, fail_on, stop_on=None):
+        self.peer, self.real, self.fail_on, self.stop_on = peer, peer._lcm, fail_on, stop_on
+        self.calls = 0
+
+    def handle_timeout(self, timeout_ms):
+        self.calls += 1
+        if self.calls == self.stop_on:
+            self.peer.stop()
+        if self.fail_on == "all" or self.calls in self.fail_on:
+            raise OSError("lcm_handle_timeout() returned -1")
+        return 0
+
+    def publish(self, channel, data):
+        self.real.publish(channel, data)
+
+
+def test_an_interrupted_lcm_read_is_read_again_and_stop_ends_the_run_with_its_record(tmp_path):
+    from station.panda_lcm_peer import PandaLcmPeer, PandaPeerConfig
+
+    record = tmp_path / "commands.npz"
+    peer = PandaLcmPeer(PandaPeerConfig("memq://", record=record, realtime_priority=0))
+    # A read interrupted on its own (the signal was something else) and one as stop() is
+    # asked (SIGTERM landing in the read): the peer goes on, then ends cleanly.
+    peer._lcm = reads = _FailingReads(peer, fail_on={2, 6}, stop_on=6)
+    peer.run()
+    assert reads.calls == 6
+    assert set(np.load(record)) >= {"received", "utime", "q", "expired", "loop_max_gap"}
+
+
+def test_an_lcm_socket_that_keeps_failing_is_a_typed_error_and_the_record_is_written(tmp_path):
+    from station.panda_lcm_peer import (
+        MAX_READ_FAILURES,
+        PandaLcmPeer,
+        PandaPeerConfig,
+        PandaPeerLcmError,
+    )
+
+    record = tmp_path / "commands.npz"
+    peer = PandaLcmPeer(PandaPeerConfig("memq://", record=record, realtime_priority=0))
+    peer._lcm = reads = _FailingReads(peer, fail_on="all")
+    with pytest.raises(PandaPeerLcmError, match="reads in a row"):
+        peer.run()
+    assert reads.calls == MAX_READ_FAILURES
+    assert record.exists()
+
+
+def test_ctrl_c_stops_the_stand_in_as_sigterm_does(tmp_path):
+    peer = _Peer(_url(41), tmp_path / "commands.npz")
+    peer.process.send_signal(signal.SIGINT)
+    _, err = peer.process.communicate(timeout=30)
+    assert peer.process.returncode == 0, err
+    assert (tmp_path / "commands.npz").exists()
