@@ -85,6 +85,12 @@ class HardwareStationRunner:
     def panda_q(self) -> np.ndarray:
         return self.arm.status.q.copy()
 
+    def command_stream_stats(self) -> dict:
+        """The Panda's command stream since its process started, for the trial log: commands
+        sent, the largest gap between two sends [s], and the scheduling the OS granted."""
+        return {"sent": self.arm.sent, "max_gap": self.arm.max_gap,
+                "scheduling": self.arm.scheduling}
+
     def hand_state(self) -> HandState:
         if self.hand is None:
             raise HardwareNotConnectedError("hand.state: the BH8-282 driver is not connected")

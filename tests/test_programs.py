@@ -45,8 +45,9 @@ NEED_OBJECTS = ["bench_completion", "bench_grasp_evaluation", "bench_multifingan
 TINY = {"bench_hand_kinematics": ["--grasps", "8", "--repeats", "2"],
         "bench_motion_timing": ["--paths", "2"]}
 """Benchmarks that build their own input: a tiny run."""
-SLOW = {"bench_segmentation", "bench_station"}
-"""Self-contained but ~1 min even when small (renders, simulates): --help only here."""
+SLOW = {"bench_panda_stream", "bench_segmentation", "bench_station"}
+"""Self-contained but ~1 min even when small (renders, simulates, streams in real time):
+--help only here."""
 
 
 def test_every_benchmark_is_covered():

@@ -236,6 +236,9 @@ class _Trial:
         self.extra["execution"] = {"status": execution.status, "phases": execution.phases,
                                    "sim_time": execution.sim_time,
                                    "tracking_error": execution.tracking_error}
+        stream_stats = getattr(self.sim, "command_stream_stats", None)  # hardware only
+        if stream_stats is not None:
+            self.extra["command_stream"] = stream_stats()
         if not execution.success:  # what the judge saw until then is kept for analysis
             self.extra["judge"] = judge.result().to_json()
             raise _Failed("execution", execution.status)

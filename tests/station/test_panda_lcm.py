@@ -17,7 +17,7 @@ import time
 import numpy as np
 import pytest
 
-from cell.panda import PANDA_READY_Q
+from cell.panda import PANDA_DRIVER_EXPIRE, PANDA_READY_Q
 from cell.paths import REPO_ROOT
 from station.panda_lcm import (
     PandaFaultError,
@@ -146,9 +146,12 @@ def test_a_checked_motion_reaches_the_driver_sample_by_sample(tmp_path):
     np.testing.assert_allclose(Q[first:first + len(samples)], samples, atol=1e-12)
     check = check_command_stream(np.arange(len(Q)) * 1e-3, Q)
     assert check.success, check.status
-    assert arm.max_gap < 0.02, f"the stream paused {arm.max_gap * 1e3:.1f} ms"
-    gaps = np.diff(record["received"])
-    assert gaps.max() < 0.02
+    # No pause the driver would hold on (its --expire_sec, 0.05 here), as the sender measured
+    # it and as the driver received it. The 20 ms target is a figure of the machine (the
+    # hypervisor here stalls real-time processes 10-20 ms at times):
+    # benchmarks/bench_panda_stream.py measures it.
+    assert arm.max_gap < 0.05, f"the stream paused {arm.max_gap * 1e3:.1f} ms"
+    assert np.diff(record["received"]).max() < 0.05
 
 
 def test_a_silent_status_stops_the_motion_within_150_ms(tmp_path):
@@ -198,7 +201,7 @@ def test_move_arm_plans_from_the_measured_position_and_arrives(tmp_path):
     np.testing.assert_allclose(Q[-1], PANDA_READY_Q, atol=1e-9)
     check = check_command_stream(np.arange(len(Q)) * 1e-3, Q)
     assert check.success, check.status
-    assert np.diff(record["received"]).max() < 0.02
+    assert np.diff(record["received"]).max() < PANDA_DRIVER_EXPIRE  # the stand-in's expire
 
 
 def test_move_arm_refuses_an_in_process_lcm_url(capsys):
@@ -329,3 +332,34 @@ def test_ctrl_c_stops_the_stand_in_as_sigterm_does(tmp_path):
     _, err = peer.process.communicate(timeout=30)
     assert peer.process.returncode == 0, err
     assert (tmp_path / "commands.npz").exists()
+
+
+def test_the_sender_skips_a_shared_write_while_the_host_holds_the_lock_and_never_waits():
+    import multiprocessing
+    import threading
+
+    from station.panda_lcm import write_shared_unless_busy
+
+    shared = multiprocessing.get_context("spawn").Array("d", 3)
+
+    def write(values):
+        values[:] = [1.0, 2.0, 3.0]
+
+    held, release = threading.Event(), threading.Event()
+
+    def host():  # the host copying the values, its thread then kept off the CPU
+        with shared.get_lock():
+            held.set()
+            release.wait(10)
+
+    thread = threading.Thread(target=host)
+    thread.start()
+    try:
+        assert held.wait(10)
+        assert write_shared_unless_busy(shared, write) is False  # at once, nothing written
+        assert list(shared[:]) == [0.0, 0.0, 0.0]
+    finally:
+        release.set()
+        thread.join()
+    assert write_shared_unless_busy(shared, write) is True
+    assert list(shared[:]) == [1.0, 2.0, 3.0]

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -14,7 +15,7 @@ import sys
 import numpy as np
 import pytest
 
-from cell.panda import PANDA_READY_Q
+from cell.panda import PANDA_DRIVER_EXPIRE, PANDA_READY_Q
 from cell.paths import REPO_ROOT
 
 
@@ -85,7 +86,15 @@ def test_a_dry_run_trial_through_lcm_and_can_reaches_a_verdict(tmp_path, buses):
     np.testing.assert_allclose(Q[0], PANDA_READY_Q, atol=1e-9)
     check = check_command_stream(np.arange(len(Q)) * 1e-3, Q)
     assert check.success, check.status
-    assert np.diff(record["received"]).max() < 0.02
+    # What the driver requires of the stream: every command fresh when it arrives (none expired,
+    # above) and no pause as long as its --expire_sec. The sender's 20 ms target is a figure of
+    # the machine it runs on (the hypervisor here stalls real-time processes 10-20 ms at
+    # times): benchmarks/bench_panda_stream.py measures it.
+    assert np.diff(record["received"]).max() < PANDA_DRIVER_EXPIRE
+    if "execution" in row.extra:  # the trial logs the stream as the sender measured it
+        stream = row.extra["command_stream"]
+        assert stream["sent"] > 5000 and stream["max_gap"] < PANDA_DRIVER_EXPIRE
+        assert re.fullmatch(r"SCHED_FIFO \d+|nice -\d+|normal", stream["scheduling"])
     if row.failed_stage is None:  # the arm went somewhere and came back
         assert np.abs(Q - Q[0]).max() > 0.3
         np.testing.assert_allclose(Q[-1], Q[0], atol=1e-6)
@@ -201,7 +210,7 @@ def test_eye_to_hand_on_the_cell_moves_planned_and_checked_and_fails_cleanly(tmp
     assert np.abs(Q - Q[0]).max() > 0.3  # it went to the calibration poses
     check = check_command_stream(np.arange(len(Q)) * 1e-3, Q)
     assert check.success, check.status
-    assert np.diff(record["received"]).max() < 0.02
+    assert np.diff(record["received"]).max() < PANDA_DRIVER_EXPIRE  # as in the trial's test
 
 
 def test_the_demo_runs_on_the_cell_planned_checked_and_judged_by_the_hand(tmp_path, buses,
