@@ -76,17 +76,16 @@ def _spin(stop: threading.Event) -> None:
 
 def _run(priority: int, seconds: float, load: int, host_busy: bool, url: str,
          record: Path) -> dict:
-    env = {**os.environ, "PYTHONPATH": str(REPO_ROOT)}
     peer = subprocess.Popen([sys.executable, str(REPO_ROOT / "apps" / "panda_lcm_sim.py"),
                              "--lcm-url", url, "--record", str(record)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            cwd=REPO_ROOT, env=env)
+                            cwd=REPO_ROOT)
     if not peer.stdout.readline():
         raise SystemExit(f"the stand-in driver did not start: {peer.stderr.read()}")
     busy = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(load)]
     probe = subprocess.Popen([sys.executable, "-c", _PROBE,
                               str(priority or DEFAULT_REALTIME_PRIORITY), str(seconds)],
-                             stdout=subprocess.PIPE, text=True, cwd=REPO_ROOT, env=env)
+                             stdout=subprocess.PIPE, text=True, cwd=REPO_ROOT)
     stop_spin = threading.Event()
     spinner = threading.Thread(target=_spin, args=(stop_spin,), daemon=True)
     arm = PandaLcmArm(PandaLcmConfig(url, realtime_priority=priority))

@@ -102,7 +102,7 @@ class PandaLcmPeer:
         self._read_failures = 0
         self.loop_max_gap = 0.0
         """[s] the longest time between two turns of :meth:`run`'s loop: how late the stand-in
-        itself was (a gap in ``received`` longer than this was the sender's)."""
+        itself was, one part of any gap in ``received`` (the sender's lateness is the other)."""
         subscription = self._lcm.subscribe(config.command_channel, self._on_command)
         subscription.set_queue_capacity(100_000)
 
