@@ -41,6 +41,7 @@ __all__ = [
     "SERIAL_MOTOR_PREFIX",
     "SERIAL_PROMPT",
     "SERIAL_SPREAD_COUNTS",
+    "opened_posture",
 ]
 
 HAND_MODEL = "bh282"
@@ -78,6 +79,16 @@ DISTAL_MAX = 0.84
 DISTAL_COUPLING = DISTAL_MAX / PROXIMAL_MAX
 """Distal / proximal angle of a finger moved before the TorqueSwitch's breakaway (~0.344, the
 ratio of the ranges, as in the public ROS descriptions)."""
+
+
+def opened_posture(q_grasp, opening: float) -> list[float]:
+    """The grasp vector ``[spread, prox1..3, dist1..3]`` [rad] of a hand whose fingers' motors
+    stand ``opening`` [rad] short of ``q_grasp``'s proximal angles (not below 0): the spread
+    kept, each proximal joint opened, each distal joint where the TorqueSwitch puts it for that
+    proximal angle (``DISTAL_COUPLING``). This is the posture the motors command: a pre-shape."""
+    q = [float(v) for v in q_grasp]
+    proximal = [max(v - float(opening), 0.0) for v in q[1:4]]
+    return [q[0], *proximal, *(DISTAL_COUPLING * v for v in proximal)]
 
 PAD_FRICTION = 0.5
 """Coulomb friction [-] of the hand's links and pads on the grasped objects: the one value the

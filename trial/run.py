@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -207,8 +207,12 @@ class _Trial:
             model = PlanningModel.for_scenario(scenario, estimate.mesh_O, estimate.X_WO)
             cands = [GraspCandidate(candidates.X_OH[i], candidates.q_pregrasp[i],
                                     ranked.q_grasp[i]) for i in range(len(candidates.X_OH))]
+            plan_config = self.config.plan
+            if candidates.preshape_openings is not None:  # the source's own pre-shapes
+                plan_config = replace(plan_config,
+                                      preshape_openings=tuple(candidates.preshape_openings))
             return model, plan_grasp_motion(model, q_start, estimate.X_WO, cands,
-                                            ranked.order, self.config.plan)
+                                            ranked.order, plan_config)
 
         model, plan = self._stage("planning", run)
         self.out.plan = plan

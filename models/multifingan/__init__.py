@@ -10,6 +10,7 @@ from models.multifingan.config import (
                                        MultiFinGanConfigError,
                                        NetworkConfig,
                                        RefinementConfig,
+                                       SamplingConfig,
                                        TrainingConfig,
 )
 from models.multifingan.data import TrainingSet, prepare_image, view_context
@@ -26,6 +27,7 @@ from models.multifingan.volumes import SdfVolumes
 
 __all__ = ["DEFAULT_CHECKPOINT", "FingerRefinement", "LossWeights", "MultiFinGan",
            "MultiFinGanCheckpointError", "MultiFinGanConfig", "MultiFinGanConfigError",
-           "NetworkConfig", "RefinementConfig", "SampledGrasps", "SdfVolumes", "TrainingConfig",
+           "NetworkConfig", "RefinementConfig", "SampledGrasps", "SamplingConfig", "SdfVolumes",
+           "TrainingConfig",
            "TrainingSet", "Validator", "prepare_image", "sphere_rotations", "train",
            "view_context"]

@@ -11,7 +11,7 @@ from cell.barrett import DISTAL_MAX, PROXIMAL_MAX
 from models.errors import ModelsError
 
 __all__ = ["LossWeights", "MultiFinGanConfig", "MultiFinGanConfigError", "NetworkConfig",
-           "RefinementConfig", "TrainingConfig"]
+           "RefinementConfig", "SamplingConfig", "TrainingConfig"]
 
 
 class MultiFinGanConfigError(ModelsError):
@@ -33,21 +33,37 @@ class RefinementConfig:
     distal_max: float = DISTAL_MAX
     distal_steps: int = 17
     points_per_link: int = 40
-    pregrasp_open: bool = True
-    """The pre-grasp posture handed to close-hand (and to the trial's approach): the grasp's
-    spread with the fingers open, as the hand approaches on the robot, so that the fingers close
-    onto the object whatever the completed mesh got wrong. False: the refined fingers opened by
-    ``pregrasp_backoff``, which starts inside the true object wherever the completion is too
-    small (on 6 test objects, 5 views x 110 grasps: top-10 interpenetration 7.0 -> 0.7 cm^3,
-    force-closure share 0.33 -> 0.47, top-10 epsilon 0.134 -> 0.146 with the fingers open)."""
-    pregrasp_backoff: float = 0.1
-    """[rad] with ``pregrasp_open`` False: the refined finger joints opened by this much."""
-
     def __post_init__(self) -> None:
         if self.offset <= 0 or self.proximal_steps < 2 or self.distal_steps < 2 \
                 or self.points_per_link < 1:
             raise MultiFinGanConfigError("refinement needs offset > 0 m, >= 2 steps per sweep "
                                          "and >= 1 point per link")
+
+
+@dataclass(frozen=True)
+class SamplingConfig:
+    """How grasps are drawn at inference (the caller's choice, not stored with a checkpoint).
+
+    ``pregrasp_gap`` [rad]: the pre-grasp posture handed on (to close-hand and to the robot's
+    approach) is the refined posture with each proximal joint opened by this much and the distal
+    joints where the TorqueSwitch puts them (``cell.barrett.opened_posture``): as the paper
+    executes, the hand arrives with its fingers a small gap short of the object and closes from
+    there. 0.1 rad moves a fingertip about 1.2 cm, beside the refinement's 0.5 cm offset.
+    ``approach_cone_deg`` [deg]: the initial approach directions are spread evenly over the cap
+    of directions within this angle of the table's up direction, seen from the object (90: the
+    hand comes from above the table's plane through the object's centre or level with it, never
+    from below); used when the caller gives the table's up direction."""
+
+    pregrasp_gap: float = 0.1
+    approach_cone_deg: float = 90.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.pregrasp_gap <= PROXIMAL_MAX:
+            raise MultiFinGanConfigError(f"pregrasp_gap must be in [0, {PROXIMAL_MAX}] rad, got "
+                                         f"{self.pregrasp_gap}")
+        if not 0.0 < self.approach_cone_deg <= 180.0:
+            raise MultiFinGanConfigError(f"approach_cone_deg must be in (0, 180], got "
+                                         f"{self.approach_cone_deg}")
 
 
 @dataclass(frozen=True)
@@ -57,7 +73,8 @@ class NetworkConfig:
     the classifier and the generator read; ``generator_hidden`` / ``discriminator_hidden``:
     widths of the two MLPs; ``rotation_noise`` [rad]: per-component std of the axis-angle
     noise that makes a training grasp's initial rotation; ``standoff`` [m]: the generator's
-    translation starts this far beyond the object's half extent, against the approach."""
+    translation starts this far beyond the object's half extent, against the approach;
+    ``critic_translation_scale`` [m]: the critic reads T divided by this (``Discriminator``)."""
 
     encoder: str = "small"
     encoder_channels: tuple[int, ...] = (32, 64, 128, 256, 256)
@@ -68,6 +85,7 @@ class NetworkConfig:
     rotation_noise: float = 0.2
     standoff: float = 0.04
     depth_scale: float = 0.05
+    critic_translation_scale: float = 0.05
 
     def __post_init__(self) -> None:
         if self.encoder not in ("small", "resnet50"):
@@ -98,7 +116,9 @@ class TrainingConfig:
     decaying linearly to 0; ``generator_every``: the generator (and the encoder through it)
     steps every n-th batch, the discriminator and the classifier every batch;
     ``contact_distance`` [m] / ``contact_fraction``: a hand vertex is a contact vertex when it
-    is that close to the object in at least that fraction of the training grasps; validation on
+    is that close to the object in at least that fraction of the training grasps;
+    ``contact_dead_zone`` [m]: the contact loss counts a contact vertex this close as touching
+    (``losses.contact_loss``; the refinement leaves the fingers 0.5 cm off); validation on
     ``val_objects`` objects (one view each) with ``val_grasps`` grasps, scored by the mean
     epsilon and interpenetration of the ``top_k`` best."""
 
@@ -110,6 +130,7 @@ class TrainingConfig:
     generator_every: int = 5
     contact_distance: float = 0.005
     contact_fraction: float = 0.08
+    contact_dead_zone: float = 0.01
     val_objects: int = 12
     val_grasps: int = 110
     top_k: int = 10
@@ -138,6 +159,16 @@ class MultiFinGanConfig:
     def from_dict(cls, data: dict) -> MultiFinGanConfig:
         def tup(d: dict) -> dict:
             return {k: tuple(v) if isinstance(v, list) else v for k, v in d.items()}
-        return cls(NetworkConfig(**tup(data["network"])),
-                   RefinementConfig(**tup(data["refinement"])),
-                   LossWeights(**tup(data["losses"])), TrainingConfig(**tup(data["training"])))
+        refinement = {k: v for k, v in data["refinement"].items() if k not in _RETIRED}
+        # What checkpoints made before a setting existed were trained with.
+        network = {**_LEGACY["network"], **data["network"]}
+        training = {**_LEGACY["training"], **data["training"]}
+        return cls(NetworkConfig(**tup(network)), RefinementConfig(**tup(refinement)),
+                   LossWeights(**tup(data["losses"])), TrainingConfig(**tup(training)))
+
+
+_RETIRED = ("pregrasp_open", "pregrasp_backoff")
+"""Refinement settings of older checkpoints that now belong to ``SamplingConfig``."""
+_LEGACY = {"network": {"critic_translation_scale": 1.0},
+           "training": {"contact_dead_zone": 0.0}}
+"""The values of later settings that older checkpoints (which do not name them) trained with."""

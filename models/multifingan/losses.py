@@ -1,7 +1,10 @@
 """Multi-FinGAN's losses on a batch of generated, refined hands (all in the objects' frames).
 
-- contact: mean |signed distance| [m] of the hand's contact vertices (those near the object in
-  many dataset grasps, :func:`contact_vertices`) to the object;
+- contact: mean |signed distance| [m] beyond a dead zone of the hand's contact vertices (those
+  near the object in many dataset grasps, :func:`contact_vertices`) to the object: a vertex
+  within the dead zone counts as touching (0). Without one, the refined fingertips (closed to
+  the refinement's offset) dominate the mean, and moving the palm closer makes the fingers
+  re-close where they lie farther, so the loss held the palm away from the object;
 - interpenetration: the volume the hand's surface samples enclose inside the object, each
   sample's area times its depth, in units of 1 cm^2 x 1 m (so 1 cm^3 inside weighs as much as a
   1 cm contact gap);
@@ -30,9 +33,11 @@ def contact_vertices(distances: torch.Tensor, near: float, fraction: float) -> t
     return torch.nonzero(share >= fraction).view(-1)
 
 
-def contact_loss(d: torch.Tensor, vertices: torch.Tensor) -> torch.Tensor:
-    """Per grasp (B): mean |d| [m] of the contact vertices; d: B x P."""
-    return d[:, vertices].abs().mean(1)
+def contact_loss(d: torch.Tensor, vertices: torch.Tensor, dead_zone: float = 0.0
+                 ) -> torch.Tensor:
+    """Per grasp (B): mean of max(|d| - ``dead_zone``, 0) [m] over the contact vertices;
+    d: B x P."""
+    return torch.relu(d[:, vertices].abs() - dead_zone).mean(1)
 
 
 def interpenetration_loss(d: torch.Tensor, area: torch.Tensor) -> torch.Tensor:

@@ -13,10 +13,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from cell.barrett import opened_posture
 from cell.paths import REPO_ROOT
 from models.errors import ModelsError
 from models.kinematics import BarrettKinematics, HandKinematicsConfig
-from models.multifingan.config import MultiFinGanConfig
+from models.multifingan.config import MultiFinGanConfig, SamplingConfig
 from models.multifingan.network import NUM_CLASSES, MultiFinGanNet
 from models.multifingan.refinement import FingerRefinement
 from models.multifingan.volumes import SdfVolumes
@@ -33,14 +34,18 @@ class MultiFinGanCheckpointError(ModelsError):
     """A Multi-FinGAN checkpoint is missing or unreadable."""
 
 
-def sphere_rotations(n: int, rng: np.random.Generator) -> np.ndarray:
+def sphere_rotations(n: int, rng: np.random.Generator, up: np.ndarray | None = None,
+                     cone_deg: float = 180.0) -> np.ndarray:
     """n rotations (n x 3 x 3) whose approach axes z point at the origin from n directions
-    spread evenly over the sphere (a Fibonacci lattice), each with a random roll."""
+    spread evenly (a Fibonacci lattice, area-uniform) over the cap of directions within
+    ``cone_deg`` of ``up`` (3; None or 180 deg: the whole sphere), each with a random roll."""
     i = np.arange(n) + 0.5
-    polar = np.arccos(1.0 - 2.0 * i / n)
+    lowest = math.cos(math.radians(min(max(float(cone_deg), 0.0), 180.0)))
+    height = 1.0 - (1.0 - lowest) * i / n  # cos of the angle from the pole, area-uniform
     azimuth = math.pi * (1.0 + 5.0 ** 0.5) * i
-    direction = np.stack([np.sin(polar) * np.cos(azimuth), np.sin(polar) * np.sin(azimuth),
-                          np.cos(polar)], axis=1)
+    ring = np.sqrt(np.clip(1.0 - height ** 2, 0.0, None))
+    local = np.stack([ring * np.cos(azimuth), ring * np.sin(azimuth), height], axis=1)
+    direction = local if up is None else local @ _pole_frame(np.asarray(up, float)).T
     z = -direction
     helper = np.where(np.abs(z[:, 2:3]) < 0.9, [[0.0, 0.0, 1.0]], [[1.0, 0.0, 0.0]])
     x = np.cross(helper, z)
@@ -51,10 +56,22 @@ def sphere_rotations(n: int, rng: np.random.Generator) -> np.ndarray:
     return np.stack([x, y, z], axis=2)
 
 
+def _pole_frame(up: np.ndarray) -> np.ndarray:
+    """A rotation (3 x 3) whose third column is the unit vector along ``up``."""
+    norm = float(np.linalg.norm(up))
+    if up.shape != (3,) or not np.isfinite(norm) or norm < 1e-9:
+        raise ValueError(f"up must be a finite non-zero 3-vector, got {up}")
+    w = up / norm
+    helper = np.array([1.0, 0.0, 0.0]) if abs(w[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(helper, w)
+    u /= np.linalg.norm(u)
+    return np.stack([u, np.cross(w, u), w], axis=1)
+
+
 class SampledGrasps:
     """Grasps of one object in the volume's frame O: X_OH (N x 4 x 4), refined joints q
-    (N x 7), pre-grasp joints (refined, opened by the back-off), class, view index, the class
-    probabilities per view and timings [s]."""
+    (N x 7), pre-grasp joints (N x 7: refined, opened by ``SamplingConfig.pregrasp_gap``),
+    class, view index, the class probabilities per view and timings [s]."""
 
     def __init__(self, X_OH, q, q_pregrasp, grasp_class, view, class_probability, timings):
         self.X_OH, self.q, self.q_pregrasp = X_OH, q, q_pregrasp
@@ -118,13 +135,17 @@ class MultiFinGan:
     @torch.no_grad()
     def sample(self, images: np.ndarray, centre_C: np.ndarray, extent: np.ndarray,
                X_OV: np.ndarray, volumes: SdfVolumes, per_view: int,
-               rng: np.random.Generator) -> SampledGrasps:
+               rng: np.random.Generator, up_V: np.ndarray | None = None,
+               sampling: SamplingConfig = SamplingConfig()) -> SampledGrasps:
         """``per_view`` grasps for each of n views of one object: images n x 5 x S x S
         (``prepare_image``), centre_C n x 3, extent n x 3, X_OV n x 4 x 4 (view frame -> the
         volume's object frame O), volumes: the object's SDF volume in O (one object). Each
         grasp's class is drawn uniformly among the classes the classifier gives > 0.5 for its
         view (all 7 when none); its initial rotation is one of ``per_view`` evenly spread
-        approach directions with a random roll."""
+        approach directions with a random roll: over the whole sphere, or with ``up_V`` (n x 3,
+        the table's up direction in each view's frame V) over the cap of
+        ``sampling.approach_cone_deg`` about it. Pre-grasp postures: the refined ones opened by
+        ``sampling.pregrasp_gap`` (``SamplingConfig``)."""
         self.net.eval()
         start = time.perf_counter()
         n_views = len(images)
@@ -137,7 +158,11 @@ class MultiFinGan:
             allowed = np.flatnonzero(probability[v] > 0.5)
             allowed = allowed if len(allowed) else np.arange(NUM_CLASSES)
             classes[view == v] = rng.choice(allowed, per_view)
-        R0 = np.concatenate([sphere_rotations(per_view, rng) for _ in range(n_views)])
+        ups = [None] * n_views if up_V is None else list(np.asarray(up_V, float).reshape(-1, 3))
+        if len(ups) != n_views:
+            raise ValueError(f"up_V needs one direction per view ({n_views}), got {len(ups)}")
+        R0 = np.concatenate([sphere_rotations(per_view, rng, up, sampling.approach_cone_deg)
+                             for up in ups])
         v_t = torch.as_tensor(view)
         R, T, spread = self.net.generator(
             feature[v_t], torch.as_tensor(classes), torch.as_tensor(R0, dtype=torch.float32),
@@ -153,11 +178,7 @@ class MultiFinGan:
         X_VH[:, :3, :3], X_VH[:, :3, 3] = R, T
         X_OH = (X_OV_t @ X_VH).double().numpy()
         q = q.double().numpy()
-        pre = q.copy()
-        if self.config.refinement.pregrasp_open:
-            pre[:, 1:] = 0.0
-        else:
-            pre[:, 1:] = np.maximum(0.0, pre[:, 1:] - self.config.refinement.pregrasp_backoff)
+        pre = np.array([opened_posture(row, sampling.pregrasp_gap) for row in q])
         timings = {"encode": t_encode, "generate": t_generate, "refine": t_refine,
                    "total": time.perf_counter() - start}
         return SampledGrasps(X_OH, q, pre, classes, view, probability, timings)

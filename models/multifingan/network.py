@@ -95,7 +95,9 @@ class Generator(nn.Module):
 
 
 class Discriminator(nn.Module):
-    """Critic on (axis-angle of R, spread, T) of a grasp in V."""
+    """Critic on (axis-angle of R [rad], spread [rad], T / translation scale) of a grasp in V.
+    T in metres would be a hundred times smaller than the angles: under the gradient penalty's
+    unit slope the critic could then hardly tell a grasp 1 cm off from a real one."""
 
     def __init__(self, config: NetworkConfig) -> None:
         super().__init__()
@@ -103,8 +105,10 @@ class Discriminator(nn.Module):
         self.head = nn.Linear(config.discriminator_hidden[-1], 1)
 
     @staticmethod
-    def features(R: torch.Tensor, T: torch.Tensor, spread: torch.Tensor) -> torch.Tensor:
-        return torch.cat([matrix_to_axis_angle(R), spread[:, None], T], 1)
+    def features(R: torch.Tensor, T: torch.Tensor, spread: torch.Tensor,
+                 translation_scale: float = 1.0) -> torch.Tensor:
+        """B x 7: axis-angle of R, spread, T / ``translation_scale`` [m]."""
+        return torch.cat([matrix_to_axis_angle(R), spread[:, None], T / translation_scale], 1)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.head(self.body(x)).squeeze(-1)

@@ -96,8 +96,11 @@ def generator_terms(model: MultiFinGan, data: TrainingSet, views: torch.Tensor,
     hand = model.kinematics(q, T, R)
     points = hand.points @ X_OV[:, :3, :3].transpose(1, 2) + X_OV[:, None, :3, 3]
     d = data.volumes.distance(points, obj)
-    return {"adversarial_g": -net.discriminator(Discriminator.features(R, T, spread)).mean(),
-            "contact": contact_loss(d, model.contact_index).mean(),
+    scale = model.config.network.critic_translation_scale
+    return {"adversarial_g": -net.discriminator(
+                Discriminator.features(R, T, spread, scale)).mean(),
+            "contact": contact_loss(d, model.contact_index,
+                                    model.config.training.contact_dead_zone).mean(),
             "interpenetration": interpenetration_loss(d, area).mean(),
             "orientation": orientation_loss(R, T, torch.zeros_like(T)).mean()}
 
@@ -172,8 +175,9 @@ def train(model: MultiFinGan, data: TrainingSet, validator: Validator | None, st
             feature = net.encoder(images)
             with torch.no_grad():
                 R_f, T_f, s_f = net.generator(feature.detach(), grasp_class, R0, centre, extent)
-            real = Discriminator.features(R_gt, T_gt, spread_gt)
-            fake = Discriminator.features(R_f, T_f, s_f)
+            scale = config.network.critic_translation_scale
+            real = Discriminator.features(R_gt, T_gt, spread_gt, scale)
+            fake = Discriminator.features(R_f, T_f, s_f, scale)
             if w.adversarial > 0:
                 critic = net.discriminator(fake).mean() - net.discriminator(real).mean()
                 gp = gradient_penalty(net.discriminator, real, fake, gen)

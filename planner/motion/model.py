@@ -23,7 +23,14 @@ from pydrake.multibody.parsing import ModelDirectives, ProcessModelDirectives
 from pydrake.multibody.tree import SpatialInertia
 from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
 
-from cell.barrett import DISTAL_COUPLING, HAND_BASE_LINK, HAND_FRAME, HAND_JOINTS, HAND_MODEL
+from cell.barrett import (
+    DISTAL_COUPLING,
+    HAND_BASE_LINK,
+    HAND_FRAME,
+    HAND_JOINTS,
+    HAND_MODEL,
+    opened_posture,
+)
 from cell.names import ADAPTER_MODEL, BOARD_MODEL, BOARD_SDF, TABLE_MODEL
 from cell.panda import (
     PANDA_BASE_FRAME,
@@ -71,8 +78,7 @@ def preshape(q_grasp, opening: float) -> np.ndarray:
     q = np.asarray(q_grasp, dtype=float).reshape(-1)
     if q.shape != (7,) or not np.all(np.isfinite(q)):
         raise MotionInputError(f"hand joints must be 7 finite values, got {q}")
-    prox = np.maximum(q[1:4] - opening, 0.0)
-    return np.concatenate([[q[0]], prox, DISTAL_COUPLING * prox])
+    return np.array(opened_posture(q, opening))
 
 
 def hand_q8(q_grasp) -> np.ndarray:

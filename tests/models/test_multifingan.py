@@ -8,7 +8,7 @@ import pytest
 import torch
 import trimesh
 
-from cell.barrett import PROXIMAL_MAX
+from cell.barrett import DISTAL_COUPLING, HAND_BASE_LINK, PROXIMAL_MAX
 from cell.taxonomy import CLASS_AVERAGE_RAD
 from models.kinematics import BarrettKinematics, HandKinematicsConfig
 from models.multifingan import (
@@ -17,6 +17,7 @@ from models.multifingan import (
     MultiFinGanConfig,
     MultiFinGanConfigError,
     RefinementConfig,
+    SamplingConfig,
     SdfVolumes,
     TrainingConfig,
     prepare_image,
@@ -90,6 +91,9 @@ def test_losses(sphere, kinematics):
     assert contact_vertices(near, 0.005, 0.6).tolist() == [0]      # near in 3 of 3 grasps
     assert contact_vertices(near, 0.005, 0.3).tolist() == [0, 1, 2]  # each in >= 1 of 3
     np.testing.assert_allclose(contact_loss(d, torch.tensor([0, 2])).numpy(), [0.0105, 0.015])
+    # Within the dead zone a vertex counts as touching; beyond it, the distance past it.
+    np.testing.assert_allclose(contact_loss(d, torch.tensor([0, 2]), 0.01).numpy(),
+                               [0.005, 0.01], atol=1e-9)
     area = torch.tensor([1e-4, 2e-4, 1e-4])
     np.testing.assert_allclose(interpenetration_loss(d, area).numpy(), [0.02, 0.0], atol=1e-9)
     R = DOWN[None]
@@ -124,17 +128,20 @@ def test_sampling_gives_grasps_on_the_object_in_its_frame(sphere):
     to_centre = -out.X_OH[:, :3, 3]
     cos = np.sum(approach * to_centre, 1) / np.linalg.norm(to_centre, axis=1)
     assert np.all(cos > 0.9)
-    # The pre-grasp: the grasp's spread, fingers open (or, when asked, opened by the back-off).
+    # The pre-grasp: the refined posture, each proximal joint opened by the gap, the distal
+    # joints where the TorqueSwitch puts them.
+    gap = SamplingConfig().pregrasp_gap
     np.testing.assert_array_equal(out.q_pregrasp[:, 0], out.q[:, 0])
-    assert np.all(out.q_pregrasp[:, 1:] == 0.0) and np.any(out.q[:, 1:] > 0.1)
-    import dataclasses
-    model.config = dataclasses.replace(model.config, refinement=dataclasses.replace(
-        model.config.refinement, pregrasp_open=False))
-    backed = model.sample(np.stack([image]), np.array([[0.0, 0.0, 0.8]]),
-                          np.array([[0.08] * 3]), np.stack([X_OV]), volume, 6,
-                          np.random.default_rng(0))
-    np.testing.assert_allclose(backed.q_pregrasp[:, 1:],
-                               np.maximum(0.0, backed.q[:, 1:] - 0.1), atol=1e-12)
+    np.testing.assert_allclose(out.q_pregrasp[:, 1:4], np.maximum(0.0, out.q[:, 1:4] - gap),
+                               atol=1e-12)
+    np.testing.assert_allclose(out.q_pregrasp[:, 4:], DISTAL_COUPLING * out.q_pregrasp[:, 1:4],
+                               atol=1e-12)
+    assert np.any(out.q_pregrasp[:, 1:4] > 0.1)  # not the open hand
+    wide = model.sample(np.stack([image]), np.array([[0.0, 0.0, 0.8]]),
+                        np.array([[0.08] * 3]), np.stack([X_OV]), volume, 6,
+                        np.random.default_rng(0), sampling=SamplingConfig(pregrasp_gap=0.3))
+    np.testing.assert_allclose(wide.q_pregrasp[:, 1:4], np.maximum(0.0, wide.q[:, 1:4] - 0.3),
+                               atol=1e-12)
     assert set(out.timings) >= {"encode", "generate", "refine", "total"}
     averages = np.array(CLASS_AVERAGE_RAD)
     assert np.all(np.isin(out.grasp_class, np.arange(len(averages))))
@@ -145,6 +152,42 @@ def test_sphere_rotations_cover_the_sphere():
     np.testing.assert_allclose(R @ R.transpose(0, 2, 1), np.tile(np.eye(3), (110, 1, 1)),
                                atol=1e-9)
     assert abs(R[:, :, 2].mean(axis=0)).max() < 0.05  # approach axes all around
+
+
+@pytest.mark.parametrize("cone", [90.0, 60.0, 120.0])
+def test_sphere_rotations_on_a_cap_come_from_within_the_cone(cone):
+    up = np.array([0.3, -0.5, 0.8])
+    up /= np.linalg.norm(up)
+    R = sphere_rotations(200, np.random.default_rng(2), up, cone)
+    np.testing.assert_allclose(R @ R.transpose(0, 2, 1), np.tile(np.eye(3), (200, 1, 1)),
+                               atol=1e-9)
+    np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-9)
+    from_object = -R[:, :, 2]  # where the hand is, seen from the object
+    angle = np.degrees(np.arccos(np.clip(from_object @ up, -1.0, 1.0)))
+    assert angle.max() <= cone + 1e-6
+    assert angle.max() > cone - 5.0 and angle.min() < 5.0  # the whole cap, not a part of it
+    # Area-uniform: half the directions lie above the cap's median height.
+    median = np.degrees(np.arccos(0.5 * (1.0 + np.cos(np.radians(cone)))))
+    assert abs(np.mean(angle <= median) - 0.5) < 0.02
+
+
+def test_sampling_with_the_table_up_never_approaches_from_below(sphere):
+    _, volume = sphere
+    model = MultiFinGan(MultiFinGanConfig())
+    crop = np.zeros((256, 256, 4), np.float32)
+    crop[..., 3] = 0.8
+    mask = np.zeros((256, 256), bool)
+    mask[100:150, 100:150] = True
+    image = prepare_image(crop, mask, 0.05)
+    X_OV = np.eye(4)
+    X_OV[:3, :3] = DOWN.numpy()
+    up_O = np.array([0.0, 0.0, 1.0])
+    up_V = X_OV[:3, :3].T @ up_O
+    out = model.sample(image[None], np.array([[0.0, 0.0, 0.8]]), np.array([[0.08] * 3]),
+                       X_OV[None], volume, 60, np.random.default_rng(0), up_V[None])
+    # Untrained, the approach axis is R0's: never pointing up (from below the table).
+    assert np.all(out.X_OH[:, :3, 2] @ up_O <= 1e-6)
+    assert np.any(out.X_OH[:, :3, 2] @ up_O < -0.9) and np.any(out.X_OH[:, :3, 2] @ up_O > -0.1)
 
 
 def test_checkpoint_round_trip_and_errors(tmp_path):
@@ -228,6 +271,56 @@ def test_refined_hand_gradient_matches_finite_differences(sphere, kinematics):
     assert spread.grad[0, 0].item() == pytest.approx(fd_s, rel=1e-3, abs=1e-6)
 
 
+@pytest.mark.parametrize("offset", [(0.0, 0.0), (0.004, -0.003)])
+def test_contact_gradient_pulls_a_palm_outside_the_dead_zone_towards_the_object(
+        sphere, kinematics, offset):
+    """Fingertips refined to the offset and a palm 2 cm from a 4 cm ball: the contact loss's
+    gradient on T (fingers at their refined angles, as training sees it; checked by finite
+    differences) must move the palm towards the object, and the fingertips within the dead zone
+    must add nothing to it."""
+    _, volume = sphere
+    kin64 = BarrettKinematics.from_sdf(config=HandKinematicsConfig(check_inputs=False))
+    vol64 = SdfVolumes(volume.values.double(), volume.lo.double(), volume.side.double())
+    R = DOWN[None].double()
+    T0 = torch.tensor([[offset[0], offset[1], 0.06]], dtype=torch.float64)  # palm 2 cm off
+    q0 = torch.zeros(1, 7, dtype=torch.float64)
+    q0[0, 0] = 0.4
+    q = FingerRefinement(kin64, RefinementConfig())(q0, R, T0, vol64).detach()
+    palm = kin64.link_point_mask(HAND_BASE_LINK)
+    d0 = vol64.distance(kin64(q, T0, R).points.contiguous())[0]
+    front = palm & (d0 < d0[palm].min() + 0.003)  # the palm's face
+    # Contact vertices as the data makes them: the fingers' samples near the object (here the
+    # refined fingertips) and the palm's face.
+    touching = ~palm & (d0.abs() < RefinementConfig().offset)
+    assert int(touching.sum()) >= 3
+    vertices = torch.nonzero(front | touching).view(-1)
+    dead_zone = TrainingConfig().contact_dead_zone
+    assert dead_zone > 0.0
+
+    def loss(T, which):
+        d = vol64.distance(kin64(q, T, R).points.contiguous())
+        return contact_loss(d, which, dead_zone)[0]
+
+    palm_gap = d0[front].min().item()
+    assert dead_zone < palm_gap < 0.03
+    to_object = -T0[0] / T0[0].norm()
+    T = T0.clone().requires_grad_(True)
+    loss(T, vertices).backward()
+    h = 1e-5
+    for i in range(3):
+        step = torch.zeros_like(T0)
+        step[0, i] = h
+        fd = (loss(T0 + step, vertices) - loss(T0 - step, vertices)).item() / (2 * h)
+        # ~1000 samples on a trilinear grid: a few cross a cell face within +-h.
+        assert T.grad[0, i].item() == pytest.approx(fd, rel=1e-2, abs=1e-5), i
+    assert float(-T.grad[0] @ to_object) > 0.0  # descent moves the palm towards the object
+    # The fingertips within the dead zone add nothing: the gradient is the palm face's alone.
+    T_palm = T0.clone().requires_grad_(True)
+    palm_only = torch.nonzero(front).view(-1)
+    (loss(T_palm, palm_only) * len(palm_only) / len(vertices)).backward()
+    np.testing.assert_allclose(T.grad.numpy(), T_palm.grad.numpy(), rtol=1e-9, atol=1e-12)
+
+
 def _tiny_set(volume, mesh):
     from models.multifingan import TrainingSet
     g = torch.Generator().manual_seed(0)
@@ -293,3 +386,18 @@ def test_training_grasps_are_drawn_class_balanced(sphere):
                               .manual_seed(0))
     share = torch.bincount(data.grasp_class[rows], minlength=7).float() / 3000
     np.testing.assert_allclose(share[[0, 3, 6]].numpy(), [1 / 3] * 3, atol=0.03)
+
+
+def test_older_checkpoints_keep_the_settings_they_were_trained_with():
+    data = MultiFinGanConfig().to_dict()
+    del data["network"]["critic_translation_scale"], data["training"]["contact_dead_zone"]
+    data["refinement"].update(pregrasp_open=True, pregrasp_backoff=0.1)  # retired settings
+    old = MultiFinGanConfig.from_dict(data)
+    assert old.network.critic_translation_scale == 1.0
+    assert old.training.contact_dead_zone == 0.0
+    new = MultiFinGanConfig.from_dict(MultiFinGanConfig().to_dict())
+    assert new == MultiFinGanConfig() and new.network.critic_translation_scale == 0.05
+    # The critic reads T in units of the scale.
+    R, T, s = torch.eye(3)[None], torch.tensor([[0.01, 0.0, -0.02]]), torch.tensor([0.5])
+    np.testing.assert_allclose(Discriminator.features(R, T, s, 0.05)[0, 4:].numpy(),
+                               [0.2, 0.0, -0.4], atol=1e-6)

@@ -103,6 +103,16 @@ def test_multifingan_source_returns_grasps_the_evaluation_accepts(tmp_path):
     assert ev.epsilon.shape == (16,) and np.all(np.isfinite(ev.epsilon))
     distance = np.linalg.norm(candidates.X_OH[:, :3, 3], axis=1)
     assert np.all(distance < 0.25)  # palms around the box, in its frame
+    # With the table: approach directions from above it only (the untrained generator keeps
+    # its initial rotations), pre-grasps a small gap short of the refined fingers (not open),
+    # and the robot asked to arrive in them first.
+    from trial.grasp_sources.multifingan import PRESHAPE_OPENINGS
+    table_O = np.array([0.0, 0.0, 1.0, 0.05])  # the box's bottom face on the table
+    on_table = source.generate(info, table_O, view=SourceView(crop, mask, X_WC, X_WO))
+    assert np.all(on_table.X_OH[:, :3, 2] @ table_O[:3] <= 1e-6)
+    assert np.any(on_table.X_OH[:, :3, 2] @ table_O[:3] > -0.3)  # side approaches too
+    assert np.any(on_table.q_pregrasp[:, 1:4] > 0.2)
+    assert on_table.preshape_openings == PRESHAPE_OPENINGS and PRESHAPE_OPENINGS[0] == 0.0
 
 
 def test_ranking_closes_the_fingers_on_the_table_as_on_the_object():

@@ -29,7 +29,10 @@ __all__ = ["CandidateSet", "GraspSource", "GraspSourceOptions", "SourceView",
 class CandidateSet:
     """A source's output: ``success`` and ``status`` (``ok`` or why nothing was found), hand
     poses ``X_OH`` (N, 4, 4) in the object frame, pre-grasp postures ``q_pregrasp`` (N, 7)
-    [rad], wall ``timings`` [s] and free-form ``metadata`` (seed, schedule)."""
+    [rad], wall ``timings`` [s], free-form ``metadata`` (seed, schedule) and the
+    ``preshape_openings`` [rad] the motion planner tries in turn on top of ``q_pregrasp`` for
+    the approach (None: ``MotionPlanConfig.preshape_openings``; a source whose ``q_pregrasp``
+    already is the posture to arrive in starts with 0)."""
 
     success: bool
     status: str
@@ -37,6 +40,7 @@ class CandidateSet:
     q_pregrasp: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))
     timings: dict[str, float] = field(default_factory=dict)
     metadata: dict = field(default_factory=dict)
+    preshape_openings: tuple[float, ...] | None = None
 
 
 @dataclass(frozen=True)

@@ -3,9 +3,12 @@
 From the perception stage's RGB-D crop and the completed mesh (its SDF, in the estimated object
 frame O) it samples ``grasps`` grasps (default 550 = the paper's 5 views x 110, here all from
 the one trial view), refined by the finger refinement layer onto the completed mesh; the trial
-then evaluates and ranks them exactly as it does SA's. Pre-grasp postures are each grasp's
-spread with the fingers open (``RefinementConfig.pregrasp_open``), so close-hand closes them
-onto the object from outside whatever the completion got wrong."""
+then evaluates and ranks them exactly as it does SA's. With the table's plane, the initial
+approach directions are spread over the directions from which the hand comes from above the
+table (``SamplingConfig.approach_cone_deg``). The pre-grasp posture of each grasp is its refined
+posture opened by the small gap ``SamplingConfig.pregrasp_gap``: the evaluation's close-hand
+closes from there, and the robot arrives in it (``PRESHAPE_OPENINGS`` starts at 0, wider
+openings only where that approach would collide)."""
 
 from __future__ import annotations
 
@@ -18,6 +21,7 @@ from models.multifingan import (
     DEFAULT_CHECKPOINT,
     MultiFinGan,
     MultiFinGanCheckpointError,
+    SamplingConfig,
     SdfVolumes,
     prepare_image,
     view_context,
@@ -32,23 +36,28 @@ from trial.grasp_sources.base import (
     register_grasp_source,
 )
 
-__all__ = ["DEFAULT_GRASPS", "MultiFinGanGraspSource"]
+__all__ = ["DEFAULT_GRASPS", "PRESHAPE_OPENINGS", "MultiFinGanGraspSource"]
 
 LOGGER = logging.getLogger(__name__)
 
 DEFAULT_GRASPS = 550
 """Grasps per trial: the paper's 5 views x 110 (the trial has one view)."""
+PRESHAPE_OPENINGS = (0.0, 0.25, 0.5)
+"""[rad] the approach's pre-shapes tried in turn on top of the pre-grasp posture: first the
+pre-grasp itself (the refined posture opened by the gap), wider only where it would collide."""
 
 
 class MultiFinGanGraspSource:
     name = "multifingan"
 
     def __init__(self, model: MultiFinGan, grasps: int = DEFAULT_GRASPS, seed: int = 0,
-                 hand: PlannerHand | None = None) -> None:
+                 hand: PlannerHand | None = None,
+                 sampling: SamplingConfig = SamplingConfig()) -> None:
         if grasps < 1:
             raise GraspSourceError(f"multifingan: grasps must be >= 1, got {grasps}")
         self.model, self.grasps, self.seed = model, int(grasps), seed
         self.hand = hand or PlannerHand()
+        self.sampling = sampling
 
     @classmethod
     def from_options(cls, options: GraspSourceOptions) -> MultiFinGanGraspSource:
@@ -72,18 +81,24 @@ class MultiFinGanGraspSource:
         X_WV, centre_C, extent = view_context(np.asarray(view.X_WC), np.asarray(view.X_WO),
                                               obj.sdf.mesh.extents)
         X_OV = np.linalg.inv(np.asarray(view.X_WO)) @ X_WV
+        up_V = None if table_plane_O is None else \
+            X_OV[:3, :3].T @ np.asarray(table_plane_O, dtype=float)[:3]
         rng = np.random.default_rng(self.seed)
         sampled = self.model.sample(image[None], centre_C[None], extent[None], X_OV[None],
-                                    volume, self.grasps, rng)
+                                    volume, self.grasps, rng,
+                                    None if up_V is None else up_V[None], self.sampling)
         timings = {"volume": t_volume, **{f"sample_{k}": v for k, v in sampled.timings.items()},
                    "total": time.perf_counter() - start}
         classes = np.bincount(sampled.grasp_class, minlength=7).tolist()
         meta = {"grasps": len(sampled), "seed": self.seed, "classes": classes,
                 "class_probability": np.round(sampled.class_probability[0], 4).tolist(),
-                "checkpoint_epochs": self.model.record.get("epochs_run")}
+                "checkpoint_epochs": self.model.record.get("epochs_run"),
+                "pregrasp_gap": self.sampling.pregrasp_gap,
+                "approach_cone_deg": None if up_V is None else self.sampling.approach_cone_deg}
         LOGGER.info("multifingan: %d grasps in %.3f s (classes %s)", len(sampled),
                     timings["total"], classes)
-        return CandidateSet(True, "ok", sampled.X_OH, sampled.q_pregrasp, timings, meta)
+        return CandidateSet(True, "ok", sampled.X_OH, sampled.q_pregrasp, timings, meta,
+                            PRESHAPE_OPENINGS)
 
 
 register_grasp_source(MultiFinGanGraspSource.name, MultiFinGanGraspSource.from_options)
