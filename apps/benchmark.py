@@ -6,11 +6,14 @@ a Table III analogue (physics success in the twin) and Fig. 5, over an object sp
     .venv/bin/python apps/benchmark.py --out results/benchmark/ --report-only
 
 Per object and pose, each source is one unit: 5 rendered views x 110 grasps (SA: its full
-schedule) evaluated on the true mesh, then the stack's trial with that source in the twin
-(camera perception, strict judge). Every finished unit is one row of the SQLite trial log
-``<out>/trials.sqlite`` (WAL); after a kill, ``--resume`` runs only the units not there. The
-report (``<out>/report.md``, ``report.json``, PNGs) is written at the end, or alone with
-``--report-only``; ``apps/trial_report.py --log <out>/trials.sqlite`` reads the same log.
+schedule on the first view), sampled by the trial's own grasp source on each view's crop, table
+plane and completed mesh, evaluated on the true mesh twice (the paper's Table I, and only the
+grasps the trial's table filter keeps, closed with the true table), then the stack's trial with
+that source in the twin (camera perception, strict judge). Every finished unit is one row of
+the SQLite trial log ``<out>/trials.sqlite`` (WAL); after a kill, ``--resume`` runs only the
+units not there. The report (``<out>/report.md``, ``report.json``, PNGs) is written at the
+end, or alone with ``--report-only``; ``apps/trial_report.py --log <out>/trials.sqlite`` reads
+the same log.
 
 Exit 0 when done (units that raised are listed; ``--resume`` retries them), 1 when no unit
 finished, 2 on bad input.
@@ -57,8 +60,6 @@ def _parse(argv):
     return p.parse_args(argv)
 
 
-SOURCES = ("multifingan", "sa")
-"""The sources Table I can sample on rendered views (``grasp_data.sampling``)."""
 SETS = ("ycb", "egad", "primitives")
 SPLITS = ("train", "val", "test")
 
@@ -73,8 +74,9 @@ def _choice(option: str, text: str, valid) -> tuple[str, ...]:
 
 def _config(args):
     from experiment import BenchmarkConfig
+    from trial.grasp_sources import grasp_source_names
 
-    sources = _choice("--sources", args.sources, SOURCES)
+    sources = _choice("--sources", args.sources, grasp_source_names())  # the trial's registry
     sets = _choice("--sets", args.sets, SETS)
     _choice("--split", args.split, SPLITS)
     for name, value, low in (("--poses", args.poses, 1), ("--views", args.views, 1),

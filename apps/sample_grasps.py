@@ -6,10 +6,12 @@
 
 The object is placed at random resting poses on the twin's table and seen by its D435 from
 random viewpoints; each view goes through the trial's segmentation and shape completion. The
-``multifingan`` source samples ``--grasps`` per view (its checkpoint: ``--checkpoint``); ``sa``
-runs the annealing baseline on the first view's completed mesh (``--sa-iterations``, default its
-full schedule). The grasps are written in the project's grasp JSON, in the object's true frame,
-with per-stage timings in the file's metadata; ``apps/evaluate_grasps.py`` scores them.
+trial's own grasp source (``grasp_data.sampling``: the registry, given the view's crop, its table
+plane and the completed mesh as in a trial) then samples: ``multifingan`` ``--grasps`` per view
+(its checkpoint: ``--checkpoint``), ``sa`` the annealing baseline on the first view
+(``--sa-iterations``, default its full schedule). The grasps are written in the project's grasp
+JSON, in the object's true frame, with per-stage timings in the file's metadata;
+``apps/evaluate_grasps.py`` scores them.
 """
 
 from __future__ import annotations
@@ -24,17 +26,18 @@ import numpy as np
 
 from grasp_data.config import ViewConfig
 from grasp_data.errors import GraspDataError
-from grasp_data.sampling import SOURCES, sample_on_views
+from grasp_data.sampling import ViewSampler
 from grasp_data.views import render_view
 from trial import inputs
 from trial.cli import run_app
+from trial.grasp_sources import grasp_source_names
 
 _log = logging.getLogger("sample_grasps")
 
 
 def _parse(argv):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--source", required=True, choices=SOURCES)
+    p.add_argument("--source", required=True, choices=grasp_source_names())
     p.add_argument("--object", required=True, help="object name in --set")
     p.add_argument("--set", default="primitives", choices=("primitives", "ycb", "egad"))
     p.add_argument("--objects-root", type=Path, default=Path("data/objects"))
@@ -59,7 +62,7 @@ def _main(argv=None) -> int:
     inputs.check_number("--sa-iterations", args.sa_iterations, 1, integer=True)
     inputs.check_output("--out", args.out)
     inputs.check_object(args.object, args.set, None, args.objects_root)
-    model = inputs.check_checkpoint(args.source, args.checkpoint)
+    inputs.check_checkpoint(args.source, args.checkpoint)  # loads it: a bad one stops here
     completer = inputs.check_completion(None, args.completion_checkpoint)
     from station.scenario import ObjectConfig, Scenario
     from trial.perception_stage import true_object_mesh
@@ -73,8 +76,9 @@ def _main(argv=None) -> int:
     views = [render_view(base, choice, completer, rng, ViewConfig(count=args.views))
              for _ in range(args.views)]
     t_views = time.perf_counter() - start
-    result = sample_on_views(args.source, views, args.grasps, args.seed, model,
-                             args.sa_iterations, base.contact.mu_grasp)
+    sampler = ViewSampler(args.source, args.grasps, args.sa_iterations, base.contact.mu_grasp,
+                          None if args.checkpoint is None else str(args.checkpoint))
+    result = sampler.sample(views, args.seed)
     from planner.grasp_io import Grasp, GraspSet, save_grasps
     grasps = [Grasp(result.X_OH[i], result.q_pregrasp[i], None, {},
                     [], {"view": int(result.view[i])}) for i in range(len(result))]

@@ -148,13 +148,16 @@ def _record_markdown(path: Path, record: dict, curves: Path | None) -> Path:
              f"* Contact vertices: {record['contact_vertices']}; torch {record['torch']}, "
              f"{record['machine']}",
              f"* Curves: `{curves}`" if curves else "* Curves: not written (no matplotlib)", "",
+             "Validation as the trial sees grasps (`grasp_data.validation`; records from before "
+             "issue 26 have no table-feasible share: table-free validation).", "",
              "| epoch | lr | class | critic | contact [m] | interp | val top-10 eps | "
-             "val top-10 interp [cm^3] | val FC share | val class F1 | s |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "val top-10 interp [cm^3] | val FC share | val table-feasible | val class F1 | s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         cells = [_cell(r, "lr", "{:.2e}")] + [_cell(r, k) for k in (
             "classification", "critic", "contact", "interpenetration", "val_top_epsilon",
-            "val_top_interpenetration_cm3", "val_force_closure", "val_class_f1")]
+            "val_top_interpenetration_cm3", "val_force_closure", "val_table_feasible",
+            "val_class_f1")]
         lines.append(f"| {r['epoch']} | " + " | ".join(cells)
                      + f" | {_cell(r, 'seconds', '{:.0f}')} |")
     out = path.with_suffix(".md")

@@ -5,9 +5,11 @@
         [--out results/bench_multifingan.json]
 
 Per object of the split (the first ``--objects``): ``--views`` rendered views through the twin's
-perception; Multi-FinGAN samples and refines ``--grasps`` per view (5 x 110 = 550 by default),
-then all are evaluated (close-hand, 6-D epsilon, interpenetration) on the true mesh; SA runs its
-full schedule on the first view's completed mesh and its kept grasps are evaluated the same way.
+perception; the trial's own sources sample on them (``grasp_data.sampling``: each view's crop,
+table plane and completed mesh as in a trial): Multi-FinGAN samples and refines ``--grasps`` per
+view (5 x 110 = 550 by default), then all are evaluated (close-hand, 6-D epsilon,
+interpenetration) on the true mesh; SA runs its full schedule on the first view's completed mesh
+and its kept grasps are evaluated the same way.
 Prints per object and as medians: sampled + refined time, + evaluation, SA time and the ratio,
 and the top-10 epsilon and interpenetration of each source; per set, one-sided Wilcoxon
 signed-rank tests over the objects (Multi-FinGAN's epsilon greater, its interpenetration
@@ -27,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from grasp_data.config import ViewConfig
-from grasp_data.sampling import sample_on_views
+from grasp_data.sampling import ViewSampler
 from grasp_data.views import render_view
 from models.multifingan import DEFAULT_CHECKPOINT, MultiFinGan
 from models.shape_completion.baselines import make_completer
@@ -64,10 +66,14 @@ def main(argv=None) -> int:
     p.add_argument("--objects-root", type=Path, default=Path("data/objects"),
                    help="the object sets (made by `make objects`)")
     args = p.parse_args(argv)
-    model = MultiFinGan.load(args.checkpoint)
-    baseline = None if args.baseline_checkpoint is None else \
-        MultiFinGan.load(args.baseline_checkpoint)
+    record = MultiFinGan.load(args.checkpoint).record  # a bad checkpoint stops here
     hand = PlannerHand()
+    mu = Scenario().contact.mu_grasp
+    mf_sampler = ViewSampler("multifingan", args.grasps, checkpoint=str(args.checkpoint),
+                             hand=hand, mu=mu)
+    sa_sampler = ViewSampler("sa", sa_iterations=args.sa_iterations, hand=hand, mu=mu)
+    baseline = None if args.baseline_checkpoint is None else ViewSampler(
+        "multifingan", args.grasps, checkpoint=str(args.baseline_checkpoint), hand=hand, mu=mu)
     completer = make_completer()
     evaluation = EvaluationConfig(close_hand=True, workers=1)
     names = [(set_name, n) for set_name in args.sets.split(",")
@@ -87,24 +93,23 @@ def main(argv=None) -> int:
         views = [render_view(base, choice, completer, rng, ViewConfig(count=args.views))
                  for _ in range(args.views)]
         info = ObjectInfo.from_sdf(ObjectSdf.from_mesh(true_object_mesh(base.object)))
-        mf = sample_on_views("multifingan", views, args.grasps, args.seed, model)
+        mf = mf_sampler.sample(views, args.seed)
         t = time.perf_counter()
         mf_ev = evaluate_grasps(hand, info, mf.X_OH, mf.q_pregrasp, evaluation)
         t_eval = time.perf_counter() - t
-        sa = sample_on_views("sa", views, 0, args.seed, sa_iterations=args.sa_iterations,
-                             mu=base.contact.mu_grasp, hand=hand)
+        sa = sa_sampler.sample(views, args.seed)
         sa_ev = evaluate_grasps(hand, info, sa.X_OH, sa.q_pregrasp, evaluation)
         row = {"object": name, "set": set_name, "views_ok": sum(v.ok for v in views),
                "mf_grasps": len(mf),
                "mf_sample_refine_s": mf.timings["sample_and_refine"],
-               "mf_volume_s": mf.timings["volume"],
+               "mf_volume_s": mf.timings.get("volume", 0.0),
                "mf_with_eval_s": mf.timings["sample_and_refine"] + t_eval,
-               "sa_s": sa.timings["sample"], "sa_grasps": len(sa)}
+               "sa_s": sa.timings["sample_and_refine"], "sa_grasps": len(sa)}
         row["ratio"] = row["sa_s"] / row["mf_sample_refine_s"]
         (row["mf_eps10"], row["mf_int10"], row["mf_fc"]) = _top(mf_ev)
         (row["sa_eps10"], row["sa_int10"], row["sa_fc"]) = _top(sa_ev)
         if baseline is not None:
-            base = sample_on_views("multifingan", views, args.grasps, args.seed, baseline)
+            base = baseline.sample(views, args.seed)
             (row["base_eps10"], row["base_int10"], row["base_fc"]) = _top(evaluate_grasps(
                 hand, info, base.X_OH, base.q_pregrasp, evaluation))
         rows.append(row)
@@ -121,7 +126,7 @@ def main(argv=None) -> int:
     tests = _table_one(rows)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"args": {k: str(v) for k, v in vars(args).items()},
-                                    "checkpoint_epochs": model.record.get("epochs_run"),
+                                    "checkpoint_epochs": record.get("epochs_run"),
                                     "rows": rows, "median": med, "table_one": tests},
                                    indent=1) + "\n")
     png = _histograms(rows, args.out.with_suffix(".png"))

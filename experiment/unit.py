@@ -1,11 +1,15 @@
 """One unit of the benchmark: one object at one pose with one grasp source.
 
 1. **Table I metrics.** ``views`` rendered views of the object through the twin's camera
-   perception (segmentation, completion). The source samples on them: Multi-FinGAN ``grasps``
-   per view, SA its schedule on the first usable view (each source warmed up once per process,
-   so that first-call costs are not timed). Every grasp is evaluated with close-hand
-   on the object's true mesh: 6-D epsilon, interpenetration, force closure. The unit keeps the
-   mean of the 10 best by epsilon, the force-closure share and the times.
+   perception (segmentation, completion). The trial's own grasp source (the registry, through
+   ``grasp_data.sampling.ViewSampler``: the view's crop, its table plane, the completed mesh)
+   samples on them: Multi-FinGAN ``grasps`` per view, SA its schedule on the first usable view
+   (each source warmed up once per process, so that first-call costs are not timed). The
+   grasps are scored on the object's true mesh (``experiment.table_one``): the paper's Table I
+   (close-hand, no table: mean of the 10 best by epsilon, force-closure share), Table I as the
+   trial filters (the grasps whose hand stays above the true table, closed with the table
+   stopping the fingers) and the grasps' shapes (``experiment.grasp_shapes``). The unit keeps
+   them with the times and the source's settings (``extra["benchmark"]["settings"]``).
 2. **Physics trial.** The stack's own trial in the twin with that source: camera perception,
    shape completion, sampling, evaluation, ranking, planning, execution (approach, close, lift,
    return, rotate +-90 deg) and the strict simulated judge. The object is at the unit's pose
@@ -26,7 +30,7 @@ import numpy as np
 
 from experiment.config import BenchmarkConfig, Unit, source_label
 
-__all__ = ["run_unit", "top_k"]
+__all__ = ["run_unit"]
 
 _log = logging.getLogger(__name__)
 _CACHE: dict = {}
@@ -37,15 +41,6 @@ def _cached(key, make):
     if key not in _CACHE:
         _CACHE[key] = make()
     return _CACHE[key]
-
-
-def top_k(evaluation, k: int = 10) -> dict:
-    """Mean epsilon and interpenetration [cm^3] of the ``k`` best by epsilon; the share with
-    force closure over all grasps."""
-    order = np.argsort(-evaluation.epsilon)[:k]
-    return {"eps10": float(np.mean(evaluation.epsilon[order])),
-            "int10_cm3": float(np.mean(evaluation.interpenetration_cm3[order])),
-            "fc_share": float(np.mean(evaluation.force_closure))}
 
 
 def _base_scenario(config: BenchmarkConfig, unit: Unit):
@@ -61,12 +56,24 @@ def _base_scenario(config: BenchmarkConfig, unit: Unit):
         obj, set=unit.object_set, name=unit.object_name, root=root))
 
 
+def _sampler(config: BenchmarkConfig, unit: Unit, base, hand, warm_up: bool = False):
+    """The unit's source on rendered views (``grasp_data.sampling.ViewSampler``: the trial's
+    registry), kept per process: its sources (a checkpoint loaded once) serve every unit."""
+    from grasp_data.sampling import ViewSampler
+
+    source, checkpoint = source_label(unit.source), config.checkpoint_of(unit.source)
+    grasps, iterations = (2, 50) if warm_up else (config.grasps, config.sa_iterations)
+    mu = base.contact.mu_grasp
+    return _cached(("sampler", source, checkpoint, grasps, iterations, mu),
+                   lambda: ViewSampler(source, grasps, iterations, mu, checkpoint, hand))
+
+
 def _quality(config: BenchmarkConfig, unit: Unit, base, completer, hand) -> dict:
+    from experiment.table_one import measure_grasps
     from grasp_data.config import ViewConfig
     from grasp_data.errors import GraspDataError
-    from grasp_data.sampling import sample_on_views
     from grasp_data.views import render_view
-    from planner.evaluate import EvaluationConfig, ObjectInfo, evaluate_grasps
+    from planner.evaluate import ObjectInfo
     from planner.sdf_grid import ObjectSdf
     from trial.perception_stage import true_object_mesh
     from trial.setup import choose_object
@@ -79,29 +86,43 @@ def _quality(config: BenchmarkConfig, unit: Unit, base, completer, hand) -> dict
              for _ in range(config.views)]
     out = {"views": config.views, "views_ok": sum(v.ok for v in views),
            "render_s": time.perf_counter() - t}
-    source = source_label(unit.source)
-    model = None
-    if source == "multifingan":
-        from models.multifingan import DEFAULT_CHECKPOINT, MultiFinGan
-        checkpoint = config.checkpoint_of(unit.source) or str(DEFAULT_CHECKPOINT)
-        model = _cached(("multifingan", checkpoint), lambda: MultiFinGan.load(checkpoint))
     try:
-        if ("warm", source) not in _CACHE:  # first-call costs (torch, numba's JIT) are not timed
-            sample_on_views(source, views[:1], 2, seed, model, sa_iterations=50,
-                            mu=base.contact.mu_grasp, hand=hand)
-            _CACHE[("warm", source)] = True
-        grasps = sample_on_views(source, views, config.grasps, seed, model,
-                                 sa_iterations=config.sa_iterations, mu=base.contact.mu_grasp,
-                                 hand=hand)
+        key = ("warm", source_label(unit.source), config.checkpoint_of(unit.source))
+        if key not in _CACHE:  # first-call costs (torch, numba's JIT) are not timed
+            first = [v for v in views if v.ok][:1]
+            _sampler(config, unit, base, hand, warm_up=True).sample(first, seed)
+            _CACHE[key] = True
+        grasps = _sampler(config, unit, base, hand).sample(views, seed)
     except GraspDataError as error:
         return {**out, "status": f"no grasps: {error}"}
+    out["source_metadata"] = grasps.metadata["source_metadata"]
+    if len(grasps) == 0:
+        return {**out, "status": "no grasps: " + "; ".join(
+            f"view {f['view']}: {f['status']}" for f in grasps.metadata["failed"])}
     info = ObjectInfo.from_sdf(ObjectSdf.from_mesh(true_object_mesh(base.object)))
-    t = time.perf_counter()
-    evaluation = evaluate_grasps(hand, info, grasps.X_OH, grasps.q_pregrasp,
-                                 EvaluationConfig(close_hand=True, workers=1))
-    out.update(status="ok", grasps=len(grasps),
-               sample_s=grasps.timings.get("sample_and_refine", grasps.timings.get("sample")),
-               evaluate_s=time.perf_counter() - t, **top_k(evaluation))
+    metrics = measure_grasps(hand, info, grasps, views, base.object.table_z)
+    out.update(status="ok", sample_s=grasps.timings["sample_and_refine"],
+               sample_timings_s=grasps.timings, **metrics)
+    return out
+
+
+def _settings(config: BenchmarkConfig, unit: Unit) -> dict:
+    """The source's settings of the unit, for the report (``report.md``'s settings); the
+    checkpoint's recorded epochs from its record (``MultiFinGan.load(path).record``)."""
+    from planner.annealing import FULL_ITERATIONS
+
+    source = source_label(unit.source)
+    out = {"source": unit.source, "views": config.views}
+    if source == "sa":
+        out["sa_iterations"] = config.sa_iterations or FULL_ITERATIONS
+        out["sa_full_schedule"] = config.sa_iterations is None
+    elif source == "multifingan":
+        from models.multifingan import DEFAULT_CHECKPOINT, MultiFinGan
+
+        path = str(config.checkpoint_of(unit.source) or DEFAULT_CHECKPOINT)
+        record = _cached(("record", path), lambda: MultiFinGan.load(path).record)
+        out.update(grasps_per_view=config.grasps, checkpoint=path,
+                   checkpoint_epochs=record.get("epochs_run"))
     return out
 
 
@@ -131,6 +152,7 @@ def run_unit(unit: Unit, config: BenchmarkConfig):
         record = _not_run(base, series, unit)
     record.extra["benchmark"] = {"unit": asdict(unit), "key": unit.key,
                                  "config": config.key(), "quality": quality,
+                                 "settings": _settings(config, unit),
                                  "unit_s": time.perf_counter() - start}
     _log.info("%s: quality %s, trial %s", unit.key, quality.get("status"),
               "success" if record.success else record.failed_stage)

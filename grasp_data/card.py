@@ -66,6 +66,37 @@ def _runs_line(runs: list[dict]) -> str:
     return f"all {len(runs)} runs: {total:.1f} min of wall time ({each})"
 
 
+def pooled_shapes(rows: list[dict]) -> dict | None:
+    """The split's grasp shapes pooled over its objects (``pipeline.shape_summary``): shares
+    from above / the side / below, the palm gap's quantiles [m], the palm-contact share; None
+    for data made before these were recorded."""
+    from planner.grasp_stats import APPROACH_KINDS, GAP_QUANTILES
+
+    rows = [r for r in rows if "approach_counts" in r]
+    if not rows:
+        return None
+    counts = np.array([[r["approach_counts"][k] for k in APPROACH_KINDS] for r in rows]).sum(0)
+    n = int(counts.sum())
+    gaps = np.concatenate([np.asarray(r["palm_gaps_mm"], float) for r in rows]) * 1e-3
+    return {"n": n, **{f"from_{k}": counts[i] / max(n, 1) for i, k in enumerate(APPROACH_KINDS)},
+            "palm_gap_m": ({f"q{int(p * 100)}": float(np.quantile(gaps, p))
+                            for p in GAP_QUANTILES} if len(gaps) else None),
+            "palm_contact": sum(r["palm_contacts"] for r in rows) / max(n, 1)}
+
+
+def shape_lines(rows: list[dict]) -> list[str]:
+    """The card's lines on the grasp shapes of a split."""
+    shapes = pooled_shapes(rows)
+    if shapes is None:
+        return ["- grasp shapes: not recorded (data made before they were)"]
+    gap = shapes["palm_gap_m"] or {}
+    quantiles = ", ".join(f"{k[1:]} % {v * 100:.1f} cm" for k, v in gap.items())
+    return [f"- approach (upright table): from above {shapes['from_above']:.1%}, from the side "
+            f"{shapes['from_side']:.1%}, from below {shapes['from_below']:.1%}",
+            f"- palm contact: {shapes['palm_contact']:.1%} of the grasps; palm-to-surface gap "
+            f"quantiles: {quantiles}"]
+
+
 def write_card(out: Path, command: str, run_wall_s: dict[str, float], seed: int) -> Path:
     """Write ``README.md`` and ``class_histogram.png`` for every split under ``out``."""
     import matplotlib
@@ -110,7 +141,7 @@ def write_card(out: Path, command: str, run_wall_s: dict[str, float], seed: int)
             share = total[ci] / max(total.sum(), 1)
             with_it = int(sum(r["class_vector"][ci] for r in rows))
             lines.append(f"| {name} | {int(total[ci])} | {share:.1%} | {with_it} |")
-        lines.append("")
+        lines += ["", *shape_lines(rows), ""]
         ax.bar(np.arange(len(GRASP_CLASSES)) + si * width, total, width, label=split)
     ax.set_xticks(np.arange(len(GRASP_CLASSES)) + width * (len(splits) - 1) / 2)
     ax.set_xticklabels(GRASP_CLASSES, rotation=30, ha="right")

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 from cell.barrett import PAD_FRICTION
 from grasp_data.errors import GraspDataError
+from models.multifingan.config import SamplingConfig
+from planner.motion.plan import MotionPlanConfig
 
 
 @dataclass(frozen=True)
@@ -25,19 +27,31 @@ class GraspSearchConfig:
     precision grasps. Batches run until ``target`` grasps are kept or ``max_batches`` were
     tried; and ``sa_runs`` runs of the
     simulated-annealing baseline (``sa_iterations`` each, None: GraspIt!'s full schedule).
+    The table is checked with the posture each candidate actually starts from: a hand whose
+    open fingers would reach into the table has them pre-flexed by the least multiple of
+    ``table_preflex_step`` [rad] (up to ``table_preflex_max``) that keeps every sample
+    ``table_clearance`` above it at the grasp pose and backed off by ``approach_backoff`` [m]
+    along its approach (where the robot's approach starts); only hands that no pre-flex clears
+    are dropped (flat open fingers rule out most side approaches of low objects). Symmetry
+    augmentation: when the object is symmetric under rotations about the vertical axis through
+    its centroid (``symmetry_tolerance`` [m] mean surface deviation), each kept grasp is also
+    tried at up to ``symmetry_copies`` rotated copies (every 1/k turn for a k-fold symmetry,
+    evenly spread angles for a body of revolution), kept by the same rules.
     Kept: force closure after close-hand at friction ``mu`` [-], interpenetration at most
     ``max_interpenetration_cm3`` [cm^3], every hand sample at least ``table_clearance`` [m] above
-    the table plane of the object's upright resting pose, and pairwise at least
-    ``min_translation`` [m] or ``min_rotation_deg`` [deg] apart from every grasp kept before it
-    (in order of falling epsilon)."""
+    the table plane of the object's upright resting pose, both closed and in the posture the
+    robot arrives in (closed, opened by ``pregrasp_gap`` [rad]; also backed off by
+    ``approach_backoff``), and pairwise at least ``min_translation`` [m] or
+    ``min_rotation_deg`` [deg] apart from every grasp kept before it (in order of falling
+    epsilon)."""
 
     target: int = 120
     batch: int = 550
     max_batches: int = 10
     standoff: tuple[float, float] = (0.03, 0.11)
     palm_standoff: tuple[float, float] = (0.0, 0.0015)
-    palm_fraction: float = 0.2
-    contact_fraction: float = 0.4
+    palm_fraction: float = 0.35
+    contact_fraction: float = 0.35
     preflex_max: float = 0.8
     approach_step: float = 0.005
     approach_max: float = 0.15
@@ -49,6 +63,12 @@ class GraspSearchConfig:
     mu: float = PAD_FRICTION
     max_interpenetration_cm3: float = 0.5
     table_clearance: float = 0.002
+    table_preflex_step: float = 0.2
+    table_preflex_max: float = 1.6
+    approach_backoff: float = MotionPlanConfig().pregrasp_distance
+    pregrasp_gap: float = SamplingConfig().pregrasp_gap
+    symmetry_copies: int = 3
+    symmetry_tolerance: float = 0.0015
     min_translation: float = 0.01
     min_rotation_deg: float = 15.0
 
@@ -68,6 +88,12 @@ class GraspSearchConfig:
                                  "approach_extra and preflex_max >= 0.")
         if not 0.0 < self.mu:
             raise GraspDataError(f"mu must be > 0, got {self.mu}.")
+        if not (0.0 < self.table_preflex_step and 0.0 <= self.table_preflex_max
+                and self.approach_backoff >= 0.0 and self.pregrasp_gap >= 0.0
+                and self.symmetry_copies >= 0 and self.symmetry_tolerance > 0.0):
+            raise GraspDataError("table_preflex_step and symmetry_tolerance must be > 0; "
+                                 "table_preflex_max, approach_backoff, pregrasp_gap and "
+                                 "symmetry_copies >= 0.")
 
 
 @dataclass(frozen=True)

@@ -6,9 +6,14 @@ on the surface, backed off to first contact with pre-flexed fingers, or further 
 simulated-annealing baseline. Every candidate is closed and evaluated by
 ``planner.evaluate_grasps`` (close-hand, contacts, 6-D epsilon at mu, interpenetration); a grasp
 is kept when it is force closure, interpenetrates at most the limit, stays above the table of
-the object's upright resting pose (the table stops the closing fingers as the object does), and
-is far enough from the grasps kept before it. Its class
-comes from ``planner.taxonomy.label_grasps`` on the closed posture and its palm contact.
+the object's upright resting pose (the table stops the closing fingers as the object does) with
+the postures the hand really has (``grasp_data.table_checks``: sampler candidates start
+pre-flexed where open fingers would reach into the table; the robot's arrival posture, the
+closed one opened by the pre-grasp gap, clears it at the grasp and where the approach starts),
+and is far enough from the grasps kept before it. Grasps of objects symmetric about the
+vertical axis are also tried at their symmetric turns (``grasp_data.symmetry``, the paper's
+augmentation). Its class comes from ``planner.taxonomy.label_grasps`` on the closed posture
+and its palm contact.
 """
 
 from __future__ import annotations
@@ -22,6 +27,13 @@ import numpy as np
 from cell.barrett import HAND_BASE_LINK
 from cell.taxonomy import CLASS_AVERAGE_RAD, GRASP_CLASSES
 from grasp_data.config import GraspSearchConfig
+from grasp_data.symmetry import rotated_about_vertical, vertical_symmetry
+from grasp_data.table_checks import (
+    arrival_clear,
+    preflex_to_clear,
+    table_gap,
+    upright_table_plane,
+)
 from planner.annealing import AnnealingConfig, plan_grasps_sa
 from planner.close_hand import STOP_REASONS
 from planner.contacts import GraspContacts
@@ -34,7 +46,7 @@ from planner.sampling import ApproachSamplerConfig, surface_approach_grasps
 from planner.taxonomy import label_grasps
 
 _log = logging.getLogger(__name__)
-SOURCES = ("sampler", "sa")
+SOURCES = ("sampler", "sa", "symmetry")
 
 
 @dataclass
@@ -80,12 +92,6 @@ class ObjectGrasps:
         return GraspSet(out, {"name": object_name}, "grasp_data",
                         {"candidates": self.candidates, "kept_by_source": self.kept_by_source,
                          "evaluation": {"close_hand": True, "mu": mu}})
-
-
-def upright_table_plane(mesh_vertices_O: np.ndarray) -> np.ndarray:
-    """(nx, ny, nz, offset) of the table under the object's upright resting pose, in O: the
-    plane z = lowest vertex (n . p + offset >= 0 above it)."""
-    return np.array([0.0, 0.0, 1.0, -float(np.min(np.asarray(mesh_vertices_O)[:, 2]))])
 
 
 def class_preshapes(n: int, rng: np.random.Generator, jitter: float) -> np.ndarray:
@@ -150,6 +156,7 @@ class _Collector:
         height = (surface @ self.plane[:3] + self.plane[3]).min(axis=1)
         good = (ev.force_closure & (ev.interpenetration_cm3 <= self.config.max_interpenetration_cm3)
                 & (height >= 0.5 * self.config.table_clearance) & ev.close.success)
+        good &= arrival_clear(self.hand, self.plane, X_OH, ev.q, self.config)
         idx = np.flatnonzero(good)
         order = idx[np.argsort(-eps[idx], kind="stable")]
         pool = (np.stack([r["X_OH"] for r in self.rows]) if self.rows else None)
@@ -178,15 +185,6 @@ class _Collector:
                             np.array([r["palm"] for r in rows], dtype=bool),
                             np.array([r["source"] for r in rows], dtype=int),
                             [r["contacts"] for r in rows], dict(self.candidates), kept, timings)
-
-
-def table_gap(hand: PlannerHand, link_poses: np.ndarray, plane: np.ndarray) -> np.ndarray:
-    """B lower bounds [m] of the posed hands' height above ``plane`` (each link's cluster
-    centres less their radii: no surface sample is lower)."""
-    gap = np.full(link_poses.shape[0], np.inf)
-    for clusters, centres in zip(hand.clusters, hand.cluster_centres(link_poses), strict=True):
-        gap = np.minimum(gap, (centres @ plane[:3] + plane[3] - clusters.radius).min(axis=1))
-    return gap
 
 
 def approach_to_contact(hand: PlannerHand, sdf, plane: np.ndarray, X_OH: np.ndarray,
@@ -242,15 +240,15 @@ def _sampler_round(hand: PlannerHand, mesh, sdf, config: GraspSearchConfig,
 def _clear_candidates(hand: PlannerHand, mesh, sdf, plane: np.ndarray,
                       config: GraspSearchConfig, rng: np.random.Generator
                       ) -> tuple[np.ndarray, np.ndarray]:
-    """Up to ``config.batch`` sampler candidates whose starting hand is clear of the table
-    (drawn in rounds of a batch, at most 8): approaches from below the table cannot be grasps."""
+    """Up to ``config.batch`` sampler candidates whose starting hand is clear of the table,
+    pre-flexed where their open fingers would reach into it (``preflex_to_clear``; drawn in
+    rounds of a batch, at most 8): approaches from below the table cannot be grasps."""
     X_all, q_all = [], []
     for _ in range(8):
         X, q = _sampler_round(hand, mesh, sdf, config, rng, plane)
-        surface = hand.surface_points(hand.link_poses(X, q))
-        clear = (surface @ plane[:3] + plane[3]).min(axis=1) >= config.table_clearance
-        X_all.append(X[clear])
-        q_all.append(q[clear])
+        X, q = preflex_to_clear(hand, plane, X, q, config)
+        X_all.append(X)
+        q_all.append(q)
         if sum(len(x) for x in X_all) >= config.batch:
             break
     return (np.concatenate(X_all)[:config.batch], np.concatenate(q_all)[:config.batch])
@@ -262,7 +260,7 @@ def find_object_grasps(hand: PlannerHand, obj: ObjectInfo, mesh, config: GraspSe
     and the resting table plane)."""
     plane = upright_table_plane(mesh.vertices)
     collector = _Collector(hand, obj, plane, config)
-    timings = {"sa": 0.0, "sampler": 0.0}
+    timings = {"sa": 0.0, "sampler": 0.0, "symmetry": 0.0}
     start = time.perf_counter()
     for run in range(config.sa_runs):
         sa = AnnealingConfig(seed=int(rng.integers(2**31)), evaluate=False,
@@ -282,5 +280,14 @@ def find_object_grasps(hand: PlannerHand, obj: ObjectInfo, mesh, config: GraspSe
         X, q = _clear_candidates(hand, mesh, obj.sdf, plane, config, rng)
         collector.add(X, q, "sampler")
     timings["sampler"] = time.perf_counter() - t
+    t = time.perf_counter()
+    centre, angles = vertical_symmetry(obj.sdf, mesh, config, rng)
+    if len(angles) and collector.rows:
+        X_kept = np.stack([r["X_OH"] for r in collector.rows])
+        q_kept = np.stack([r["q_pre"] for r in collector.rows])
+        X_sym = np.concatenate([rotated_about_vertical(X_kept, centre, a) for a in angles])
+        kept = collector.add(X_sym, np.tile(q_kept, (len(angles), 1)), "symmetry")
+        _log.info("symmetry: %d turns, %d of %d copies kept", len(angles), kept, len(X_sym))
+    timings["symmetry"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - start
     return collector.result(timings)

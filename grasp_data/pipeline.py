@@ -109,6 +109,7 @@ def make_object(task: ObjectTask) -> dict:
         "class_vector": class_vector(grasps.grasp_class).astype(int).tolist(),
         "candidates": grasps.candidates, "kept_by_source": grasps.kept_by_source,
         "epsilon_median": float(np.median(grasps.epsilon)) if len(grasps) else None,
+        **shape_summary(hand, info, grasps),
         "timings_s": {"views": view_time, "grasps": grasp_time, **grasps.timings,
                       "total": time.perf_counter() - start},
         "mu": task.search.mu,
@@ -118,6 +119,20 @@ def make_object(task: ObjectTask) -> dict:
     _log.info("%s: %d/%d views, %d grasps in %.0f s", task.name, summary["views_ok"],
               len(views), len(grasps), summary["timings_s"]["total"])
     return summary
+
+
+def shape_summary(hand, info, grasps) -> dict:
+    """What an object's kept grasps look like (``planner.grasp_stats``), in counts and values
+    the card pools over objects: approaches from above / the side / below the upright table
+    (up = +z of O), the palm's gaps to the surface [mm] at the closed postures, palm contacts."""
+    from planner.grasp_stats import APPROACH_KINDS, approach_kind, palm_gap
+
+    kinds = approach_kind(grasps.X_OH, [0.0, 0.0, 1.0]) if len(grasps) else np.zeros(0, int)
+    gaps = palm_gap(hand, info.sdf, grasps.X_OH, grasps.q)
+    return {"approach_counts": {k: int(np.sum(kinds == i))
+                                for i, k in enumerate(APPROACH_KINDS)},
+            "palm_gaps_mm": [round(float(g) * 1e3, 1) for g in gaps],
+            "palm_contacts": int(np.sum(grasps.palm_contact))}
 
 
 def _run_one(task: ObjectTask) -> dict:

@@ -1,36 +1,54 @@
-"""Grasps of one object from rendered views, by a named source, in the object's true frame:
-what ``apps/sample_grasps.py`` writes and ``benchmarks/bench_multifingan.py`` times.
+"""Grasps of one object from rendered views, by a grasp source of the trial's registry
+(``trial.grasp_sources``), in the object's true frame: what ``apps/sample_grasps.py`` writes,
+``benchmarks/bench_multifingan.py`` times and the benchmark's Table I scores.
 
 Each view is the twin's D435 image of the object at a random resting pose, through the trial's
-perception and shape completion (``grasp_data.views.render_view``). ``multifingan`` samples
-``grasps`` grasps per view on that view's crop and completed mesh; ``sa`` runs the annealing
-baseline (its full schedule unless ``sa_iterations``) on the first view's completed mesh. Every
-grasp is then expressed in the object's true frame O (``inv(X_WO) X_WÔ X_ÔH``), so grasps from
-different views and sources compare on one mesh."""
+perception and shape completion (``grasp_data.views.render_view``). On a view the source gets
+exactly what it gets in a trial (``trial.run``): the completed mesh's ``ObjectInfo``
+(``trial.evaluation.object_info``), the view's table plane in the estimated frame raised by
+``TrialConfig.table_clearance`` (``trial.evaluation.source_table_plane``) and the
+``SourceView`` (crop, mask, X_WC, X_WÔ). A source that learns from images (``multifingan``)
+samples ``grasps`` grasps on every usable view, each view with its own seed
+(:func:`view_seed`: views do not share their random draws); one that does not (``sa``, in
+:data:`FIRST_VIEW_ONLY`) runs once, on the first usable view, with the seed itself. Every grasp
+is then expressed in the object's true frame O (``inv(X_WO) X_WÔ X_ÔH``), so grasps from
+different views and sources compare on one mesh. The sources are made once per seed by the
+registry (``make_grasp_source``: a checkpoint is loaded then) and kept by the
+:class:`ViewSampler`, which a process may reuse across objects and units."""
 
 from __future__ import annotations
 
 import logging
 import time
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from cell.barrett import PAD_FRICTION
 from grasp_data.errors import GraspDataError
 from grasp_data.views import View
 
-__all__ = ["SOURCES", "ViewGrasps", "sample_on_views"]
+__all__ = ["FIRST_VIEW_ONLY", "ViewGrasps", "ViewSampler", "view_seed"]
 
 _log = logging.getLogger(__name__)
 
-SOURCES = ("multifingan", "sa")
+FIRST_VIEW_ONLY = ("sa",)
+"""Sources that do not look at the image: run once, on the first usable view (the paper's SA
+runs its schedule once per object)."""
+MAX_CACHED_SOURCES = 16
+"""Sources (one per seed) a :class:`ViewSampler` keeps; the oldest goes first."""
 
 
 @dataclass
 class ViewGrasps:
     """Grasps in the true object frame: X_OH (N x 4 x 4), pre-grasp joints (N x 7), the view
-    each came from, and wall times [s] per stage (``sample``: the network or the annealer,
-    ``refine``: the finger refinement, ``volume``: the SDF volume of the completed meshes)."""
+    each came from (its index in the list given to :meth:`ViewSampler.sample`), wall times [s]
+    (``sdf``: the completed meshes' signed-distance grids, ``generate``: the source's calls,
+    ``sample_and_refine``: those less the source's own ``volume`` time, i.e. the network and its
+    refinement or the annealing; then the source's own timings, summed over views) and
+    metadata (``source``, ``seed``, ``views_used``, ``per_view``, ``source_metadata``: the
+    source's metadata per view used, ``failed``: the views where it found nothing)."""
 
     X_OH: np.ndarray
     q_pregrasp: np.ndarray
@@ -42,72 +60,90 @@ class ViewGrasps:
         return len(self.X_OH)
 
 
+def view_seed(seed: int, index: int) -> int:
+    """The seed of view ``index`` of a unit seeded ``seed`` (independent streams per view)."""
+    return int(np.random.SeedSequence((int(seed), int(index))).generate_state(1)[0])
+
+
 def _to_true(view: View, X_OhatH: np.ndarray) -> np.ndarray:
     return np.linalg.inv(view.X_WO) @ view.X_WOhat @ X_OhatH
 
 
-def sample_on_views(source: str, views: list[View], grasps: int, seed: int, model=None,
-                    sa_iterations: int | None = None, mu: float | None = None,
-                    hand=None) -> ViewGrasps:
-    """``grasps`` per view (multifingan, ``model`` a loaded MultiFinGan) or one SA run on the
-    first usable view (sa)."""
-    usable = [v for v in views if v.ok]
-    if not usable:
-        raise GraspDataError("no view of the object was segmented and completed; nothing to "
-                             "sample on (see the views' status)")
-    if source == "multifingan":
-        return _multifingan(usable, grasps, seed, model)
-    if source == "sa":
-        return _sa(usable[0], seed, sa_iterations, mu, hand)
-    raise GraspDataError(f"unknown source {source!r}; valid: {', '.join(SOURCES)}")
+class ViewSampler:
+    """The registered source ``name`` on rendered views (module docstring). ``grasps``: per
+    view (learned sources; None: the source's default), ``sa_iterations`` (None: the full
+    schedule), ``mu`` [-] the hand-object friction, ``checkpoint`` (None: the committed one),
+    ``hand`` shared by the sources (None: one is made), ``clearance`` [m] the hand is kept above
+    the table (None: ``TrialConfig.table_clearance``, as in a trial)."""
 
+    def __init__(self, name: str, grasps: int | None = None, sa_iterations: int | None = None,
+                 mu: float = PAD_FRICTION, checkpoint: str | None = None, hand=None,
+                 clearance: float | None = None) -> None:
+        from planner.hand import PlannerHand
+        from trial.run import TrialConfig
 
-def _multifingan(views: list[View], grasps: int, seed: int, model) -> ViewGrasps:
-    from models.multifingan import SdfVolumes, prepare_image, view_context
-    from planner.sdf_grid import ObjectSdf
-    rng = np.random.default_rng(seed)
-    X, q, which = [], [], []
-    timings = {"volume": 0.0, "sample": 0.0, "refine": 0.0, "encode": 0.0}
-    for i, view in enumerate(views):
+        self.name, self.grasps, self.sa_iterations = name, grasps, sa_iterations
+        self.mu, self.checkpoint = mu, None if checkpoint is None else str(checkpoint)
+        self.clearance = TrialConfig().table_clearance if clearance is None else clearance
+        self.hand = hand or PlannerHand()
+        self._sources: OrderedDict[int, object] = OrderedDict()
+
+    def source(self, seed: int):
+        """The source seeded ``seed``, made by the registry once and kept."""
+        from trial.grasp_sources import make_grasp_source
+
+        if seed not in self._sources:
+            self._sources[seed] = make_grasp_source(self.name, seed, self.sa_iterations,
+                                                    self.hand, self.mu, self.checkpoint,
+                                                    self.grasps)
+            while len(self._sources) > MAX_CACHED_SOURCES:
+                self._sources.popitem(last=False)
+        self._sources.move_to_end(seed)
+        return self._sources[seed]
+
+    def sample(self, views: list[View], seed: int) -> ViewGrasps:
+        """The source's grasps on ``views`` (module docstring), in the true object frame."""
+        usable = [i for i, v in enumerate(views) if v.ok]
+        if not usable:
+            raise GraspDataError("no view of the object was segmented and completed; nothing "
+                                 "to sample on (see the views' status)")
+        first_only = self.name in FIRST_VIEW_ONLY
+        chosen = usable[:1] if first_only else usable
+        X, q, which, metas, failed = [], [], [], [], []
+        timings: dict[str, float] = {"sdf": 0.0, "generate": 0.0}
+        for i in chosen:
+            candidates, t = self._generate(views[i], seed if first_only else view_seed(seed, i))
+            for key, value in {**t, **candidates.timings}.items():
+                timings[key] = timings.get(key, 0.0) + float(value)
+            metas.append(candidates.metadata)
+            if not candidates.success or len(candidates.X_OH) == 0:
+                _log.info("%s on view %d: %s", self.name, i, candidates.status)
+                failed.append({"view": i, "status": candidates.status})
+                continue
+            X.append(_to_true(views[i], np.asarray(candidates.X_OH)))
+            q.append(np.asarray(candidates.q_pregrasp).reshape(-1, 7))
+            which.append(np.full(len(X[-1]), i))
+        timings["sample_and_refine"] = timings["generate"] - timings.get("volume", 0.0)
+        meta = {"source": self.name, "seed": seed, "views_used": chosen,
+                "per_view": self.grasps, "source_metadata": metas, "failed": failed}
+        if not X:
+            return ViewGrasps(np.zeros((0, 4, 4)), np.zeros((0, 7)), np.zeros(0, dtype=int),
+                              timings, meta)
+        return ViewGrasps(np.concatenate(X), np.concatenate(q), np.concatenate(which),
+                          timings, meta)
+
+    def _generate(self, view: View, seed: int):
+        """One view: the source's CandidateSet (estimated frame) and the wall times."""
+        from trial.evaluation import object_info, source_table_plane
+        from trial.grasp_sources import SourceView
+
+        source = self.source(seed)
         t = time.perf_counter()
-        volume = SdfVolumes.from_sdfs([ObjectSdf.from_mesh(view.completed)])
-        timings["volume"] += time.perf_counter() - t
-        image = prepare_image(view.crop, view.crop_mask, model.config.network.depth_scale)
-        X_WV, centre_C, extent = view_context(view.X_WC, view.X_WOhat, view.completed.extents)
-        X_OV = np.linalg.inv(view.X_WOhat) @ X_WV
-        out = model.sample(image[None], centre_C[None], extent[None], X_OV[None], volume,
-                           grasps, rng)
-        timings["sample"] += out.timings["encode"] + out.timings["generate"]
-        timings["encode"] += out.timings["encode"]
-        timings["refine"] += out.timings["refine"]
-        X.append(_to_true(view, out.X_OH))
-        q.append(out.q_pregrasp)
-        which.append(np.full(len(out), i))
-    timings["sample_and_refine"] = timings["sample"] + timings["refine"]
-    return ViewGrasps(np.concatenate(X), np.concatenate(q), np.concatenate(which), timings,
-                      {"views": len(views), "per_view": grasps, "seed": seed})
-
-
-def _sa(view: View, seed: int, sa_iterations: int | None, mu: float | None,
-        hand) -> ViewGrasps:
-    from planner.annealing import AnnealingConfig, plan_grasps_sa
-    from planner.evaluate import ObjectInfo
-    from planner.hand import PlannerHand
-    from planner.sdf_grid import ObjectSdf
-    config = AnnealingConfig(seed=seed, evaluate=False)
-    if mu is not None:
-        config = config.with_friction(mu)
-    if sa_iterations is not None:
-        config = config.with_iterations(sa_iterations)
-    t = time.perf_counter()
-    info = ObjectInfo.from_sdf(ObjectSdf.from_mesh(view.completed))
-    t_sdf = time.perf_counter() - t
-    t = time.perf_counter()
-    result = plan_grasps_sa(hand or PlannerHand(), info, config)
-    t_sa = time.perf_counter() - t
-    X = _to_true(view, np.asarray(result.X_OH)) if len(result.X_OH) else np.zeros((0, 4, 4))
-    return ViewGrasps(X, np.asarray(result.q_pregrasp).reshape(-1, 7),
-                      np.zeros(len(X), dtype=int),
-                      {"sdf": t_sdf, "sample": t_sa, "sample_and_refine": t_sa},
-                      {"iterations": config.steps - config.k0, "seed": seed,
-                       "status": result.status})
+        info = object_info(view.completed)
+        t_sdf = time.perf_counter() - t
+        table_O = None if view.table_plane is None else \
+            source_table_plane(view.X_WOhat, view.table_plane, self.clearance)
+        source_view = SourceView(view.crop, view.crop_mask, view.X_WC, view.X_WOhat)
+        t = time.perf_counter()
+        candidates = source.generate(info, table_O, view=source_view)
+        return candidates, {"sdf": t_sdf, "generate": time.perf_counter() - t}

@@ -22,6 +22,7 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
 from grasp_data.config import ViewConfig
 from grasp_data.errors import GraspDataError
+from perception.plane import Plane
 from perception.twin import RENDER_TIME
 from station.scenario import Scenario
 from trial.perception_stage import capture_frame, estimate_object
@@ -37,7 +38,8 @@ class View:
     X_WO (the object's true pose: centre-of-mass frame), the perception results (None unless
     ok): crop (S x S x 4 float32: RGB in [0, 1], depth [m]), crop_mask (S x S bool), mask
     (H x W bool, the full image), points_W (N x 3 segmented points [m]), completed mesh in the
-    estimated frame Ô (world-aligned, at the completed mesh's centroid) and X_WÔ."""
+    estimated frame Ô (world-aligned, at the completed mesh's centroid), X_WÔ and the table
+    plane the segmentation fitted (world), which the trial gives its grasp source."""
 
     status: str
     X_WC: np.ndarray
@@ -48,6 +50,7 @@ class View:
     points_W: np.ndarray | None = None
     completed: trimesh.Trimesh | None = None
     X_WOhat: np.ndarray | None = None
+    table_plane: Plane | None = None
 
     @property
     def ok(self) -> bool:
@@ -117,6 +120,7 @@ def render_view(base: Scenario, choice: ObjectChoice, completer, rng: np.random.
         view.crop, view.crop_mask, view.mask = seg.crop_rgbd, seg.crop_mask, seg.pixel_mask
         view.points_W = np.asarray(seg.points_W, dtype=np.float32)
         view.completed, view.X_WOhat = estimate.mesh_O, estimate.X_WO.GetAsMatrix4()
+        view.table_plane = seg.plane
     else:
         _log.info("view of %s: %s", choice.name, estimate.status)
     return view

@@ -18,7 +18,8 @@ from cell.barrett import HAND_BASE_LINK
 from cell.taxonomy import GRASP_CLASSES
 from planner.errors import GraspInputError
 
-__all__ = ["ABOVE_DEG", "GAP_QUANTILES", "approach_kind", "grasp_shape_stats", "palm_gap"]
+__all__ = ["ABOVE_DEG", "APPROACH_KINDS", "GAP_QUANTILES", "approach_kind", "grasp_shape_stats",
+           "palm_gap"]
 
 ABOVE_DEG = 45.0
 """[deg] cone about straight down (up) within which an approach is from above (below)."""

@@ -19,7 +19,7 @@ from planner.sdf_grid import ObjectSdf
 from trial.grasp_sources.base import CandidateSet
 
 __all__ = ["RankedCandidates", "evaluate_candidates", "hand_heights", "object_info",
-           "table_plane_in_object"]
+           "source_table_plane", "table_plane_in_object"]
 
 LOGGER = logging.getLogger(__name__)
 
@@ -58,6 +58,16 @@ def table_plane_in_object(X_WO: np.ndarray, plane: Plane) -> np.ndarray:
     n_W, offset_W = np.asarray(plane.normal, dtype=float), float(plane.offset)
     R, p = X_WO[:3, :3], X_WO[:3, 3]
     return np.concatenate([R.T @ n_W, [offset_W + n_W @ p]])
+
+
+def source_table_plane(X_WO: np.ndarray, plane: Plane, clearance: float) -> np.ndarray:
+    """``(nx, ny, nz, offset)`` in the object frame O (pose ``X_WO``, 4 x 4) of the table
+    ``plane`` (world) raised by ``clearance`` [m], as a grasp source is given it
+    (``n . p + offset >= 0`` is at least ``clearance`` above the table): one function for the
+    trial's grasp stage and the benchmark's Table I (``grasp_data.sampling``)."""
+    table_O = table_plane_in_object(np.asarray(X_WO, dtype=float), plane)
+    table_O[3] -= clearance
+    return table_O
 
 
 def object_info(mesh_O) -> ObjectInfo:

@@ -60,20 +60,25 @@ def _flags(values) -> str:
 
 def execute_plan(sim: StationRunner, stream: CommandStream, plan: PlanResult, q_preshape,
                  config: ExecutionConfig = ExecutionConfig(),
-                 judge: Judge | None = None, stop: StopRequest | None = None
-                 ) -> ExecutionResult:
+                 judge: Judge | None = None, stop: StopRequest | None = None,
+                 q_arrival=None) -> ExecutionResult:
     """Run ``plan`` (a successful plan) with the hand pre-shaped to
     ``q_preshape`` (grasp vector [rad]; the fingers' motors go to the proximal angles); stops
     at the first failing phase. ``judge`` observes the object after closing and at the end of
     each judged phase (the motion goes on through every phase whatever it sees). ``stop``
     is checked before each phase: a requested stop raises ``TrialAborted`` there, after the
-    previous phase has finished and settled, so the arm holds where that phase left it."""
+    previous phase has finished and settled, so the arm holds where that phase left it.
+    ``q_arrival`` (grasp vector [rad], or None): at the grasp pose the fingers move to it
+    (phase ``arrive``) before the close, which then starts there."""
     start, wall = sim.time, time.perf_counter()
     result = ExecutionResult(False, "")
     motions = {m.name: m for m in plan.motions}
     q = np.asarray(q_preshape, dtype=float)
     steps = [("preshape", lambda: hand_move_to(sim, [q[0], q[1], q[2], q[3]]))]
     steps += [(name, motions[name]) for name in ("pregrasp", "approach")]
+    if q_arrival is not None:
+        a = np.asarray(q_arrival, dtype=float)
+        steps += [("arrive", lambda: hand_move_to(sim, [a[0], a[1], a[2], a[3]]))]
     steps += [("close", lambda: hand_close_until_stall(sim))]
     steps += [(name, motions[name]) for name in ("lift", "return")]
     steps += [(m.name, m) for m in plan.motions if m.name.startswith("rotate")]

@@ -34,7 +34,7 @@ from trial.evaluation import (
     RankedCandidates,
     evaluate_candidates,
     object_info,
-    table_plane_in_object,
+    source_table_plane,
 )
 from trial.execute import ExecutionConfig, ExecutionResult, execute_plan
 from trial.grasp_sources import CandidateSet, SourceView, make_grasp_source
@@ -171,8 +171,7 @@ class _Trial:
         if plane is None:  # oracle perception: the scenario's table height
             plane = Plane(np.array([0.0, 0.0, 1.0]), -self.ctx.scenario.object.table_z)
         X_WO = estimate.X_WO.GetAsMatrix4()
-        table_O = table_plane_in_object(X_WO, plane)
-        table_O[3] -= config.table_clearance  # n . p + offset >= clearance
+        table_O = source_table_plane(X_WO, plane, config.table_clearance)
 
         seg = estimate.segmentation
         view = None if seg is None or seg.crop_rgbd is None else SourceView(
@@ -228,12 +227,13 @@ class _Trial:
         return model, plan
 
     def execute(self, plan: PlanResult, stream: CommandStream, judge: Judge,
-                q_pregrasp) -> None:
+                q_pregrasp, q_arrival=None) -> None:
         self.extra["judge_kind"] = getattr(judge, "name", type(judge).__name__)
         if hasattr(judge, "expect") and self.out.ranked is not None:
             judge.expect(self.out.ranked.q_grasp[plan.chosen_index])  # where fingers meet it
         execution = self._stage("execution", lambda: execute_plan(
-            self.sim, stream, plan, q_pregrasp, self.config.execution, judge, self.stop))
+            self.sim, stream, plan, q_pregrasp, self.config.execution, judge, self.stop,
+            q_arrival))
         self.out.execution = execution
         LOGGER.info("execution: %s, %.1f s simulated in %.1f s", execution.status,
                     execution.sim_time, execution.wall_time)
@@ -271,7 +271,9 @@ def run_trial(sim: StationRunner, context: TrialContext, config: TrialConfig = T
         estimate = trial.perceive()
         candidates, ranked = trial.grasps(estimate)
         _, plan = trial.plan(estimate, candidates, ranked, stream.position)
-        trial.execute(plan, stream, judge, plan.q_preshape)
+        arrival = candidates.q_pregrasp[plan.chosen_index] \
+            if candidates.close_from_pregrasp else None
+        trial.execute(plan, stream, judge, plan.q_preshape, arrival)
     except _Failed as failure:
         failed, reason = failure.stage, failure.reason
         LOGGER.info("trial failed at %s: %s", failed, reason)
@@ -300,6 +302,8 @@ def _record(trial: _Trial, stream: CommandStream, started: str) -> TrialRecord:
         chosen = {"X_OH": X_OH.tolist(), "q": out.ranked.q_grasp[index].tolist(),
                   "q_pregrasp": out.candidates.q_pregrasp[index].tolist(),
                   "q_preshape": out.plan.q_preshape.tolist(),
+                  "q_arrival": out.candidates.q_pregrasp[index].tolist()
+                  if out.candidates.close_from_pregrasp else None,
                   "X_WO_estimate": out.estimate.X_WO.GetAsMatrix4().tolist(),
                   "rank": int(np.flatnonzero(out.ranked.order == index)[0])}
         epsilon = float(out.ranked.epsilon[index])

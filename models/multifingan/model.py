@@ -136,7 +136,8 @@ class MultiFinGan:
     def sample(self, images: np.ndarray, centre_C: np.ndarray, extent: np.ndarray,
                X_OV: np.ndarray, volumes: SdfVolumes, per_view: int,
                rng: np.random.Generator, up_V: np.ndarray | None = None,
-               sampling: SamplingConfig = SamplingConfig()) -> SampledGrasps:
+               sampling: SamplingConfig = SamplingConfig(),
+               table_O: np.ndarray | None = None) -> SampledGrasps:
         """``per_view`` grasps for each of n views of one object: images n x 5 x S x S
         (``prepare_image``), centre_C n x 3, extent n x 3, X_OV n x 4 x 4 (view frame -> the
         volume's object frame O), volumes: the object's SDF volume in O (one object). Each
@@ -144,8 +145,9 @@ class MultiFinGan:
         view (all 7 when none); its initial rotation is one of ``per_view`` evenly spread
         approach directions with a random roll: over the whole sphere, or with ``up_V`` (n x 3,
         the table's up direction in each view's frame V) over the cap of
-        ``sampling.approach_cone_deg`` about it. Pre-grasp postures: the refined ones opened by
-        ``sampling.pregrasp_gap`` (``SamplingConfig``)."""
+        ``sampling.approach_cone_deg`` about it. ``table_O`` (4: normal, offset in O, or None):
+        the refinement stops the fingers on the table as on the object. Pre-grasp postures: the
+        refined ones opened by ``sampling.pregrasp_gap`` (``SamplingConfig``)."""
         self.net.eval()
         start = time.perf_counter()
         n_views = len(images)
@@ -172,7 +174,10 @@ class MultiFinGan:
         X_OV_t = torch.as_tensor(np.asarray(X_OV), dtype=torch.float32)[v_t]
         q0 = torch.zeros(len(view), 7)
         q0[:, 0] = spread
-        q = self.refinement(q0, R, T, volumes, None, X_OV_t)
+        table = None if table_O is None else \
+            torch.as_tensor(np.asarray(table_O, float).reshape(1, 4),
+                            dtype=torch.float32).repeat(len(view), 1)
+        q = self.refinement(q0, R, T, volumes, None, X_OV_t, table)
         t_refine = time.perf_counter() - start - t_encode - t_generate
         X_VH = torch.eye(4).repeat(len(view), 1, 1)
         X_VH[:, :3, :3], X_VH[:, :3, 3] = R, T

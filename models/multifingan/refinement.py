@@ -69,9 +69,11 @@ class FingerRefinement(nn.Module):
         return R, t
 
     def _gaps(self, R_K, t_K, proximal, distal, volumes, index, X_OF,
-              distal_only: bool) -> torch.Tensor:
-        """Smallest signed distance (n x 3) of each finger's samples at joint angles (n x 3);
-        R_K (n x 3 x 3 x 3), t_K (n x 3 x 3): the knuckle poses in the hand's frame F."""
+              distal_only: bool, table_F=None) -> torch.Tensor:
+        """Smallest signed distance (n x 3) of each finger's samples at joint angles (n x 3)
+        to the object, or to the table plane ``table_F`` (n x 4 in F: normal, offset) where it
+        is nearer; R_K (n x 3 x 3 x 3), t_K (n x 3 x 3): the knuckle poses in the hand's
+        frame F."""
         Rp, tp = self._joints("p", proximal)
         R1 = R_K @ Rp
         t1 = (R_K @ tp[..., None]).squeeze(-1) + t_K
@@ -88,10 +90,24 @@ class FingerRefinement(nn.Module):
                          + ((M @ t1[..., None]).squeeze(-1) + m[:, None])[:, :, None])
         u = torch.cat(parts, dim=2)  # n x 3 fingers x S x 3
         n, _, S = u.shape[:3]
-        return volumes.sample_normalized(u.reshape(n, 3 * S, 3), index).view(n, 3, S).amin(2)
+        gaps = volumes.sample_normalized(u.reshape(n, 3 * S, 3), index).view(n, 3, S).amin(2)
+        if table_F is not None:  # the fingers stop on the table as on the object
+            normal = table_F[:, None, :3]  # n x 1 x 3, for the 3 fingers
+
+            def heights(R_link, t_link, local):  # n x 3 fingers x S, less the offset
+                tilted = (normal[:, :, None, :] @ R_link).squeeze(-2)  # n x 3 x 3
+                return torch.einsum("nfi,fsi->nfs", tilted, local) \
+                    + (t_link * normal).sum(-1)[..., None]
+
+            lows = [heights(R2, t2, self._local_d)]
+            if not distal_only:
+                lows.append(heights(R1, t1, self._local_p))
+            gaps = torch.minimum(gaps, torch.cat(lows, dim=2).amin(2) + table_F[:, 3:])
+        return gaps
 
     def _sweep(self, poses, lo: torch.Tensor, hi: torch.Tensor, fixed: torch.Tensor,
-               distal: bool, coarse: int, fine: int, volumes, index, X_OF) -> torch.Tensor:
+               distal: bool, coarse: int, fine: int, volumes, index, X_OF,
+               table_F=None) -> torch.Tensor:
         """Per hand and finger (B x 3) the first angle in [lo, hi] within ``offset``: ``coarse``
         steps, then ``fine`` steps between the last clear coarse step and the first touching
         one; ``hi`` where none touches, ``lo`` where the start already does."""
@@ -107,7 +123,7 @@ class FingerRefinement(nn.Module):
             gaps = self._gaps(_repeat(R_K, steps), _repeat(t_K, steps),
                               other if distal else flat, flat if distal else other, volumes,
                               _repeat(index, steps), _repeat(X_OF, steps),
-                              distal).view(B, steps, 3)
+                              distal, _repeat(table_F, steps)).view(B, steps, 3)
             touching = gaps < self.config.offset
             any_touch = touching.any(1)
             first = torch.where(any_touch, touching.float().argmax(1),
@@ -123,24 +139,38 @@ class FingerRefinement(nn.Module):
         return torch.where(start_touch, lo, torch.where(done_hi, hi, chosen))
 
     def forward(self, q: torch.Tensor, R: torch.Tensor, T: torch.Tensor, volumes: SdfVolumes,
-                index: torch.Tensor | None = None, X_OF: torch.Tensor | None = None
-                ) -> torch.Tensor:
+                index: torch.Tensor | None = None, X_OF: torch.Tensor | None = None,
+                table_O: torch.Tensor | None = None) -> torch.Tensor:
         """Refined joints (B x 7): q's spread (with its gradient), proximal and distal joints
         closed onto the object from open. R: B x 3 x 3 and T: B x 3, the hand in frame F;
         X_OF: B x 4 x 4 from F to the volumes' object frames (None: F is O); index: volume per
-        row (None: row b uses volume b, or volume 0 when there is one)."""
+        row (None: row b uses volume b, or volume 0 when there is one); table_O: B x 4, the
+        table plane (n . p + offset >= 0 above it) in the object frame O, or None: a finger
+        stops within ``offset`` of the table as of the object (the real fingers stop on it)."""
         with torch.no_grad():
             qd = q.detach().float()
             zeros = torch.zeros_like(qd[:, 1:4])
             poses = self.kinematics.link_poses(torch.cat([qd[:, :1], zeros, zeros], 1),
                                                T.detach().float(), R.detach().float())
             X = None if X_OF is None else X_OF.float()
+            table_F = None if table_O is None else _plane_in(table_O.float(), X)
             cfg = self.config
             proximal = self._sweep(poses, zeros, torch.full_like(zeros, cfg.proximal_max),
-                                   zeros, False, self._coarse_p, self._fine_p, volumes, index, X)
+                                   zeros, False, self._coarse_p, self._fine_p, volumes, index, X,
+                                   table_F)
             distal = self._sweep(poses, zeros, torch.full_like(zeros, cfg.distal_max),
-                                 proximal, True, self._coarse_d, self._fine_d, volumes, index, X)
+                                 proximal, True, self._coarse_d, self._fine_d, volumes, index, X,
+                                 table_F)
         return torch.cat([q[:, :1], proximal.to(q.dtype), distal.to(q.dtype)], dim=1)
+
+
+def _plane_in(plane_O: torch.Tensor, X_OF: torch.Tensor | None) -> torch.Tensor:
+    """Planes (B x 4, n . p + offset) in O expressed in F, given X_OF (B x 4 x 4 or None)."""
+    if X_OF is None:
+        return plane_O
+    normal = (X_OF[:, :3, :3].transpose(1, 2) @ plane_O[:, :3, None]).squeeze(-1)
+    offset = plane_O[:, 3] + (plane_O[:, None, :3] @ X_OF[:, :3, 3:]).squeeze(-1).squeeze(-1)
+    return torch.cat([normal, offset[:, None]], dim=1)
 
 
 def _repeat(x: torch.Tensor | None, n: int) -> torch.Tensor | None:

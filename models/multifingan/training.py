@@ -31,7 +31,8 @@ _log = logging.getLogger(__name__)
 
 CSV_FIELDS = ("epoch", "lr", "classification", "adversarial_g", "critic", "gradient_penalty",
               "contact", "interpenetration", "orientation", "val_top_epsilon",
-              "val_top_interpenetration_cm3", "val_force_closure", "val_class_f1", "seconds")
+              "val_top_interpenetration_cm3", "val_force_closure", "val_class_f1",
+              "val_table_feasible", "seconds")
 
 
 def compute_contact_vertices(model: MultiFinGan, data: TrainingSet, near: float,

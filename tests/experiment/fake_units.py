@@ -26,11 +26,21 @@ def fake_record(unit: Unit, config: BenchmarkConfig, success: bool | None = None
         oracle_perception=False, hardware=False, trajectory_t=None, trajectory_q=None)
     if not record.success:
         record.failed_stage, record.reason = "judge", "lift: dropped"
-    quality = {"status": "ok", "eps10": 0.1 + 0.01 * seed if eps is None else eps,
-               "int10_cm3": 1.0, "fc_share": 0.5, "sample_s": 1.0, "evaluate_s": 0.1}
+    eps = 0.1 + 0.01 * seed if eps is None else eps
+    quality = {"status": "ok", "eps10": eps, "int10_cm3": 1.0, "fc_share": 0.5,
+               "sample_s": 1.0, "evaluate_s": 0.1,
+               "table": {"grasps": 10, "feasible": 5, "feasible_share": 0.5, "eps10": 0.8 * eps,
+                         "int10_cm3": 1.0, "fc_share": 0.4}}
+    settings = {"source": unit.source, "views": config.views}
+    if unit.source == "sa":
+        settings.update(sa_iterations=config.sa_iterations or 40_000,
+                        sa_full_schedule=config.sa_iterations is None)
+    else:
+        settings.update(grasps_per_view=config.grasps, checkpoint="models/checkpoints/x.pt",
+                        checkpoint_epochs=200)
     record.extra["benchmark"] = {"unit": dict(vars(unit)), "key": unit.key,
-                                 "config": config.key(), "quality": quality, "unit_s": 0.0,
-                                 "pid": os.getpid()}
+                                 "config": config.key(), "quality": quality,
+                                 "settings": settings, "unit_s": 0.0, "pid": os.getpid()}
     return record
 
 

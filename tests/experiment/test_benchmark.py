@@ -246,9 +246,16 @@ def test_one_real_unit_through_the_app_writes_the_report(tmp_path, capsys):
     quality = row.extra["benchmark"]["quality"]
     assert quality["status"] == "ok" and quality["grasps"] == 40
     assert np.isfinite(quality["eps10"]) and quality["sample_s"] > 0
+    assert quality["table"]["grasps"] == 40 and 0 <= quality["table"]["feasible"] <= 40
+    assert quality["shape"]["n"] == 40 and len(quality["shape"]["palm_gap_mm"]) == 40
+    settings = row.extra["benchmark"]["settings"]
+    assert (settings["views"], settings["grasps_per_view"]) == (2, 20)
+    assert settings["checkpoint_epochs"] is not None
     assert row.failed_stage != "not_run" and "planning" in row.stage_times
     report = (out / "report.md").read_text()
     assert "## Table I" in report and "| primitives | multifingan | 1 (1) |" in report
+    assert "## Table I as the trial filters" in report and "## Grasp shapes" in report
+    assert f"`{settings['checkpoint']}`" in report
     assert (out / "fig5_histograms.png").stat().st_size > 0
     (entry,) = [e for e in success_table([row], by=("grasp_source",)) if not e.is_total]
     assert entry.n == 1 and entry.successes == int(row.success)

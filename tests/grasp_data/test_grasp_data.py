@@ -95,6 +95,30 @@ def test_grasps_reevaluate_to_their_stored_epsilon(made, box_mesh):
         np.isin(np.arange(7), g["grasp_class"]).astype(int).tolist()
 
 
+def test_the_summary_and_card_say_what_the_grasps_look_like(made, box_mesh):
+    from grasp_data.card import pooled_shapes, shape_lines
+    from planner.grasp_stats import approach_kind, palm_gap
+
+    _, summary, folder = made
+    g = load_object_grasps(folder)
+    kinds = approach_kind(g["X_OH"], [0, 0, 1])
+    assert summary["approach_counts"] == {"above": int(np.sum(kinds == 0)),
+                                          "side": int(np.sum(kinds == 1)),
+                                          "below": int(np.sum(kinds == 2))}
+    assert summary["palm_contacts"] == int(np.sum(g["palm_contact"]))
+    gaps = palm_gap(PlannerHand(), ObjectSdf.from_mesh(box_mesh), g["X_OH"], g["q"])
+    np.testing.assert_allclose(summary["palm_gaps_mm"], gaps * 1e3, atol=0.06)
+    pooled = pooled_shapes([summary, summary])
+    assert pooled["n"] == 2 * len(g["X_OH"])
+    assert pooled["from_above"] + pooled["from_side"] + pooled["from_below"] == \
+        pytest.approx(1.0)
+    assert pooled["palm_gap_m"]["q50"] == pytest.approx(np.median(gaps), abs=1e-4)
+    text = "\n".join(shape_lines([summary]))
+    assert "from the side" in text and "palm contact" in text
+    assert shape_lines([{"name": "old"}]) == \
+        ["- grasp shapes: not recorded (data made before they were)"]
+
+
 def test_kept_grasps_are_distinct(made):
     g = load_object_grasps(made[2])
     X = g["X_OH"]

@@ -1,5 +1,5 @@
-"""apps/sample_grasps.py: both sources on a primitive seen by the twin, grasps written in the
-object's true frame with timings; bad input stops before any work."""
+"""apps/sample_grasps.py: both sources (the trial's registry) on a primitive seen by the twin,
+grasps written in the object's true frame with timings; bad input stops before any work."""
 
 from __future__ import annotations
 
@@ -21,7 +21,10 @@ def test_both_sources_write_grasps_in_the_true_frame(tmp_path):
     X, q = grasps.arrays()
     assert grasps.source == "multifingan" and X.shape == (12, 4, 4) and q.shape == (12, 7)
     meta = grasps.metadata
-    assert meta["views_ok"] == 1 and {"views", "sample", "refine"} <= set(meta["timings_s"])
+    assert meta["views_ok"] == 1 and meta["source"] == "multifingan"
+    assert {"views", "sdf", "generate", "sample_and_refine", "sample_refine"} <= set(
+        meta["timings_s"])
+    assert meta["source_metadata"][0]["checkpoint_epochs"] == 0
     # In the box's own frame (centred at its centroid), the palms face the box from outside.
     reach = np.linalg.norm(X[:, :3, 3], axis=1)
     assert np.all(reach > 0.03) and np.all(reach < 0.3)
@@ -29,7 +32,7 @@ def test_both_sources_write_grasps_in_the_true_frame(tmp_path):
     assert app.main(["--source", "sa", "--sa-iterations", "300", "--object", "box_6x6x12",
                      "--views", "1", "--out", str(out_sa)]) == 0
     data = json.loads(out_sa.read_text())
-    assert data["source"] == "sa" and data["metadata"]["iterations"] == 300
+    assert data["source"] == "sa" and data["metadata"]["source_metadata"][0]["iterations"] == 300
 
 
 def test_bad_input_exits_2(tmp_path, capsys):

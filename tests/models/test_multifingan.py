@@ -3,6 +3,8 @@ sampling and the checkpoint. Training end to end on made data: tests/grasp_data.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import torch
@@ -82,6 +84,33 @@ def test_refinement_closes_each_finger_to_the_offset(sphere, kinematics):
         is None
     d.min().backward()
     assert T.grad is not None and torch.any(T.grad[0] != 0) and spread.grad is not None
+
+
+def test_refinement_stops_the_fingers_on_the_table_as_on_the_object(kinematics):
+    """A 4 cm cube on the table, the palm 3 cm above it: open flat fingers sweep down into the
+    table before they reach the cube; with the table given they stop within the offset above
+    it, in any frame the hand is expressed in."""
+    mesh = trimesh.creation.box((0.04, 0.04, 0.04))
+    volume = SdfVolumes.from_sdfs([ObjectSdf.from_mesh(mesh)])
+    refine = FingerRefinement(kinematics, RefinementConfig())
+    T, q0 = torch.tensor([[0.0, 0.0, 0.05]]), torch.zeros(1, 7)
+    table = torch.tensor([[0.0, 0.0, 1.0, 0.02]])  # z = -0.02, under the cube
+    free = refine(q0, DOWN[None], T, volume)
+    stopped = refine(q0, DOWN[None], T, volume, table_O=table)
+    low_free = kinematics(free, T, DOWN[None]).points[0, :, 2].min().item()
+    low = kinematics(stopped, T, DOWN[None]).points[0, :, 2].min().item()
+    assert low_free < -0.03  # without the table the fingers pass through it
+    assert -0.02 - 0.0015 < low < -0.02 + RefinementConfig().offset
+    assert torch.all(stopped[0, 1:4] < free[0, 1:4])
+    # The same hand in a frame F turned and shifted against O: the same fingers.
+    X_OF = torch.eye(4)[None]
+    c, s_ = math.cos(0.7), math.sin(0.7)
+    X_OF[0, :3, :3] = torch.tensor([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
+    X_OF[0, :3, 3] = torch.tensor([0.01, -0.02, 0.03])
+    R_F = X_OF[0, :3, :3].T @ DOWN
+    T_F = (X_OF[0, :3, :3].T @ (T[0] - X_OF[0, :3, 3]))[None]
+    in_F = refine(q0, R_F[None], T_F, volume, None, X_OF, table)
+    np.testing.assert_allclose(in_F.numpy(), stopped.numpy(), atol=0.06)  # one sweep step
 
 
 def test_losses(sphere, kinematics):

@@ -113,6 +113,7 @@ def test_multifingan_source_returns_grasps_the_evaluation_accepts(tmp_path):
     assert np.any(on_table.X_OH[:, :3, 2] @ table_O[:3] > -0.3)  # side approaches too
     assert np.any(on_table.q_pregrasp[:, 1:4] > 0.2)
     assert on_table.preshape_openings == PRESHAPE_OPENINGS and PRESHAPE_OPENINGS[0] == 0.0
+    assert on_table.close_from_pregrasp and not source.generate(info).close_from_pregrasp
 
 
 def test_ranking_closes_the_fingers_on_the_table_as_on_the_object():

@@ -299,16 +299,16 @@ def test_multifingan_source_runs_a_trial_end_to_end(tmp_path, completer):
         (row,) = log.trials()
     assert row.grasp_source == "multifingan" and row.num_candidates == 60
     assert "grasp_source" in row.stage_times
-    if row.chosen_grasp is not None:  # the robot arrives in the source's pre-grasp posture
+    if row.chosen_grasp is not None:  # the robot closes from the source's pre-grasp posture
         from planner.motion.model import preshape
         from trial.grasp_sources.multifingan import PRESHAPE_OPENINGS
         chosen = row.chosen_grasp
         assert any(np.allclose(chosen["q_preshape"], preshape(chosen["q_pregrasp"], o))
                    for o in PRESHAPE_OPENINGS)
-        attempts = [a for a in row.extra["plan"]["attempts"]
-                    if a["index"] == row.chosen_index and a["opening"] is not None]
-        if not attempts:  # planned at its first pre-shape: the pre-grasp itself
-            np.testing.assert_allclose(chosen["q_preshape"], chosen["q_pregrasp"], atol=1e-12)
+        np.testing.assert_allclose(chosen["q_arrival"], chosen["q_pregrasp"], atol=1e-12)
+        phases = list(row.extra["execution"]["phases"])
+        if "close" in phases:  # the fingers went to the pre-grasp at the grasp pose first
+            assert phases.index("arrive") == phases.index("close") - 1
 
 
 def test_hardware_judges_from_the_hand_and_from_the_operator():

@@ -32,7 +32,9 @@ class CandidateSet:
     [rad], wall ``timings`` [s], free-form ``metadata`` (seed, schedule) and the
     ``preshape_openings`` [rad] the motion planner tries in turn on top of ``q_pregrasp`` for
     the approach (None: ``MotionPlanConfig.preshape_openings``; a source whose ``q_pregrasp``
-    already is the posture to arrive in starts with 0)."""
+    already is the posture to arrive in starts with 0); ``close_from_pregrasp``: at the grasp
+    pose the fingers first move to ``q_pregrasp`` (from the approach's wider pre-shape, where
+    one was needed), and the close starts there."""
 
     success: bool
     status: str
@@ -41,6 +43,7 @@ class CandidateSet:
     timings: dict[str, float] = field(default_factory=dict)
     metadata: dict = field(default_factory=dict)
     preshape_openings: tuple[float, ...] | None = None
+    close_from_pregrasp: bool = False
 
 
 @dataclass(frozen=True)

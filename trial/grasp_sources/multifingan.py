@@ -6,9 +6,10 @@ the one trial view), refined by the finger refinement layer onto the completed m
 then evaluates and ranks them exactly as it does SA's. With the table's plane, the initial
 approach directions are spread over the directions from which the hand comes from above the
 table (``SamplingConfig.approach_cone_deg``). The pre-grasp posture of each grasp is its refined
-posture opened by the small gap ``SamplingConfig.pregrasp_gap``: the evaluation's close-hand
-closes from there, and the robot arrives in it (``PRESHAPE_OPENINGS`` starts at 0, wider
-openings only where that approach would collide)."""
+posture opened by the small gap ``SamplingConfig.pregrasp_gap``, the refinement stopping the
+fingers on the table as on the object: the evaluation's close-hand closes from there, and so
+does the robot (it approaches in that posture, or a wider one where that approach would
+collide, ``PRESHAPE_OPENINGS``, then moves its fingers to it before closing)."""
 
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ import time
 
 import numpy as np
 
+from cell.barrett import PROXIMAL_MAX
 from models.multifingan import (
     DEFAULT_CHECKPOINT,
     MultiFinGan,
@@ -42,9 +44,11 @@ LOGGER = logging.getLogger(__name__)
 
 DEFAULT_GRASPS = 550
 """Grasps per trial: the paper's 5 views x 110 (the trial has one view)."""
-PRESHAPE_OPENINGS = (0.0, 0.25, 0.5)
+PRESHAPE_OPENINGS = (0.0, 0.25, 0.5, 1.0, PROXIMAL_MAX)
 """[rad] the approach's pre-shapes tried in turn on top of the pre-grasp posture: first the
-pre-grasp itself (the refined posture opened by the gap), wider only where it would collide."""
+pre-grasp itself (the refined posture opened by the gap), wider only where its straight
+approach would collide (fingers wrapped round the object cannot come straight at it); at the
+grasp pose the fingers then move to the pre-grasp and close from there."""
 
 
 class MultiFinGanGraspSource:
@@ -86,7 +90,8 @@ class MultiFinGanGraspSource:
         rng = np.random.default_rng(self.seed)
         sampled = self.model.sample(image[None], centre_C[None], extent[None], X_OV[None],
                                     volume, self.grasps, rng,
-                                    None if up_V is None else up_V[None], self.sampling)
+                                    None if up_V is None else up_V[None], self.sampling,
+                                    table_plane_O)
         timings = {"volume": t_volume, **{f"sample_{k}": v for k, v in sampled.timings.items()},
                    "total": time.perf_counter() - start}
         classes = np.bincount(sampled.grasp_class, minlength=7).tolist()
@@ -98,7 +103,7 @@ class MultiFinGanGraspSource:
         LOGGER.info("multifingan: %d grasps in %.3f s (classes %s)", len(sampled),
                     timings["total"], classes)
         return CandidateSet(True, "ok", sampled.X_OH, sampled.q_pregrasp, timings, meta,
-                            PRESHAPE_OPENINGS)
+                            PRESHAPE_OPENINGS, close_from_pregrasp=True)
 
 
 register_grasp_source(MultiFinGanGraspSource.name, MultiFinGanGraspSource.from_options)

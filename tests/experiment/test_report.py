@@ -1,0 +1,144 @@
+"""The benchmark report: goals that a source beats SA are met only at one-sided p < 0.05 (the
+margin's score test is checked against the restricted likelihood), both Table I's are there,
+each source's settings are listed and the grasps' shapes are pooled over units."""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+import pytest
+
+from cell.paths import REPO_ROOT
+from experiment import BenchmarkConfig, build_report, write_report
+from experiment.config import Unit
+from experiment.report_goals import margin_p
+
+sys.path.insert(0, str(REPO_ROOT / "tests" / "experiment"))
+from fake_units import fake_record  # noqa: E402
+
+MARGIN_GOAL = "physics success >= 15 points above SA (p < 0.05)"
+
+
+class _Row:
+    """A logged unit as ``build_report`` reads it."""
+
+    def __init__(self, record, trial_id):
+        self.__dict__.update(vars(record))
+        self.id = trial_id
+
+
+def _rows(records):
+    return [_Row(r, i) for i, r in enumerate(records)]
+
+
+def _physics(mf_wins: int, sa_wins: int, units: int, config=BenchmarkConfig(sets=("egad",))):
+    records = []
+    for k in range(units):
+        for source, wins in (("multifingan", mf_wins), ("sa", sa_wins)):
+            records.append(fake_record(Unit("egad", f"egad_{k}", "test", 0, source), config,
+                                       success=k < wins))
+    return records
+
+
+def _restricted_mle_p(x1, n1, x2, n2, margin):
+    """The same test by brute force: the likelihood maximised over p2 with p1 = p2 + margin."""
+    from scipy.stats import norm
+
+    grid = np.linspace(max(0.0, -margin) + 1e-9, min(1.0, 1.0 - margin) - 1e-9, 200_001)
+    p1 = grid + margin
+    log_l = (x1 * np.log(p1) + (n1 - x1) * np.log1p(-p1) + x2 * np.log(grid)
+             + (n2 - x2) * np.log1p(-grid))
+    r2 = grid[np.argmax(log_l)]
+    r1 = r2 + margin
+    z = (x1 / n1 - x2 / n2 - margin) / math.sqrt(r1 * (1 - r1) / n1 + r2 * (1 - r2) / n2)
+    return float(norm.sf(z))
+
+
+@pytest.mark.parametrize("case", [(9, 10, 3, 10), (15, 16, 9, 16), (30, 40, 10, 40),
+                                  (5, 20, 7, 12), (1, 1, 0, 1)])
+def test_the_margin_test_is_the_restricted_likelihood_score_test(case):
+    assert margin_p(*case, 0.15) == pytest.approx(_restricted_mle_p(*case, 0.15), abs=1e-4)
+    x1, n1, x2, n2 = case
+    pooled = (x1 + x2) / (n1 + n2)  # margin 0: the pooled two-proportion z test
+    if 0 < pooled < 1:
+        from scipy.stats import norm
+
+        z = (x1 / n1 - x2 / n2) / math.sqrt(pooled * (1 - pooled) * (1 / n1 + 1 / n2))
+        assert margin_p(*case, 0.0) == pytest.approx(float(norm.sf(z)))
+
+
+def test_points_above_sa_is_not_met_at_p_above_alpha_even_when_the_rates_differ():
+    goal = build_report(_rows(_physics(1, 0, 1)))["goals"][MARGIN_GOAL]
+    assert not goal["met"]  # +100 points, but one trial each
+    assert goal["p"] == pytest.approx(margin_p(1, 1, 0, 1, 0.15)) and goal["p"] >= 0.05
+    assert "+100 points" in goal["figure"]
+    goal = build_report(_rows(_physics(5, 3, 10)))["goals"][MARGIN_GOAL]
+    assert not goal["met"] and goal["p"] >= 0.05  # +20 points on 10 trials each
+    goal = build_report(_rows(_physics(30, 10, 40)))["goals"][MARGIN_GOAL]
+    assert goal["met"] and goal["p"] < 0.05  # +50 points on 40 trials each
+
+
+def test_epsilon_above_sa_needs_its_wilcoxon_p_and_the_goal_row_shows_it(tmp_path):
+    config = BenchmarkConfig(sets=("egad",))
+    records = [fake_record(Unit("egad", "egad_0", "test", 0, source), config, eps=eps)
+               for source, eps in (("multifingan", 0.3), ("sa", 0.1))]
+    report, _ = write_report(_rows(records), tmp_path)
+    goal = report["goals"]["egad: epsilon above SA (p < 0.05)"]
+    assert not goal["met"] and goal["p"] is None  # one pair: no test, whatever the means
+    records = _physics(9, 3, 10)
+    report, _ = write_report(_rows(records), tmp_path)
+    text = (tmp_path / "report.md").read_text()
+    assert "| goal | met | p | figure |" in text
+    p = report["goals"][MARGIN_GOAL]["p"]
+    assert f"| {MARGIN_GOAL} | {'yes' if p < 0.05 else '**no**'} | {p:.3g} |" in text
+
+
+def test_both_table_ones_and_the_settings_are_in_the_report(tmp_path):
+    config = BenchmarkConfig(sets=("egad",), views=5, grasps=110)
+    records = []
+    for k in range(6):
+        for source, eps in (("multifingan", 0.2 + 0.01 * k), ("sa", 0.1)):
+            records.append(fake_record(Unit("egad", f"egad_{k}", "test", 0, source), config,
+                                       eps=eps))
+    report, _ = write_report(_rows(records), tmp_path)
+    trial = report["table_one_trial"]["egad"]["multifingan"]
+    assert trial["feasible"] == 6 * 5 and trial["grasps"] == 6 * 10
+    assert trial["eps10"][0] == pytest.approx(0.8 * np.mean([0.2 + 0.01 * k for k in range(6)]))
+    assert trial["vs_sa"]["p_eps_greater"] == pytest.approx(1 / 2 ** 6)
+    assert report["settings"]["sa"] == {"units": 6, "views": [5], "sa_iterations": [40_000],
+                                        "sa_full_schedule": [True]}
+    mf = report["settings"]["multifingan"]
+    assert mf["checkpoint"] == ["models/checkpoints/x.pt"] and mf["checkpoint_epochs"] == [200]
+    text = (tmp_path / "report.md").read_text()
+    assert "## Table I as the trial filters" in text and "| egad | multifingan | 6 (6) | 30/60 |" \
+        in text
+    assert "| sa | 6 | 5 | one SA run (first view) | 40000 (full schedule) | — | — |" in text
+    assert "| multifingan | 6 | 5 | 110 | — | `models/checkpoints/x.pt` | 200 |" in text
+
+
+def _shape(approach, palm, classes, gaps):
+    return {"n": sum(approach), "approach": approach, "palm_contact": palm,
+            "classes": classes, "palm_gap_mm": gaps, "stats": {}}
+
+
+def test_grasp_shapes_are_pooled_over_units_into_the_report(tmp_path):
+    config = BenchmarkConfig(sets=("egad",))
+    shapes = [_shape([2, 1, 0], 1, [3, 0, 0, 0, 0, 0, 0], [1.0, 2.0, 3.0]),
+              _shape([0, 1, 1], 2, [0, 0, 0, 0, 0, 1, 1], [5.0, 9.0])]
+    records = []
+    for k, shape in enumerate(shapes):
+        record = fake_record(Unit("egad", f"egad_{k}", "test", 0, "multifingan"), config)
+        record.extra["benchmark"]["quality"]["shape"] = shape
+        records.append(record)
+    report, _ = write_report(_rows(records), tmp_path)
+    pooled = report["shapes"]["multifingan"]
+    assert (pooled["units"], pooled["n"]) == (2, 5)
+    assert (pooled["from_above"], pooled["from_side"], pooled["from_below"]) == (0.4, 0.4, 0.2)
+    assert pooled["palm_contact"] == pytest.approx(3 / 5)
+    assert pooled["palm_gap_mm"]["q50"] == 3.0  # the median of all five gaps
+    assert pooled["classes"]["small_wrap"] == pytest.approx(3 / 5)
+    text = (tmp_path / "report.md").read_text()
+    assert "## Grasp shapes (Table I grasps)" in text
+    assert "| multifingan | 2 | 5 | 40% | 40% | 20% |" in text

@@ -1,0 +1,128 @@
+"""The training data's table checks use the postures the hand really has (pre-flexed where open
+fingers would reach into the table; the arrival posture opened by the gap), and the symmetry
+augmentation finds the turns an object is symmetric under."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import trimesh
+
+from cell.barrett import DISTAL_COUPLING, opened_posture
+from grasp_data.config import GraspSearchConfig
+from grasp_data.symmetry import rotated_about_vertical, vertical_symmetry
+from grasp_data.table_checks import (
+    arrival_clear,
+    lowest_height,
+    preflex_to_clear,
+    upright_table_plane,
+)
+from planner.hand import PlannerHand
+from planner.sdf_grid import ObjectSdf
+
+CONFIG = GraspSearchConfig()
+
+
+@pytest.fixture(scope="module")
+def hand():
+    return PlannerHand()
+
+
+def _side_grasp(height: float, roll: float = 0.0) -> np.ndarray:
+    """A hand approaching along +x (palm at x = -0.06), its palm centre ``height`` above the
+    table plane z = 0; ``roll`` about the approach axis."""
+    z = np.array([1.0, 0.0, 0.0])
+    x = np.array([0.0, math.cos(roll), math.sin(roll)])
+    X = np.eye(4)
+    X[:3, 0], X[:3, 1], X[:3, 2] = x, np.cross(z, x), z
+    X[:3, 3] = [-0.06, 0.0, height]
+    return X
+
+
+def test_a_side_approach_low_on_the_table_is_pre_flexed_not_dropped(hand):
+    plane = np.array([0.0, 0.0, 1.0, 0.0])
+    # Open flat, the fingers stand out in the palm's plane: with the palm's centre 8 cm above
+    # the table (its edge 3.5 cm), a finger reaches 7.7 cm into it, or the spread knuckles a
+    # few mm when rolled a quarter turn; pre-flexed, both clear it.
+    X = np.stack([_side_grasp(0.08, roll) for roll in (0.0, math.pi / 2)])
+    q = np.zeros((2, 7))
+    q[:, 0] = 0.3
+    assert np.any(lowest_height(hand, X, q, plane) < CONFIG.table_clearance)
+    X_kept, q_kept = preflex_to_clear(hand, plane, X, q, CONFIG)
+    assert len(X_kept) == 2
+    gap = lowest_height(hand, X_kept, q_kept, plane)
+    assert np.all(gap >= CONFIG.table_clearance)
+    flexed = q_kept[:, 1:4].min(axis=1)
+    assert np.all((flexed == 0.0) | (flexed >= CONFIG.table_preflex_step - 1e-12))
+    # Pre-flexed by the least step that clears: one step less does not.
+    for Xi, qi in zip(X_kept, q_kept, strict=True):
+        level = qi[1:4].max()
+        np.testing.assert_allclose(qi[4:], np.where(qi[1:4] > 0, DISTAL_COUPLING * qi[1:4], 0))
+        if level > 0:
+            less = qi.copy()
+            less[1:4] = np.maximum(0.0, level - CONFIG.table_preflex_step)
+            less[4:] = DISTAL_COUPLING * less[1:4]
+            assert lowest_height(hand, Xi[None], less[None], plane)[0] < CONFIG.table_clearance
+    # A hand whose palm is below the table cannot be saved by the fingers: dropped.
+    X_low, _ = preflex_to_clear(hand, plane, _side_grasp(0.03)[None], q[:1], CONFIG)
+    assert len(X_low) == 0
+
+
+def test_the_arrival_posture_is_checked_at_the_approach_start_too(hand):
+    plane = np.array([0.0, 0.0, 1.0, 0.0])
+    # A top grasp, palm 15 cm above the table, approaching straight down: clear both ways.
+    X = np.eye(4)
+    X[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    X[:3, 3] = [0.0, 0.0, 0.15]
+    q = np.array([[0.3, 1.2, 1.2, 1.2, 0.5, 0.5, 0.5]])
+    assert arrival_clear(hand, plane, X[None], q, CONFIG).tolist() == [True]
+    # The same hand approaching upwards from below the table: its approach starts below it.
+    X_up = X.copy()
+    X_up[:3, :3] = np.eye(3)
+    X_up[:3, 3] = [0.0, 0.0, 0.02]
+    assert arrival_clear(hand, plane, X_up[None], q, CONFIG).tolist() == [False]
+    no_backoff = GraspSearchConfig(approach_backoff=0.0)
+    assert arrival_clear(hand, plane + [0, 0, 0, 0.1], X_up[None], q, no_backoff).tolist() == \
+        [True]
+    # The arrival posture is the closed one opened by the gap.
+    opened = np.array(opened_posture(q[0], CONFIG.pregrasp_gap))
+    np.testing.assert_allclose(opened[1:4], q[0, 1:4] - CONFIG.pregrasp_gap)
+
+
+@pytest.mark.parametrize("shape, expected", [
+    ("cylinder", "revolution"), ("square_box", 4), ("long_box", 2), ("wedge", 0)])
+def test_vertical_symmetry_of_primitives(shape, expected):
+    meshes = {
+        "cylinder": lambda: trimesh.creation.cylinder(0.03, 0.12, sections=64),
+        "square_box": lambda: trimesh.creation.box((0.05, 0.05, 0.1)),
+        "long_box": lambda: trimesh.creation.box((0.04, 0.09, 0.06)),
+        "wedge": lambda: trimesh.convex.convex_hull(np.array(
+            [[0, 0, 0], [0.09, 0, 0], [0, 0.05, 0], [0, 0, 0.07], [0.02, 0.03, 0.07],
+             [0.05, 0.01, 0.02]], dtype=float)),
+    }
+    mesh = meshes[shape]()
+    sdf = ObjectSdf.from_mesh(mesh)
+    centre, angles = vertical_symmetry(sdf, mesh, CONFIG, np.random.default_rng(0))
+    if expected == "revolution":
+        assert len(angles) == CONFIG.symmetry_copies
+        np.testing.assert_allclose(np.diff(angles), np.diff(angles)[0])
+    elif expected == 0:
+        assert len(angles) == 0
+    else:
+        np.testing.assert_allclose(angles, 2 * np.pi * np.arange(1, expected) / expected)
+    # A grasp copied by one of the turns sits on the surface just as the original does.
+    X = np.eye(4)
+    X[:3, 3] = centre + [0.045, 0.01, 0.0]
+    for a in angles:
+        Y = rotated_about_vertical(X[None], centre, a)[0]
+        assert abs(sdf.distance(Y[:3, 3][None])[0] - sdf.distance(X[:3, 3][None])[0]) < 0.003
+        np.testing.assert_allclose(Y[2, 3], X[2, 3])
+        np.testing.assert_allclose(Y[:3, :3] @ Y[:3, :3].T, np.eye(3), atol=1e-12)
+
+
+def test_upright_table_plane_is_under_the_lowest_vertex():
+    mesh = trimesh.creation.box((0.05, 0.05, 0.1))
+    plane = upright_table_plane(mesh.vertices)
+    np.testing.assert_allclose(plane, [0, 0, 1, 0.05])
