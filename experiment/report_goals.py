@@ -101,6 +101,11 @@ def goals(table_one: dict, table_three: dict) -> dict:
             "figure": f"{o['successes']}/{o['trials']} = {o['rate']:.0%}"}
         if sa and sa["overall"]["trials"]:
             b, margin = sa["overall"], GOALS["success_margin"]
+            fisher = mf.get("fisher_p_greater_than_sa")
+            out[f"physics success above SA (one-sided Fisher p < {alpha})"] = {
+                "met": fisher is not None and fisher < alpha, "p": fisher,
+                "figure": f"{o['successes']}/{o['trials']} vs SA {b['successes']}/"
+                          f"{b['trials']}"}
             p = margin_p(o["successes"], o["trials"], b["successes"], b["trials"], margin)
             out[f"physics success >= {margin * 100:.0f} points above SA (p < {alpha})"] = {
                 "met": p is not None and p < alpha, "p": p,

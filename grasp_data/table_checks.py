@@ -41,11 +41,22 @@ def _clear_at(hand: PlannerHand, plane: np.ndarray, X_OH: np.ndarray, q: np.ndar
               backoff: float, clearance: float) -> np.ndarray:
     """B: whether the hands at q stay ``clearance`` above ``plane`` at X_OH and backed off by
     ``backoff`` along -z_H."""
-    ok = lowest_height(hand, X_OH, q, plane) >= clearance
+    ok = _clear(hand, plane, X_OH, q, clearance)
     if backoff > 0.0:
-        X = X_OH.copy()
+        X = X_OH[ok].copy()
         X[:, :3, 3] -= backoff * X[:, :3, 2]
-        ok &= lowest_height(hand, X, q, plane) >= clearance
+        ok[ok] = _clear(hand, plane, X, q[ok], clearance)
+    return ok
+
+
+def _clear(hand: PlannerHand, plane: np.ndarray, X_OH: np.ndarray, q: np.ndarray,
+           clearance: float) -> np.ndarray:
+    """B: the lowest surface sample at least ``clearance`` above ``plane``; the clusters'
+    lower bound (``table_gap``) settles most hands, the samples only the rest."""
+    ok = table_gap(hand, hand.link_poses(X_OH, q), plane) >= clearance
+    unsure = np.flatnonzero(~ok)
+    if len(unsure):
+        ok[unsure] = lowest_height(hand, X_OH[unsure], q[unsure], plane) >= clearance
     return ok
 
 

@@ -80,6 +80,17 @@ def test_points_above_sa_is_not_met_at_p_above_alpha_even_when_the_rates_differ(
     assert goal["met"] and goal["p"] < 0.05  # +50 points on 40 trials each
 
 
+def test_above_sa_is_its_one_sided_fisher_test():
+    from scipy.stats import fisher_exact
+
+    above = "physics success above SA (one-sided Fisher p < 0.05)"
+    for case, met in (((6, 4, 10), False), ((30, 10, 40), True)):
+        goal = build_report(_rows(_physics(*case)))["goals"][above]
+        x1, x2, n = case
+        p = fisher_exact([[x1, n - x1], [x2, n - x2]], alternative="greater")[1]
+        assert goal["p"] == pytest.approx(p) and goal["met"] == met
+
+
 def test_epsilon_above_sa_needs_its_wilcoxon_p_and_the_goal_row_shows_it(tmp_path):
     config = BenchmarkConfig(sets=("egad",))
     records = [fake_record(Unit("egad", "egad_0", "test", 0, source), config, eps=eps)

@@ -135,14 +135,19 @@ def test_losses(sphere, kinematics):
     assert gradient_penalty(critic, real, fake).item() >= 0.0
 
 
-def test_sampling_gives_grasps_on_the_object_in_its_frame(sphere):
-    _, volume = sphere
-    model = MultiFinGan(MultiFinGanConfig())
+def _view_image():
+    """A made-up crop: depth 0.8 m, a 5 cm square of object; its 5-channel image and mask."""
     crop = np.zeros((256, 256, 4), np.float32)
     crop[..., 3] = 0.8
     mask = np.zeros((256, 256), bool)
     mask[100:150, 100:150] = True
-    image = prepare_image(crop, mask, 0.05)
+    return prepare_image(crop, mask, 0.05), mask
+
+
+def test_sampling_gives_grasps_on_the_object_in_its_frame(sphere):
+    _, volume = sphere
+    model = MultiFinGan(MultiFinGanConfig())
+    image, mask = _view_image()
     assert image.shape == (5, 256, 256) and np.all(image[4][mask] == 1.0)
     X_OV = np.eye(4)
     X_OV[:3, :3] = DOWN.numpy()  # the view's frame turned against the object's
@@ -203,11 +208,7 @@ def test_sphere_rotations_on_a_cap_come_from_within_the_cone(cone):
 def test_sampling_with_the_table_up_never_approaches_from_below(sphere):
     _, volume = sphere
     model = MultiFinGan(MultiFinGanConfig())
-    crop = np.zeros((256, 256, 4), np.float32)
-    crop[..., 3] = 0.8
-    mask = np.zeros((256, 256), bool)
-    mask[100:150, 100:150] = True
-    image = prepare_image(crop, mask, 0.05)
+    image, mask = _view_image()
     X_OV = np.eye(4)
     X_OV[:3, :3] = DOWN.numpy()
     up_O = np.array([0.0, 0.0, 1.0])
