@@ -149,7 +149,7 @@ def _record_markdown(path: Path, record: dict, curves: Path | None) -> Path:
              f"{record['machine']}",
              f"* Curves: `{curves}`" if curves else "* Curves: not written (no matplotlib)", "",
              "Validation as the trial sees grasps (`grasp_data.validation`; records from before "
-             "issue 26 have no table-feasible share: table-free validation).", "",
+             "the table-aware validation have no table-feasible share: table-free validation).", "",
              "| epoch | lr | class | critic | contact [m] | interp | val top-10 eps | "
              "val top-10 interp [cm^3] | val FC share | val table-feasible | val class F1 | s |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
