@@ -47,6 +47,8 @@ from planner.taxonomy import label_grasps
 
 _log = logging.getLogger(__name__)
 SOURCES = ("sampler", "sa", "symmetry")
+EPSILON_DECIMALS = 9
+"""Kept grasps are ordered by epsilon rounded to this many decimals, ties in the order found."""
 
 
 @dataclass
@@ -158,7 +160,9 @@ class _Collector:
                 & (height >= 0.5 * self.config.table_clearance) & ev.close.success)
         good &= arrival_clear(self.hand, self.plane, X_OH, ev.q, self.config)
         idx = np.flatnonzero(good)
-        order = idx[np.argsort(-eps[idx], kind="stable")]
+        # Ties (a grasp and its symmetric copy) stay in candidate order: epsilon is rounded
+        # below the last bits that differ between processes (thread counts change the sums).
+        order = idx[np.argsort(-np.round(eps[idx], EPSILON_DECIMALS), kind="stable")]
         pool = (np.stack([r["X_OH"] for r in self.rows]) if self.rows else None)
         chosen = distinct(X_OH, order, self.config, list(range(len(self.rows))), pool)
         palm = np.array([np.any(c.link == self.palm) for c in ev.contacts])
@@ -172,7 +176,7 @@ class _Collector:
         return len(chosen)
 
     def result(self, timings: dict[str, float]) -> ObjectGrasps:
-        rows = sorted(self.rows, key=lambda r: -r["epsilon"])
+        rows = sorted(self.rows, key=lambda r: -round(float(r["epsilon"]), EPSILON_DECIMALS))
 
         def stack(key, shape):
             return np.stack([r[key] for r in rows]) if rows else np.zeros(shape)
