@@ -38,7 +38,7 @@ from cell.paths import REPO_ROOT
 from planner.motion import time_joint_path
 from station.hardware_runner import HardwareStationRunner
 from station.panda_lcm import PandaFaultError, PandaLcmArm, PandaLcmConfig
-from station.realtime import DEFAULT_REALTIME_PRIORITY, check_priority
+from station.realtime import DEFAULT_REALTIME_PRIORITY, StallProbe, check_priority
 from station.streaming import CommandStream
 from trial import inputs
 from trial.cli import require_results, run_app
@@ -47,17 +47,6 @@ TARGET_GAP = 0.020
 """[s] the largest pause of the command stream the hardware station aims at
 (``docs/hardware.md``)."""
 
-_PROBE = """
-import json, sys, time
-from station.realtime import request_realtime
-granted = request_realtime(int(sys.argv[1]), "the stall probe")
-end, last, worst, over = time.monotonic() + float(sys.argv[2]), time.monotonic(), 0.0, 0
-while last < end:
-    time.sleep(0.0005)
-    now = time.monotonic()
-    worst, over, last = max(worst, now - last), over + (now - last > 0.005), now
-print(json.dumps({"granted": granted, "worst": worst, "over_5ms": over}))
-"""
 
 
 def _cpu_times() -> tuple[int, int]:
@@ -83,9 +72,7 @@ def _run(priority: int, seconds: float, load: int, host_busy: bool, url: str,
     if not peer.stdout.readline():
         raise SystemExit(f"the stand-in driver did not start: {peer.stderr.read()}")
     busy = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(load)]
-    probe = subprocess.Popen([sys.executable, "-c", _PROBE,
-                              str(priority or DEFAULT_REALTIME_PRIORITY), str(seconds)],
-                             stdout=subprocess.PIPE, text=True, cwd=REPO_ROOT)
+    probe = StallProbe(priority or DEFAULT_REALTIME_PRIORITY, seconds).start()
     stop_spin = threading.Event()
     spinner = threading.Thread(target=_spin, args=(stop_spin,), daemon=True)
     arm = PandaLcmArm(PandaLcmConfig(url, realtime_priority=priority))
@@ -124,10 +111,9 @@ def _run(priority: int, seconds: float, load: int, host_busy: bool, url: str,
         for process in busy:
             process.kill()
             process.wait()
-        probe_out, _ = probe.communicate(timeout=seconds + 30)
+        probe.stop(timeout=seconds + 30)
     stand_in = np.load(record)
     gaps = np.diff(stand_in["received"])
-    probe_result = json.loads(probe_out.strip().splitlines()[-1])
     return {
         "priority": priority, "granted": granted, "moves": moves, "sent": sent, "fault": fault,
         "sender_max_gap_ms": 1e3 * max_gap,
@@ -136,9 +122,9 @@ def _run(priority: int, seconds: float, load: int, host_busy: bool, url: str,
         "received_gaps_over_target": int((gaps >= TARGET_GAP).sum()),
         "expired": int(stand_in["expired"]),
         "stand_in_max_stall_ms": 1e3 * float(stand_in["loop_max_gap"]),
-        "probe_granted": probe_result["granted"],
-        "probe_max_stall_ms": 1e3 * probe_result["worst"],
-        "probe_stalls_over_5ms": probe_result["over_5ms"],
+        "probe_granted": probe.granted,
+        "probe_max_stall_ms": 1e3 * probe.worst,
+        "probe_stalls_over_5ms": probe.over_5ms,
         "steal_share": (steal1 - steal0) / max(total1 - total0, 1),
         "target_met": bool(fault is None and max_gap < TARGET_GAP),
     }

@@ -64,7 +64,7 @@ from cell.panda import (
     PANDA_JOINTS,
 )
 from station.errors import CellFaultError
-from station.realtime import DEFAULT_REALTIME_PRIORITY, check_priority
+from station.realtime import DEFAULT_REALTIME_PRIORITY, available_cpus, check_priority
 
 __all__ = ["PandaFaultError", "PandaLcmArm", "PandaLcmConfig", "PandaStatus",
            "PandaTimeoutError", "decode_status", "wall_utime"]
@@ -180,6 +180,11 @@ class PandaLcmArm:
         self.scheduling = rest[0]
         _log.info("Panda over LCM: holding %s (command process: %s)",
                   np.round(self.status.q, 3).tolist(), self.scheduling)
+        cpus = available_cpus()
+        if cpus < 2:
+            _log.warning("this process may use %.2g CPU(s): the Panda's command process needs "
+                         "a core of its own beside the host's computing, or commands will come "
+                         "late; run on a machine (or container) with at least 2 CPUs", cpus)
 
     def stop(self) -> None:
         """Stop sending (the driver then holds the last command it received)."""

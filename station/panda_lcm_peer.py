@@ -19,6 +19,16 @@ Every command taken is recorded (receive time, utime, q) and written to ``record
 when the peer stops, with the count of expired commands and the peer's own largest stall
 (``loop_max_gap``).
 
+The stand-in shares the host's cores, which the real driver (on its own real-time PC) does
+not: when the stand-in itself is late to read, a command waited in its socket for a time that
+is the stand-in's, not the sender's. So a command's age is judged when it can first have
+arrived, the end of the stand-in's previous read (``read_floor``; on time, that is at most one
+turn, 0.5 ms, before the read): it is expired when it was older than ``expire`` already then.
+A command that was fresh then but old when read is taken and counted in ``late_reads`` (the
+stand-in's lateness, with ``loop_max_gap``), and each command records its ``read_floor``
+beside its read time (``received``), so that pauses of the stream can be bounded from below
+(``arrival_gaps``).
+
 :meth:`PandaLcmPeer.stop` (safe from a signal handler) ends :meth:`PandaLcmPeer.run` at its next
 tick. A signal that lands while LCM is reading makes ``handle_timeout`` fail once (EINTR); the
 peer reads again, and only :data:`MAX_READ_FAILURES` failures in a row end it with an error.
@@ -45,7 +55,7 @@ from station.panda_lcm import wall_utime
 from station.realtime import DEFAULT_REALTIME_PRIORITY, request_realtime
 
 __all__ = ["MAX_READ_FAILURES", "PandaLcmPeer", "PandaPeerConfig", "PandaPeerLcmError",
-           "PandaProtocolError"]
+           "PandaProtocolError", "arrival_gaps", "record_summary"]
 
 _log = logging.getLogger(__name__)
 
@@ -82,6 +92,25 @@ class PandaPeerConfig:
     real-time kernel); 0: none."""
 
 
+def arrival_gaps(record) -> np.ndarray:
+    """Lower bounds [s] of the pauses between consecutive commands as they arrived at the
+    stand-in (``record``: its ``.npz`` contents): command k+1 arrived after its ``read_floor``,
+    command k before it was read, so their gap is at least the difference (0 within one read).
+    With the stand-in on time the bound is within one turn of the gap; a stall of the stand-in
+    itself does not show as a pause of the stream."""
+    floor, received = np.asarray(record["read_floor"]), np.asarray(record["received"])
+    if len(received) < 2:
+        return np.zeros(0)
+    return np.maximum(floor[1:] - received[:-1], 0.0)
+
+
+def record_summary(record) -> str:
+    """One line on what the stand-in saw (``record``: its ``.npz`` contents)."""
+    return (f"stand-in: {len(record['q'])} commands taken, {int(record['expired'])} expired, "
+            f"{int(record['late_reads'])} read late by the stand-in itself, its largest stall "
+            f"{float(record['loop_max_gap']) * 1e3:.1f} ms")
+
+
 class PandaLcmPeer:
     def __init__(self, config: PandaPeerConfig) -> None:
         import lcm
@@ -95,8 +124,12 @@ class PandaLcmPeer:
         self.q = np.array(config.initial_q, dtype=float)
         self.v = np.zeros_like(self.q)
         self.q_command = self.q.copy()
-        self.received: list[tuple[float, int, np.ndarray]] = []
+        self.received: list[tuple[float, float, int, np.ndarray]] = []
+        """Per command taken: read_floor and read time (monotonic [s]), utime, q."""
         self.expired = 0
+        self.late_reads = 0
+        self._floor = time.monotonic()
+        self._floor_utime = wall_utime()
         self._pending: deque = deque()
         self._stopping = False
         self._read_failures = 0
@@ -114,6 +147,7 @@ class PandaLcmPeer:
         try:
             while self._lcm.handle_timeout(0) > 0:
                 pass
+            self._floor, self._floor_utime = time.monotonic(), wall_utime()
         except OSError as error:  # pylcm reports EINTR (a signal during the read) this way
             self._read_failures += 1
             if self._read_failures >= MAX_READ_FAILURES:
@@ -133,11 +167,14 @@ class PandaLcmPeer:
                 f"command with control_mode_expected {msg.control_mode_expected}, "
                 f"{msg.num_joint_position} positions, {msg.num_joint_velocity} velocities, "
                 f"{msg.num_joint_torque} torques: the driver's position mode throws on this")
-        if abs(wall_utime() - msg.utime) > self.config.expire * 1e6:
-            self.expired += 1
+        now, expire = wall_utime(), self.config.expire * 1e6
+        if self._floor_utime - msg.utime > expire or msg.utime - now > expire:
+            self.expired += 1  # old already when it can first have arrived (module docstring)
             return
+        if now - msg.utime > expire:
+            self.late_reads += 1
         q = np.array(msg.joint_position, dtype=float)
-        self.received.append((time.monotonic(), int(msg.utime), q))
+        self.received.append((self._floor, time.monotonic(), int(msg.utime), q))
         self.q_command = q
 
     def _status(self, now_utime: int):
@@ -202,11 +239,14 @@ class PandaLcmPeer:
     def save(self) -> None:
         if self.config.record is None:
             return
-        received = np.array([r[0] for r in self.received])
-        utime = np.array([r[1] for r in self.received], dtype=np.int64)
-        q = np.array([r[2] for r in self.received]).reshape(-1, 7)
+        read_floor = np.array([r[0] for r in self.received])
+        received = np.array([r[1] for r in self.received])
+        utime = np.array([r[2] for r in self.received], dtype=np.int64)
+        q = np.array([r[3] for r in self.received]).reshape(-1, 7)
         self.config.record.parent.mkdir(parents=True, exist_ok=True)
-        np.savez(self.config.record, received=received, utime=utime, q=q,
-                 expired=self.expired, loop_max_gap=self.loop_max_gap)
-        _log.info("peer: %d commands recorded in %s (%d expired)", len(q), self.config.record,
-                  self.expired)
+        np.savez(self.config.record, received=received, read_floor=read_floor, utime=utime,
+                 q=q, expired=self.expired, late_reads=self.late_reads,
+                 loop_max_gap=self.loop_max_gap)
+        _log.info("peer: %d commands recorded in %s (%d expired, %d read late by the peer, "
+                  "its largest stall %.1f ms)", len(q), self.config.record, self.expired,
+                  self.late_reads, self.loop_max_gap * 1e3)

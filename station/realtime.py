@@ -11,12 +11,16 @@ a runaway real-time process from taking a core entirely.
 
 from __future__ import annotations
 
+import json
 import logging
 import os
+import subprocess
+import sys
 
 from station.errors import StationError
 
-__all__ = ["DEFAULT_REALTIME_PRIORITY", "NICE_FALLBACK", "check_priority", "request_realtime"]
+__all__ = ["DEFAULT_REALTIME_PRIORITY", "NICE_FALLBACK", "StallProbe", "available_cpus",
+           "check_priority", "request_realtime"]
 
 _log = logging.getLogger(__name__)
 
@@ -25,6 +29,31 @@ DEFAULT_REALTIME_PRIORITY = 20
 real-time threads (which run at 50 and above on PREEMPT_RT kernels)."""
 NICE_FALLBACK = -10
 """The nice value asked for when ``SCHED_FIFO`` is refused."""
+
+
+def available_cpus(cgroup_root: str = "/sys/fs/cgroup") -> float:
+    """The CPUs this process may use: the cores it may run on (its affinity), or fewer where
+    its control group's CPU quota allows less (cgroup v2 ``cpu.max``, v1 ``cpu.cfs_quota_us``
+    over ``cpu.cfs_period_us``). The Panda's command process keeps a 1 kHz cadence on a core of
+    its own; the driver stand-in of dry runs needs another."""
+    cpus = float(len(os.sched_getaffinity(0)))
+    quota = None
+    try:
+        with open(os.path.join(cgroup_root, "cpu.max")) as f:
+            limit, period = f.read().split()[:2]
+        if limit != "max":
+            quota = float(limit) / float(period)
+    except (OSError, ValueError):
+        try:
+            with open(os.path.join(cgroup_root, "cpu", "cpu.cfs_quota_us")) as f:
+                limit = float(f.read())
+            with open(os.path.join(cgroup_root, "cpu", "cpu.cfs_period_us")) as f:
+                period = float(f.read())
+            if limit > 0 and period > 0:
+                quota = limit / period
+        except (OSError, ValueError):
+            pass
+    return min(cpus, quota) if quota is not None else cpus
 
 
 def check_priority(priority: int) -> None:
@@ -58,3 +87,69 @@ def request_realtime(priority: int = DEFAULT_REALTIME_PRIORITY, who: str = "this
                  "computing can delay it; grant CAP_SYS_NICE or an rtprio limit (ulimit -r) "
                  "to the user that runs it", who, NICE_FALLBACK)
     return "normal"
+
+
+_PROBE = """
+import json, select, sys, time
+from station.realtime import request_realtime
+granted = request_realtime(int(sys.argv[1]), "the stall probe")
+end = time.monotonic() + float(sys.argv[2])
+interval, last, worst, over = float(sys.argv[3]), time.monotonic(), 0.0, 0
+while last < end:
+    ready = select.select([sys.stdin], [], [], interval)[0]
+    now = time.monotonic()
+    worst, over, last = max(worst, now - last), over + (now - last > 0.005), now
+    if ready:
+        break
+print(json.dumps({"granted": granted, "worst": worst, "over_5ms": over}), flush=True)
+"""
+
+
+class StallProbe:
+    """An idle process at the real-time priority the Panda's command process asks for, which
+    only sleeps ``interval`` [s] at a time and measures how late it wakes: what the machine itself does to
+    a real-time process (a hypervisor's steal, a container's CPU quota), apart from any code of
+    this project. Runs from :meth:`start` until :meth:`stop` (or ``seconds``); then ``worst``
+    [s] is its largest stall, ``over_5ms`` the count of stalls over 5 ms and ``granted`` the
+    scheduling it got (``request_realtime``)."""
+
+    def __init__(self, priority: int = DEFAULT_REALTIME_PRIORITY, seconds: float = 3600.0,
+                 interval: float = 0.0005) -> None:
+        check_priority(priority)
+        if not 0.0 < interval <= 0.005:
+            raise StationError(f"StallProbe interval must be in (0, 5 ms], got {interval} s")
+        self.priority, self.seconds = priority or DEFAULT_REALTIME_PRIORITY, seconds
+        self.interval = interval
+        self.worst: float | None = None
+        self.over_5ms: int | None = None
+        self.granted: str | None = None
+        self._process: subprocess.Popen | None = None
+
+    def start(self) -> StallProbe:
+        root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        self._process = subprocess.Popen(
+            [sys.executable, "-c", _PROBE, str(self.priority), str(self.seconds),
+             str(self.interval)],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=root)
+        return self
+
+    def stop(self, timeout: float = 30.0) -> StallProbe:
+        """Ends the probe and reads what it measured (StationError if it did not say)."""
+        if self._process is None:
+            raise StationError("StallProbe.stop() before start()")
+        out, _ = self._process.communicate(input="", timeout=timeout)
+        self._process = None
+        try:
+            result = json.loads(out.strip().splitlines()[-1])
+        except (IndexError, ValueError) as error:
+            raise StationError(f"the stall probe printed no result ({out!r})") from error
+        self.worst, self.over_5ms, self.granted = (float(result["worst"]),
+                                                   int(result["over_5ms"]), result["granted"])
+        return self
+
+    def __enter__(self) -> StallProbe:
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        if self._process is not None:
+            self.stop()

@@ -26,6 +26,7 @@ from station.panda_lcm import (
     PandaTimeoutError,
     decode_status,
 )
+from station.panda_lcm_peer import arrival_gaps, record_summary
 
 PEER = REPO_ROOT / "apps" / "panda_lcm_sim.py"
 
@@ -119,6 +120,7 @@ def test_no_driver_is_a_timeout_and_nothing_is_sent():
     assert arm.sent == 0
 
 
+@pytest.mark.realtime
 def test_a_checked_motion_reaches_the_driver_sample_by_sample(tmp_path):
     from planner.motion import check_command_stream
 
@@ -138,7 +140,7 @@ def test_a_checked_motion_reaches_the_driver_sample_by_sample(tmp_path):
                 arm.check_start(start)  # the arm is now at the trajectory's end
     finally:
         record = peer.stop()
-    assert record["expired"] == 0
+    assert record["expired"] == 0, record_summary(record)
     Q = record["q"]
     _, samples = trajectory.sample(1e-3)
     # The motion is in the received stream as one contiguous run of its samples, in order.
@@ -147,13 +149,14 @@ def test_a_checked_motion_reaches_the_driver_sample_by_sample(tmp_path):
     check = check_command_stream(np.arange(len(Q)) * 1e-3, Q)
     assert check.success, check.status
     # No pause the driver would hold on (its --expire_sec, 0.05 here), as the sender measured
-    # it and as the driver received it. The 20 ms target is a figure of the machine (the
-    # hypervisor here stalls real-time processes 10-20 ms at times):
-    # benchmarks/bench_panda_stream.py measures it.
+    # it and as the commands arrived (bounded below: the stand-in's own stalls are not the
+    # stream's). The 20 ms target is a figure of the machine (the hypervisor here stalls
+    # real-time processes 10-20 ms at times): benchmarks/bench_panda_stream.py measures it.
     assert arm.max_gap < 0.05, f"the stream paused {arm.max_gap * 1e3:.1f} ms"
-    assert np.diff(record["received"]).max() < 0.05
+    assert arrival_gaps(record).max() < 0.05, record_summary(record)
 
 
+@pytest.mark.realtime
 def test_a_silent_status_stops_the_motion_within_150_ms(tmp_path):
     url = _url(3)
     peer = _Peer(url, tmp_path / "commands.npz", "--drop-status-after", "1.0")
@@ -177,6 +180,7 @@ def test_a_silent_status_stops_the_motion_within_150_ms(tmp_path):
     assert np.abs(held[0] - arm.status.q).max() < 1e-12  # the last measured position
 
 
+@pytest.mark.realtime
 def test_move_arm_plans_from_the_measured_position_and_arrives(tmp_path):
     """apps/move_arm.py --hardware against the stand-in driver, which starts off the ready
     pose: planned, timed, checked, streamed, arrived; the stream within Franka's limits."""
@@ -200,8 +204,8 @@ def test_move_arm_plans_from_the_measured_position_and_arrives(tmp_path):
     np.testing.assert_allclose(Q[0], start, atol=1e-9)      # it held the measured start
     np.testing.assert_allclose(Q[-1], PANDA_READY_Q, atol=1e-9)
     check = check_command_stream(np.arange(len(Q)) * 1e-3, Q)
-    assert check.success, check.status
-    assert np.diff(record["received"]).max() < PANDA_DRIVER_EXPIRE  # the stand-in's expire
+    assert check.success, (check.status, record_summary(record))
+    assert arrival_gaps(record).max() < PANDA_DRIVER_EXPIRE, record_summary(record)
 
 
 def test_move_arm_refuses_an_in_process_lcm_url(capsys):
@@ -216,6 +220,7 @@ def test_move_arm_refuses_an_in_process_lcm_url(capsys):
     assert "7 joint positions" in capsys.readouterr().err
 
 
+@pytest.mark.realtime
 def test_an_arm_that_does_not_follow_stops_the_motion(tmp_path):
     """A sluggish arm (0.5 s lag): its measured position falls > 0.05 rad behind the command
     the driver reports tracking, and the watchdog stops the motion."""
@@ -306,7 +311,57 @@ def test_an_interrupted_lcm_read_is_read_again_and_stop_ends_the_run_with_its_re
     peer._lcm = reads = _FailingReads(peer, fail_on={2, 6}, stop_on=6)
     peer.run()
     assert reads.calls == 6
-    assert set(np.load(record)) >= {"received", "utime", "q", "expired", "loop_max_gap"}
+    assert set(np.load(record)) >= {"received", "read_floor", "utime", "q", "expired",
+                                    "late_reads", "loop_max_gap"}
+
+
+def _command(utime: int) -> bytes:
+    from drake import lcmt_panda_command
+
+    msg = lcmt_panda_command()
+    msg.utime, msg.control_mode_expected = utime, 1
+    msg.num_joint_position, msg.joint_position = 7, list(PANDA_READY_Q)
+    return msg.encode()
+
+
+def test_a_command_is_judged_stale_when_it_can_first_have_arrived_not_when_a_late_stand_in_reads_it(
+        tmp_path):
+    """The stand-in shares the host's cores; the driver does not. A command fresh when the
+    stand-in last looked is taken even if the stand-in reads it late (counted as its own
+    lateness); one already stale then is expired; on time, the rule is the driver's."""
+    from station.panda_lcm import wall_utime
+    from station.panda_lcm_peer import PandaLcmPeer, PandaPeerConfig
+
+    peer = PandaLcmPeer(PandaPeerConfig("memq://", expire=0.05, realtime_priority=0,
+                                        record=tmp_path / "r.npz"))
+    now = wall_utime()
+    peer._floor_utime = now - 90_000          # the stand-in last read 90 ms ago (it stalled)
+    peer._on_command("PANDA_COMMAND", _command(now - 80_000))   # sent 10 ms after that read
+    assert (peer.expired, peer.late_reads, len(peer.received)) == (0, 1, 1)
+    peer._on_command("PANDA_COMMAND", _command(now - 200_000))  # 110 ms old at that read
+    assert (peer.expired, len(peer.received)) == (1, 1)
+    peer._floor_utime = wall_utime()          # on time: 60 ms old is stale, 20 ms is fresh
+    peer._on_command("PANDA_COMMAND", _command(wall_utime() - 60_000))
+    peer._on_command("PANDA_COMMAND", _command(wall_utime() - 20_000))
+    assert (peer.expired, peer.late_reads, len(peer.received)) == (2, 1, 2)
+    peer._on_command("PANDA_COMMAND", _command(wall_utime() + 60_000))  # from the future
+    assert peer.expired == 3
+    peer.save()
+    record = dict(np.load(tmp_path / "r.npz"))
+    assert (int(record["expired"]), int(record["late_reads"])) == (3, 1)
+    assert "3 expired, 1 read late" in record_summary(record)
+
+
+def test_arrival_gaps_bound_the_streams_pauses_from_below_without_the_stand_ins_stalls():
+    # Three commands read on time 1 ms apart, then the stand-in stalls 80 ms and reads the 80
+    # queued ones at once: no pause of the stream. Then a real 60 ms pause of the sender.
+    received = [0.000, 0.001, 0.002] + [0.082] * 80 + [0.142]
+    floor = [-0.0005, 0.0005, 0.0015] + [0.002] * 80 + [0.1415]
+    gaps = arrival_gaps({"received": np.array(received), "read_floor": np.array(floor)})
+    assert len(gaps) == len(received) - 1
+    assert gaps[:82].max() < 1e-3
+    assert gaps[-1] == pytest.approx(0.0595)
+    assert len(arrival_gaps({"received": np.zeros(1), "read_floor": np.zeros(1)})) == 0
 
 
 def test_an_lcm_socket_that_keeps_failing_is_a_typed_error_and_the_record_is_written(tmp_path):

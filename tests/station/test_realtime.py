@@ -54,3 +54,23 @@ def test_priority_zero_asks_for_nothing_and_bad_ones_are_refused(calls):
             request_realtime(bad)
     with pytest.raises(StationError, match="1-99"):  # before any process starts
         PandaLcmConfig("udpm://239.255.76.67:7667?ttl=0", realtime_priority=120)
+
+
+def test_available_cpus_is_the_affinity_or_the_cgroup_quota_where_lower(tmp_path, monkeypatch):
+    from station.realtime import available_cpus
+
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1, 2, 3})
+    assert available_cpus(str(tmp_path)) == 4.0                # no cgroup files
+    (tmp_path / "cpu.max").write_text("max 100000\n")
+    assert available_cpus(str(tmp_path)) == 4.0                # v2, no quota
+    (tmp_path / "cpu.max").write_text("150000 100000\n")
+    assert available_cpus(str(tmp_path)) == 1.5                # v2 quota below the cores
+    (tmp_path / "cpu.max").write_text("800000 100000\n")
+    assert available_cpus(str(tmp_path)) == 4.0                # quota above the cores
+    (tmp_path / "cpu.max").unlink()
+    (tmp_path / "cpu").mkdir()
+    (tmp_path / "cpu" / "cpu.cfs_quota_us").write_text("100000\n")
+    (tmp_path / "cpu" / "cpu.cfs_period_us").write_text("100000\n")
+    assert available_cpus(str(tmp_path)) == 1.0                # v1 quota
+    (tmp_path / "cpu" / "cpu.cfs_quota_us").write_text("-1\n")
+    assert available_cpus(str(tmp_path)) == 4.0                # v1, no quota

@@ -17,6 +17,9 @@ import pytest
 
 from cell.panda import PANDA_DRIVER_EXPIRE, PANDA_READY_Q
 from cell.paths import REPO_ROOT
+from station.panda_lcm_peer import arrival_gaps, record_summary
+
+pytestmark = pytest.mark.realtime
 
 
 def _app(name):
@@ -82,15 +85,16 @@ def test_a_dry_run_trial_through_lcm_and_can_reaches_a_verdict(tmp_path, buses):
     assert row.extra["judge_kind"] == "hand"
     record = np.load(tmp_path / "commands.npz")
     Q = record["q"]
-    assert record["expired"] == 0 and len(Q) > 5000
+    assert record["expired"] == 0 and len(Q) > 5000, record_summary(record)
     np.testing.assert_allclose(Q[0], PANDA_READY_Q, atol=1e-9)
     check = check_command_stream(np.arange(len(Q)) * 1e-3, Q)
     assert check.success, check.status
     # What the driver requires of the stream: every command fresh when it arrives (none expired,
-    # above) and no pause as long as its --expire_sec. The sender's 20 ms target is a figure of
+    # above) and no pause as long as its --expire_sec (as the commands arrived, bounded below:
+    # the stand-in's own stalls are not the stream's). The sender's 20 ms target is a figure of
     # the machine it runs on (the hypervisor here stalls real-time processes 10-20 ms at
     # times): benchmarks/bench_panda_stream.py measures it.
-    assert np.diff(record["received"]).max() < PANDA_DRIVER_EXPIRE
+    assert arrival_gaps(record).max() < PANDA_DRIVER_EXPIRE, record_summary(record)
     if "execution" in row.extra:  # the trial logs the stream as the sender measured it
         stream = row.extra["command_stream"]
         assert stream["sent"] > 5000 and stream["max_gap"] < PANDA_DRIVER_EXPIRE
@@ -210,7 +214,7 @@ def test_eye_to_hand_on_the_cell_moves_planned_and_checked_and_fails_cleanly(tmp
     assert np.abs(Q - Q[0]).max() > 0.3  # it went to the calibration poses
     check = check_command_stream(np.arange(len(Q)) * 1e-3, Q)
     assert check.success, check.status
-    assert np.diff(record["received"]).max() < PANDA_DRIVER_EXPIRE  # as in the trial's test
+    assert arrival_gaps(record).max() < PANDA_DRIVER_EXPIRE, record_summary(record)  # as above
 
 
 def test_the_demo_runs_on_the_cell_planned_checked_and_judged_by_the_hand(tmp_path, buses,
@@ -235,7 +239,7 @@ def test_the_demo_runs_on_the_cell_planned_checked_and_judged_by_the_hand(tmp_pa
     assert "held" in out and "judge (hand): held" in out
     record = np.load(tmp_path / "commands.npz")
     Q = record["q"]
-    assert record["expired"] == 0
+    assert record["expired"] == 0, record_summary(record)
     np.testing.assert_allclose(Q[0], PANDA_READY_Q, atol=1e-9)
     assert check_command_stream(np.arange(len(Q)) * 1e-3, Q).success
     assert np.abs(Q[:, 6] - Q[0, 6]).max() > 1.2  # joint 7 rotated by about 90 degrees
