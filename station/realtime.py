@@ -106,12 +106,12 @@ print(json.dumps({"granted": granted, "worst": worst, "over_5ms": over}), flush=
 
 
 class StallProbe:
-    """An idle process at the real-time priority the Panda's command process asks for, which
-    only sleeps ``interval`` [s] at a time and measures how late it wakes: what the machine itself does to
-    a real-time process (a hypervisor's steal, a container's CPU quota), apart from any code of
-    this project. Runs from :meth:`start` until :meth:`stop` (or ``seconds``); then ``worst``
-    [s] is its largest stall, ``over_5ms`` the count of stalls over 5 ms and ``granted`` the
-    scheduling it got (``request_realtime``)."""
+    """An idle process at a real-time priority (by default the one the Panda's command process
+    asks for) that only sleeps ``interval`` [s] at a time and measures how late it wakes: what
+    the machine itself does to a real-time process (a hypervisor's steal, a container's CPU
+    quota), apart from any code of this project. Runs from :meth:`start` until :meth:`stop` (or
+    ``seconds``); then ``worst`` [s] is its largest stall, ``over_5ms`` the count of stalls over
+    5 ms and ``granted`` the scheduling it got (``request_realtime``)."""
 
     def __init__(self, priority: int = DEFAULT_REALTIME_PRIORITY, seconds: float = 3600.0,
                  interval: float = 0.0005) -> None:
