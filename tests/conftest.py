@@ -49,9 +49,7 @@ def pytest_runtest_call(item):
     if "realtime" not in item.keywords:
         yield
         return
-    from station.realtime import StallProbe
-
-    from station.realtime import DEFAULT_REALTIME_PRIORITY
+    from station.realtime import DEFAULT_REALTIME_PRIORITY, StallProbe
 
     # One priority above the sender's and the stand-in's, so that they cannot delay it: it
     # measures the machine, not them. 2 ms turns: light, and fine enough for 25 ms.
