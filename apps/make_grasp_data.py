@@ -1,7 +1,7 @@
 """Make the Multi-FinGAN training data: rendered views and labelled force-closure grasps.
 
     .venv/bin/python apps/make_grasp_data.py --split train [--out data/grasps]
-        [--objects N | NAME,NAME,...] [--views 20] [--grasps 120] [--sa-runs 1]
+        [--objects N | NAME,NAME,...] [--views 20] [--grasps 120] [--sa-runs 0]
         [--workers 2 | --ray-address ADDR] [--seed 0] [--resume]
 
 Per object of the split (family-wise splits of `make objects`; primitives need no files): V

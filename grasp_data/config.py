@@ -18,7 +18,9 @@ class GraspSearchConfig:
     surface point along its inward normal with a random roll and the spread of a random
     taxonomy class's average posture +- ``spread_jitter`` [rad], in three kinds:
     a ``palm_fraction`` with open fingers and the palm ``palm_standoff`` [m] from the surface,
-    so that it touches as in power grasps; a ``contact_fraction`` with the proximal joints
+    so that it touches as in power grasps (those whose finger links start inside the object are
+    dropped before they are closed: on flat faces the spread knuckles stand out of the palm's
+    plane); a ``contact_fraction`` with the proximal joints
     pre-flexed by a uniform angle up to ``preflex_max`` [rad], backed off along the approach
     axis to the first of ``approach_step`` [m] steps (up to ``approach_max``) where the hand is
     ``approach_gap`` [m] clear of the object and clear of the table (GraspIt!'s "approach until
@@ -26,7 +28,10 @@ class GraspSearchConfig:
     and the palm a uniform ``standoff`` [m] away, so the fingertips close on the object as in
     precision grasps. Batches run until ``target`` grasps are kept or ``max_batches`` were
     tried; and ``sa_runs`` runs of the
-    simulated-annealing baseline (``sa_iterations`` each, None: GraspIt!'s full schedule).
+    simulated-annealing baseline (``sa_iterations`` each, None: GraspIt!'s full schedule; none
+    by default: a run took 60-130 s of an object's 130-310 s and gave 2-12 of its grasps, while
+    palm candidates at ``palm_fraction`` 0.6 give as many palm contacts, measured on 12 and 4
+    train objects).
     The table is checked with the posture each candidate actually starts from: a hand whose
     open fingers would reach into the table has them pre-flexed by the least multiple of
     ``table_preflex_step`` [rad] (up to ``table_preflex_max``) that keeps every sample
@@ -50,15 +55,15 @@ class GraspSearchConfig:
     max_batches: int = 10
     standoff: tuple[float, float] = (0.03, 0.11)
     palm_standoff: tuple[float, float] = (0.0, 0.0015)
-    palm_fraction: float = 0.35
-    contact_fraction: float = 0.35
+    palm_fraction: float = 0.6
+    contact_fraction: float = 0.25
     preflex_max: float = 0.8
     approach_step: float = 0.005
     approach_max: float = 0.15
     approach_gap: float = 0.003
     approach_extra: float = 0.01
     spread_jitter: float = 0.15
-    sa_runs: int = 1
+    sa_runs: int = 0
     sa_iterations: int | None = None
     mu: float = PAD_FRICTION
     max_interpenetration_cm3: float = 0.5

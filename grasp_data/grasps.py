@@ -217,6 +217,20 @@ def approach_to_contact(hand: PlannerHand, sdf, plane: np.ndarray, X_OH: np.ndar
     return X, q[found]
 
 
+def fingers_clear_of_object(hand: PlannerHand, sdf, X_OH: np.ndarray, q: np.ndarray
+                            ) -> tuple[np.ndarray, np.ndarray]:
+    """The palm candidates whose finger links all start outside the object (the palm itself
+    may touch it). The open fingers lie in the palm's plane and the spread knuckles stand 1 cm
+    out of it, so a palm on a flat face starts with them inside the object: such candidates
+    were closed and then refused for interpenetration (measured), and pre-flexing freed none
+    (the knuckles do not flex). Returns the kept poses and postures."""
+    if len(X_OH) == 0:
+        return X_OH, q
+    minimum = sample_distances(hand, sdf, hand.link_poses(X_OH, q), 0.0).minimum
+    keep = np.delete(minimum, hand.link_names.index(HAND_BASE_LINK), axis=1).min(axis=1) >= 0.0
+    return X_OH[keep], q[keep]
+
+
 def _sampler_round(hand: PlannerHand, mesh, sdf, config: GraspSearchConfig,
                    rng: np.random.Generator, plane: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """One round of ``config.batch`` candidates of the three kinds (GraspSearchConfig)."""
@@ -224,11 +238,15 @@ def _sampler_round(hand: PlannerHand, mesh, sdf, config: GraspSearchConfig,
     n_contact = int(round(config.contact_fraction * config.batch))
     n_far = config.batch - n_palm - n_contact
     X_parts, q_parts = [], []
-    for n, standoff in ((n_palm, config.palm_standoff), (n_far, config.standoff)):
+    for n, standoff, palm in ((n_palm, config.palm_standoff, True),
+                              (n_far, config.standoff, False)):
         if n > 0:
-            X_parts.append(surface_approach_grasps(
-                mesh, n, rng, ApproachSamplerConfig(standoff=standoff))[0])
-            q_parts.append(class_preshapes(n, rng, config.spread_jitter))
+            X = surface_approach_grasps(mesh, n, rng, ApproachSamplerConfig(standoff=standoff))[0]
+            q = class_preshapes(n, rng, config.spread_jitter)
+            if palm:
+                X, q = fingers_clear_of_object(hand, sdf, X, q)
+            X_parts.append(X)
+            q_parts.append(q)
     if n_contact > 0:
         X = surface_approach_grasps(mesh, n_contact, rng,
                                     ApproachSamplerConfig(standoff=(0.0, 0.0)))[0]

@@ -11,7 +11,7 @@ from cell.barrett import DISTAL_COUPLING, opened_posture
 from grasp_data.config import GraspSearchConfig
 from planner.hand import PlannerHand
 
-__all__ = ["arrival_clear", "lowest_height", "preflex_to_clear", "table_gap",
+__all__ = ["arrival_clear", "lowest_height", "preflex_to_clear", "preflexed", "table_gap",
            "upright_table_plane"]
 
 
@@ -70,6 +70,16 @@ def arrival_clear(hand: PlannerHand, plane: np.ndarray, X_OH: np.ndarray, q_clos
     return _clear_at(hand, plane, X_OH, q, config.approach_backoff, 0.5 * config.table_clearance)
 
 
+def preflexed(q: np.ndarray, level: float) -> np.ndarray:
+    """Postures q (B x 7, grasp order) with every proximal joint flexed to at least ``level``
+    [rad], the distal joints of the flexed ones following through the coupling."""
+    out = np.asarray(q, dtype=float).copy()
+    flexed = np.maximum(out[:, 1:4], level)
+    out[:, 4:] = np.where(flexed > out[:, 1:4], DISTAL_COUPLING * flexed, out[:, 4:])
+    out[:, 1:4] = flexed
+    return out
+
+
 def preflex_to_clear(hand: PlannerHand, plane: np.ndarray, X_OH: np.ndarray, q: np.ndarray,
                      config: GraspSearchConfig) -> tuple[np.ndarray, np.ndarray]:
     """The candidates whose hand clears the table (``GraspSearchConfig``): each with its
@@ -82,10 +92,7 @@ def preflex_to_clear(hand: PlannerHand, plane: np.ndarray, X_OH: np.ndarray, q: 
     for k, level in enumerate(levels):
         if len(todo) == 0:
             break
-        qq = out[todo].copy()
-        flexed = np.maximum(qq[:, 1:4], level)
-        qq[:, 4:] = np.where(flexed > qq[:, 1:4], DISTAL_COUPLING * flexed, qq[:, 4:])
-        qq[:, 1:4] = flexed
+        qq = preflexed(out[todo], level)
         clear = _clear_at(hand, plane, X_OH[todo], qq, config.approach_backoff,
                           config.table_clearance)
         out[todo[clear]] = qq[clear]

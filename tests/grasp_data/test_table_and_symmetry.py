@@ -126,3 +126,30 @@ def test_upright_table_plane_is_under_the_lowest_vertex():
     mesh = trimesh.creation.box((0.05, 0.05, 0.1))
     plane = upright_table_plane(mesh.vertices)
     np.testing.assert_allclose(plane, [0, 0, 1, 0.05])
+
+
+def test_palm_candidates_whose_fingers_start_inside_the_object_are_dropped(hand):
+    """The open fingers lie in the palm's plane, the spread knuckles standing 1 cm out of it: a
+    palm on a sphere's surface has them clear (the surface falls away) and is kept as it is; a
+    palm on a box's face has the knuckles in the box and is dropped."""
+    from grasp_data.grasps import fingers_clear_of_object
+    from planner.proximity import sample_distances
+
+    fingers = [i for i, n in enumerate(hand.link_names) if n != "bh_base_link"]
+    sphere = trimesh.creation.icosphere(subdivisions=4, radius=0.03)
+    box = trimesh.creation.box(extents=(0.2, 0.2, 0.06))
+    X = np.tile(np.eye(4), (2, 1, 1))
+    q = np.zeros((2, 7))
+    q[1, 0] = 0.8  # a wider spread too
+    for mesh, kept in ((sphere, 2), (box, 0)):
+        sdf = ObjectSdf.from_mesh(mesh)
+        X[:, :3, 3] = [0.0, 0.0, mesh.bounds[0, 2] - 0.001]  # palm 1 mm below, facing +z
+        before = sample_distances(hand, sdf, hand.link_poses(X, q), 0.0).minimum
+        X_kept, q_kept = fingers_clear_of_object(hand, sdf, X, q)
+        assert len(X_kept) == kept
+        if mesh is sphere:
+            assert before[:, fingers].min() >= 0.0
+            np.testing.assert_array_equal(q_kept, q)
+            np.testing.assert_array_equal(X_kept, X)
+        else:
+            assert before[:, fingers].min() < -0.005
