@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -57,7 +58,11 @@ def _q(*head: float) -> np.ndarray:
 
 
 START, GOAL = _q(-1.0, 0.0, 0.3), _q(1.0, 0.0, -0.3)
-FAST = PathPlannerConfig(timeout=2.0, attempts=1)
+FAST = PathPlannerConfig(timeout=30.0, simplify_timeout=30.0, attempts=1)
+"""One attempt. The wall-clock limits are wide, so that a loaded machine changes no result: OMPL
+returns at its first solution and shortcutting stops once a round changes nothing, so they end
+as soon as on an idle machine (a 2 s limit gave no_path, and a 1 s shortcut limit could end a
+seeded path early, on a busy 2-core machine). The limits themselves are tested below."""
 
 
 def _assert_valid(checker: ToyChecker, result, qs, qg) -> None:
@@ -74,9 +79,9 @@ def _assert_valid(checker: ToyChecker, result, qs, qg) -> None:
 def test_detour_around_wall_is_collision_free():
     checker = ToyChecker(balls=[(_q(0.0, 1.7, 0.9), 0.25)])
     assert not checker.edge_free(START, GOAL, step=DENSE_STEP)
-    # Its budget is not the point here: at 2 s (FAST) this detour ran out of time on a loaded
-    # 2-core CI machine (no_path after 2.01 s; 2.04 s to success on another run).
-    result = plan_joint_path(checker, START, GOAL, PathPlannerConfig(timeout=10.0, attempts=1))
+    # Its budget is not the point here: at 2 s this detour ran out of time on a loaded 2-core
+    # CI machine (no_path after 2.01 s; 2.04 s to success on another run).
+    result = plan_joint_path(checker, START, GOAL, FAST)
     _assert_valid(checker, result, START, GOAL)
     assert len(result.waypoints) >= 3
     assert np.max(result.waypoints[:, 1]) > 1.3  # went around the wall's end
@@ -88,13 +93,12 @@ def test_detour_around_wall_is_collision_free():
 @pytest.mark.parametrize("motion_check", ["checker", "discrete"])
 def test_same_seed_same_path(motion_check):
     checker = ToyChecker()
-    config = PathPlannerConfig(timeout=2.0, attempts=1, motion_check=motion_check, seed=3)
+    config = replace(FAST, motion_check=motion_check, seed=3)
     first = plan_joint_path(checker, START, GOAL, config)
     second = plan_joint_path(checker, START, GOAL, config)
     _assert_valid(checker, first, START, GOAL)
     np.testing.assert_array_equal(first.waypoints, second.waypoints)
-    other = plan_joint_path(checker, START, GOAL, PathPlannerConfig(
-        timeout=2.0, attempts=1, motion_check=motion_check, seed=4))
+    other = plan_joint_path(checker, START, GOAL, replace(config, seed=4))
     _assert_valid(checker, other, START, GOAL)
     assert other.waypoints.shape != first.waypoints.shape or not np.array_equal(
         other.waypoints, first.waypoints)
@@ -247,7 +251,8 @@ def test_drake_panda_around_pillar(drake_checker):
         q_goal = q_start * mirror
         assert drake_checker.config_free(q_start) and drake_checker.config_free(q_goal)
         assert not drake_checker.edge_free(q_start, q_goal)
-        result = plan_joint_path(drake_checker, q_start, q_goal, PathPlannerConfig(timeout=3.0))
+        result = plan_joint_path(drake_checker, q_start, q_goal,
+                                 PathPlannerConfig(timeout=30.0, simplify_timeout=30.0))
         assert result.success, result.status
         W = result.waypoints  # noqa: N806
         np.testing.assert_array_equal(W[[0, -1]], [q_start, q_goal])
