@@ -26,8 +26,10 @@ class GraspSearchConfig:
     ``approach_gap`` [m] clear of the object and clear of the table (GraspIt!'s "approach until
     contact"), then a further uniform 0 to ``approach_extra`` [m]; the rest with open fingers
     and the palm a uniform ``standoff`` [m] away, so the fingertips close on the object as in
-    precision grasps. Batches run until ``target`` grasps are kept or ``max_batches`` were
-    tried; and ``sa_runs`` runs of the
+    precision grasps. Batches run until ``target`` grasps are kept, ``max_batches`` were
+    tried, or ``stale_batches`` batches in a row each kept fewer than ``stale_kept`` (0: never;
+    thin objects such as a fork kept 1-22 grasps in 10 batches, 260-500 s, measured); and
+    ``sa_runs`` runs of the
     simulated-annealing baseline (``sa_iterations`` each, None: GraspIt!'s full schedule; none
     by default: a run took 60-130 s of an object's 130-310 s and gave 2-12 of its grasps, while
     palm candidates at ``palm_fraction`` 0.6 give as many palm contacts, measured on 12 and 4
@@ -53,6 +55,8 @@ class GraspSearchConfig:
     target: int = 120
     batch: int = 550
     max_batches: int = 10
+    stale_batches: int = 3
+    stale_kept: int = 2
     standoff: tuple[float, float] = (0.03, 0.11)
     palm_standoff: tuple[float, float] = (0.0, 0.0015)
     palm_fraction: float = 0.6
@@ -78,8 +82,10 @@ class GraspSearchConfig:
     min_rotation_deg: float = 15.0
 
     def __post_init__(self) -> None:
-        if self.target < 1 or self.batch < 1 or self.max_batches < 0 or self.sa_runs < 0:
-            raise GraspDataError("target and batch must be >= 1, max_batches and sa_runs >= 0.")
+        if (self.target < 1 or self.batch < 1 or self.max_batches < 0 or self.sa_runs < 0
+                or self.stale_batches < 0 or self.stale_kept < 1):
+            raise GraspDataError("target, batch and stale_kept must be >= 1; max_batches, "
+                                 "sa_runs and stale_batches >= 0.")
         if self.sa_iterations is not None and self.sa_iterations < 1:
             raise GraspDataError(f"sa_iterations must be >= 1 (or None for the full schedule), "
                                  f"got {self.sa_iterations}.")

@@ -296,11 +296,16 @@ def find_object_grasps(hand: PlannerHand, obj: ObjectInfo, mesh, config: GraspSe
         _log.info("sa run %d: %d candidates, %d kept", run + 1, len(result.X_OH), kept)
     timings["sa"] = time.perf_counter() - start
     t = time.perf_counter()
-    for _ in range(config.max_batches):
+    stale = 0
+    for batch in range(config.max_batches):
         if len(collector.rows) >= config.target:
             break
         X, q = _clear_candidates(hand, mesh, obj.sdf, plane, config, rng)
-        collector.add(X, q, "sampler")
+        stale = stale + 1 if collector.add(X, q, "sampler") < config.stale_kept else 0
+        if config.stale_batches and stale >= config.stale_batches:
+            _log.info("sampler: %d batches in a row kept fewer than %d grasps; stopped after "
+                      "%d of %d", stale, config.stale_kept, batch + 1, config.max_batches)
+            break
     timings["sampler"] = time.perf_counter() - t
     t = time.perf_counter()
     centre, angles = vertical_symmetry(obj.sdf, mesh, config, rng)

@@ -153,3 +153,22 @@ def test_palm_candidates_whose_fingers_start_inside_the_object_are_dropped(hand)
             np.testing.assert_array_equal(X_kept, X)
         else:
             assert before[:, fingers].min() < -0.005
+
+
+def test_the_sampler_stops_after_stale_batches_when_batches_keep_nothing(hand):
+    """With an interpenetration limit no grasp meets, no batch keeps a grasp, so the search
+    ends after ``stale_batches`` batches, not ``max_batches``; with 0 it tries them all."""
+    from grasp_data.grasps import find_object_grasps
+    from planner.evaluate import ObjectInfo
+
+    mesh = trimesh.creation.box(extents=(0.05, 0.05, 0.05))
+    info = ObjectInfo.from_sdf(ObjectSdf.from_mesh(mesh))
+    for stale, batches in ((1, 1), (0, 3)):
+        config = GraspSearchConfig(target=5, batch=20, max_batches=3, stale_batches=stale,
+                                   max_interpenetration_cm3=-1.0, symmetry_copies=0)
+        found = find_object_grasps(hand, info, mesh, config, np.random.default_rng(0))
+        assert len(found) == 0
+        assert found.candidates["sampler"] <= batches * config.batch
+        assert found.candidates["sampler"] > (batches - 1) * config.batch
+    with pytest.raises(Exception, match="stale_kept"):
+        GraspSearchConfig(stale_kept=0)
