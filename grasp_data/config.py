@@ -44,7 +44,9 @@ class GraspSearchConfig:
     its centroid (``symmetry_tolerance`` [m] mean surface deviation), each kept grasp is also
     tried at up to ``symmetry_copies`` rotated copies (every 1/k turn for a k-fold symmetry,
     evenly spread angles for a body of revolution), kept by the same rules.
-    Kept: force closure after close-hand at friction ``mu`` [-], interpenetration at most
+    Kept: force closure after close-hand at friction ``mu`` [-] with epsilon at least
+    ``min_epsilon`` (below it the margin is the quality LP's rounding: a grasp kept at 1e-11
+    re-evaluated to 0, measured), interpenetration at most
     ``max_interpenetration_cm3`` [cm^3], every hand sample at least ``table_clearance`` [m] above
     the table plane of the object's upright resting pose, both closed and in the posture the
     robot arrives in (closed, opened by ``pregrasp_gap`` [rad]; also backed off by
@@ -70,6 +72,7 @@ class GraspSearchConfig:
     sa_runs: int = 0
     sa_iterations: int | None = None
     mu: float = PAD_FRICTION
+    min_epsilon: float = 1e-6
     max_interpenetration_cm3: float = 0.5
     table_clearance: float = 0.002
     table_preflex_step: float = 0.2
@@ -99,6 +102,8 @@ class GraspSearchConfig:
                                  "approach_extra and preflex_max >= 0.")
         if not 0.0 < self.mu:
             raise GraspDataError(f"mu must be > 0, got {self.mu}.")
+        if not 0.0 <= self.min_epsilon < 1.0:
+            raise GraspDataError(f"min_epsilon must be in [0, 1), got {self.min_epsilon}.")
         if not (0.0 < self.table_preflex_step and 0.0 <= self.table_preflex_max
                 and self.approach_backoff >= 0.0 and self.pregrasp_gap >= 0.0
                 and self.symmetry_copies >= 0 and self.symmetry_tolerance > 0.0):

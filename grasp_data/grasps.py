@@ -156,7 +156,8 @@ class _Collector:
         eps = ev.epsilon
         surface = self.hand.surface_points(self.hand.link_poses(X_OH, ev.q))
         height = (surface @ self.plane[:3] + self.plane[3]).min(axis=1)
-        good = (ev.force_closure & (ev.interpenetration_cm3 <= self.config.max_interpenetration_cm3)
+        good = (ev.force_closure & (eps >= self.config.min_epsilon)
+                & (ev.interpenetration_cm3 <= self.config.max_interpenetration_cm3)
                 & (height >= 0.5 * self.config.table_clearance) & ev.close.success)
         good &= arrival_clear(self.hand, self.plane, X_OH, ev.q, self.config)
         idx = np.flatnonzero(good)
