@@ -130,9 +130,16 @@ def test_losses(sphere, kinematics):
         == pytest.approx(0.0, abs=1e-6)
     assert orientation_loss(R, torch.tensor([[0.0, 0.0, -0.1]]), torch.zeros(1, 3)).item() \
         == pytest.approx(2.0, abs=1e-6)
-    critic = Discriminator(MultiFinGanConfig().network)
+    # A linear critic w . x has the gradient w everywhere: the penalty is (|w| - 1)^2, 0 when
+    # the critic is 1-Lipschitz exactly; the network's own critic gives a finite penalty.
     real, fake = torch.randn(8, 7), torch.randn(8, 7)
-    assert gradient_penalty(critic, real, fake).item() >= 0.0
+    for norm in (3.0, 1.0, 0.5):
+        w = torch.zeros(7)
+        w[2] = norm
+        assert gradient_penalty(lambda x, w=w: x @ w, real, fake).item() == \
+            pytest.approx((norm - 1.0) ** 2, abs=1e-6)
+    critic = Discriminator(MultiFinGanConfig().network)
+    assert torch.isfinite(gradient_penalty(critic, real, fake))
 
 
 def _view_image():

@@ -137,7 +137,14 @@ def test_completed_mesh_feeds_the_planner_sdf():
     view = sample_view(trimesh.creation.box((0.05, 0.07, 0.10)), np.random.default_rng(4))
     result = completer.complete(view.points_W, view.X_WC)
     assert result.success and set(result.timings) >= {"network", "mesh", "total"}
-    ObjectSdf.from_mesh(result.mesh)
+    sdf = ObjectSdf.from_mesh(result.mesh)
+    # Zero on the completed surface (to the grid's resolution), negative inside, positive out.
+    on_surface = sdf.distance(np.asarray(result.mesh.vertices))
+    assert np.abs(on_surface).max() < 2.0 * sdf.spacing
+    inside = trimesh.sample.volume_mesh(result.mesh, 50)
+    assert len(inside) and np.all(sdf.distance(inside) < 0.0)
+    lo, hi = result.mesh.bounds
+    assert np.all(sdf.distance(np.array([hi + 0.02, lo - 0.02])) > 0.0)
 
 
 def test_too_few_points_is_a_result_not_an_error():
