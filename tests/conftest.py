@@ -57,7 +57,11 @@ def pytest_runtest_call(item):
     try:
         yield
     finally:
-        item.stall_probe = probe.stop()
+        try:
+            item.stall_probe = probe.stop()
+        except Exception as error:  # no figure: the test's own outcome stands
+            item.stall_probe = None
+            item.add_report_section("call", "stall probe", f"the probe failed: {error}")
 
 
 @pytest.hookimpl(hookwrapper=True)
