@@ -11,7 +11,7 @@ from cell.barrett import DISTAL_COUPLING, opened_posture
 from grasp_data.config import GraspSearchConfig
 from planner.hand import PlannerHand
 
-__all__ = ["arrival_clear", "lowest_height", "preflex_to_clear", "preflexed", "table_gap",
+__all__ = ["arrival_clear", "lowest_height", "preflex_to_clear", "table_gap",
            "upright_table_plane"]
 
 
@@ -70,7 +70,7 @@ def arrival_clear(hand: PlannerHand, plane: np.ndarray, X_OH: np.ndarray, q_clos
     return _clear_at(hand, plane, X_OH, q, config.approach_backoff, 0.5 * config.table_clearance)
 
 
-def preflexed(q: np.ndarray, level: float) -> np.ndarray:
+def _preflexed(q: np.ndarray, level: float) -> np.ndarray:
     """Postures q (B x 7, grasp order) with every proximal joint flexed to at least ``level``
     [rad], the distal joints of the flexed ones following through the coupling."""
     out = np.asarray(q, dtype=float).copy()
@@ -92,7 +92,7 @@ def preflex_to_clear(hand: PlannerHand, plane: np.ndarray, X_OH: np.ndarray, q: 
     for k, level in enumerate(levels):
         if len(todo) == 0:
             break
-        qq = preflexed(out[todo], level)
+        qq = _preflexed(out[todo], level)
         clear = _clear_at(hand, plane, X_OH[todo], qq, config.approach_backoff,
                           config.table_clearance)
         out[todo[clear]] = qq[clear]

@@ -17,6 +17,7 @@ import os
 import subprocess
 import sys
 
+from cell.paths import REPO_ROOT
 from station.errors import StationError
 
 __all__ = ["DEFAULT_REALTIME_PRIORITY", "NICE_FALLBACK", "StallProbe", "available_cpus",
@@ -107,18 +108,18 @@ print(json.dumps({"granted": granted, "worst": worst, "over_5ms": over}), flush=
 
 class StallProbe:
     """An idle process at a real-time priority (by default the one the Panda's command process
-    asks for) that only sleeps ``interval`` [s] at a time and measures how late it wakes: what
-    the machine itself does to a real-time process (a hypervisor's steal, a container's CPU
-    quota), apart from any code of this project. Runs from :meth:`start` until :meth:`stop` (or
-    ``seconds``); then ``worst`` [s] is its largest stall, ``over_5ms`` the count of stalls over
-    5 ms and ``granted`` the scheduling it got (``request_realtime``)."""
+    asks for; 0: normal priority) that only sleeps ``interval`` [s] at a time and measures how
+    late it wakes: what the machine itself does to a real-time process (a hypervisor's steal, a
+    container's CPU quota), apart from any code of this project. Runs from :meth:`start` until
+    :meth:`stop` (or ``seconds``); then ``worst`` [s] is its largest stall, ``over_5ms`` the
+    count of stalls over 5 ms and ``granted`` the scheduling it got (``request_realtime``)."""
 
     def __init__(self, priority: int = DEFAULT_REALTIME_PRIORITY, seconds: float = 3600.0,
                  interval: float = 0.0005) -> None:
         check_priority(priority)
         if not 0.0 < interval <= 0.005:
             raise StationError(f"StallProbe interval must be in (0, 5 ms], got {interval} s")
-        self.priority, self.seconds = priority or DEFAULT_REALTIME_PRIORITY, seconds
+        self.priority, self.seconds = priority, seconds
         self.interval = interval
         self.worst: float | None = None
         self.over_5ms: int | None = None
@@ -126,11 +127,10 @@ class StallProbe:
         self._process: subprocess.Popen | None = None
 
     def start(self) -> StallProbe:
-        root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
         self._process = subprocess.Popen(
             [sys.executable, "-c", _PROBE, str(self.priority), str(self.seconds),
              str(self.interval)],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=root)
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=REPO_ROOT)
         return self
 
     def stop(self, timeout: float = 30.0) -> StallProbe:
