@@ -1,5 +1,6 @@
 """The experiment that decides: Table I (grasp quality, sampling time), Table II (ablations),
-a Table III analogue (physics success in the twin) and Fig. 5, over an object split.
+a Table III analogue (physics success in the twin), the full model against its variants (e.g.
+untrained) and Fig. 5, over an object split.
 
     .venv/bin/python apps/benchmark.py --sources multifingan,sa --split test --sets ycb,egad \\
         --poses 2 --out results/benchmark/ [--workers 2 | --ray-address HOST:6379] [--resume]
@@ -45,6 +46,9 @@ def _parse(argv):
     p.add_argument("--checkpoint", type=Path, default=None, help="Multi-FinGAN's checkpoint")
     p.add_argument("--ablation", action="append", default=[], metavar="NAME=CHECKPOINT",
                    help="a Table II variant, run on EGAD as source multifingan:NAME")
+    p.add_argument("--variant", action="append", default=[], metavar="NAME=CHECKPOINT",
+                   help="Multi-FinGAN with another checkpoint, run on every set as source "
+                        "multifingan:NAME and paired with the full model (e.g. untrained)")
     p.add_argument("--no-trial", action="store_true",
                    help="Table I metrics only (no physics trial)")
     p.add_argument("--seed", type=int, default=0, help="pose k of an object uses seed + k")
@@ -72,6 +76,18 @@ def _choice(option: str, text: str, valid) -> tuple[str, ...]:
     return values
 
 
+def _named_checkpoints(option: str, texts) -> list[tuple[str, str]]:
+    out = []
+    for text in texts:
+        name, _, path = text.partition("=")
+        if not name or not path or not name.replace("_", "").replace("-", "").isalnum():
+            raise inputs.InputError(f"{option} {text}: give NAME=CHECKPOINT (NAME of letters, "
+                                    "digits, - and _)")
+        inputs.check_checkpoint("multifingan", Path(path))
+        out.append((name, str(Path(path).resolve())))
+    return out
+
+
 def _config(args):
     from experiment import BenchmarkConfig
     from trial.grasp_sources import grasp_source_names
@@ -86,20 +102,19 @@ def _config(args):
         inputs.check_number("--objects", args.objects, 1, None, integer=True)
     if args.sa_iterations is not None:
         inputs.check_number("--sa-iterations", args.sa_iterations, 1, None, integer=True)
-    ablations = []
-    for text in args.ablation:
-        name, _, path = text.partition("=")
-        if not name or not path:
-            raise inputs.InputError(f"--ablation {text}: give NAME=CHECKPOINT")
-        inputs.check_checkpoint("multifingan", Path(path))
-        ablations.append((name, str(Path(path).resolve())))
+    ablations = _named_checkpoints("--ablation", args.ablation)
+    variants = _named_checkpoints("--variant", args.variant)
+    names = [name for name, _ in ablations + variants]
+    if len(set(names)) < len(names):
+        raise inputs.InputError(f"--ablation/--variant names {', '.join(names)}: each NAME is "
+                                "the source multifingan:NAME and must be given once")
     if args.checkpoint is not None:
         inputs.check_checkpoint("multifingan", args.checkpoint)
     return BenchmarkConfig(
         sources=sources, sets=sets, split=args.split, poses=args.poses, views=args.views,
         grasps=args.grasps, sa_iterations=args.sa_iterations,
         checkpoint=None if args.checkpoint is None else str(args.checkpoint.resolve()),
-        ablations=tuple(ablations), seed=args.seed, scenario=args.scenario,
+        ablations=tuple(ablations), variants=tuple(variants), seed=args.seed, scenario=args.scenario,
         objects_root=str(args.objects_root), objects=args.objects,
         physics_trial=not args.no_trial,
         names=tuple(n.strip() for n in args.names.split(",")) if args.names else ())

@@ -4,6 +4,12 @@ Example (the default CPU model; the data from apps/make_grasp_data.py)::
 
     python apps/train_multifingan.py --data data/grasps --minutes 110
     python apps/train_multifingan.py --minutes 60 --resume      # go on where it stopped
+    python apps/train_multifingan.py --untrained --out data/multifingan/untrained.pt
+
+``--untrained`` writes the same network at its seeded initial weights (no epoch run), with its
+contact vertices and one validation, for the benchmark's ``--variant untrained=PATH``: does the
+training carry the result? A trained checkpoint's record holds the same epoch-0 validation
+(``untrained_validation``).
 
 ``--resume`` goes on from ``--state`` when it exists (weights, optimisers, data order), else
 from the checkpoint ``--out`` (weights, contact vertices, epochs of its record; fresh Adam).
@@ -39,6 +45,7 @@ from models.multifingan import (
     MultiFinGanConfigError,
     NetworkConfig,
     TrainingConfig,
+    start_untrained,
     train,
 )
 from trial.cli import run_app
@@ -70,6 +77,8 @@ def _parse_args(argv):
     for name in LossWeights.__dataclass_fields__:
         p.add_argument(f"--w-{name.replace('_', '-')}", type=float,
                        default=getattr(LossWeights(), name), help=f"weight of the {name} loss")
+    p.add_argument("--untrained", action="store_true",
+                   help="write the network at its initial weights (no training) to --out")
     p.add_argument("--resume", action="store_true",
                    help="go on from --state, or without it from the checkpoint --out (fresh "
                         "optimisers)")
@@ -147,12 +156,17 @@ def _record_markdown(path: Path, record: dict, curves: Path | None) -> Path:
              f"{cfg['training']['batch_size']}, lr {cfg['training']['learning_rate']}",
              f"* Contact vertices: {record['contact_vertices']}; torch {record['torch']}, "
              f"{record['machine']}",
-             f"* Curves: `{curves}`" if curves else "* Curves: not written (no matplotlib)", "",
+             f"* Curves: `{curves}`" if curves else (
+                 "* Curves: none (untrained: no epoch run)" if record.get("untrained")
+                 else "* Curves: not written (no matplotlib)"), "",
              "Validation as the trial sees grasps (`grasp_data.validation`; records from before "
              "the table-aware validation have no table-feasible share: table-free validation).", "",
              "| epoch | lr | class | critic | contact [m] | interp | val top-10 eps | "
              "val top-10 interp [cm^3] | val FC share | val table-feasible | val class F1 | s |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    initial = record.get("untrained_validation")
+    if initial:  # epoch 0: the seeded initial weights, before any training
+        rows = [{"epoch": "0 (untrained)", **initial}, *rows]
     for r in rows:
         cells = [_cell(r, "lr", "{:.2e}")] + [_cell(r, k) for k in (
             "classification", "critic", "contact", "interpenetration", "val_top_epsilon",
@@ -170,10 +184,14 @@ def main(argv=None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     try:
         config = _config(args)
+        committed = args.out.resolve() == DEFAULT_CHECKPOINT.resolve()
+        if args.untrained and (args.resume or committed):
+            raise MultiFinGanConfigError("--untrained writes a fresh network: give it an --out "
+                                         "other than the committed checkpoint, without --resume")
         if args.resume and not args.state.is_file() and not args.out.is_file():
             raise MultiFinGanConfigError(f"--resume: no training state at {args.state} and no "
                                          f"checkpoint at {args.out} to go on from")
-        if not args.resume and args.state.is_file():
+        if not args.resume and not args.untrained and args.state.is_file():
             raise MultiFinGanConfigError(f"{args.state} exists: pass --resume to go on from "
                                          "it, or delete it to start afresh")
         train_set = load_training_set(args.data, args.train_split, args.objects,
@@ -184,6 +202,11 @@ def main(argv=None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     model = MultiFinGan(config)
+    start = time.perf_counter()
+    if args.untrained:
+        validator = None if val_set is None else multifingan_validator(val_set, args.seed)
+        record = start_untrained(model, train_set, validator)
+        return _write(args, argv, model, record, train_set, val_set, start, curves=False)
     if args.resume and not args.state.is_file():  # a fresh clone: from the checkpoint
         loaded = MultiFinGan.load(args.out)
         model.net.load_state_dict(loaded.net.state_dict())
@@ -197,10 +220,14 @@ def main(argv=None) -> int:
         bar.set_description(f"epoch {epoch + 1}/{config.training.epochs}")
         bar.update(1)
 
-    start = time.perf_counter()
     validator = None if val_set is None else multifingan_validator(val_set, args.seed)
     record = train(model, train_set, validator, args.state, args.csv, args.resume, progress)
     bar.close()
+    return _write(args, argv, model, record, train_set, val_set, start, curves=True)
+
+
+def _write(args, argv, model, record, train_set, val_set, start, curves: bool) -> int:
+    """The checkpoint ``--out`` with its record (``.json``, ``.md``) and the loss curves."""
     record.update({"command": "python " + " ".join(["apps/train_multifingan.py", *sys.argv[1:]])
                    if argv is None else "apps/train_multifingan.py " + " ".join(argv),
                    "train_data": _data_record(args.data, args.train_split, train_set),
@@ -211,10 +238,11 @@ def main(argv=None) -> int:
     model.record = record
     model.save(args.out, record)
     args.out.with_suffix(".json").write_text(json.dumps(record, indent=1) + "\n")
-    curves = _curves(args.csv)
+    curves = _curves(args.csv) if curves else None
     _record_markdown(args.out, record, curves)
     print(f"checkpoint {args.out} ({args.out.stat().st_size / 1e6:.1f} MB), "
-          f"{record['epochs_run']} epochs in all, log {args.csv}"
+          + ("untrained (initial weights)" if record.get("untrained")
+             else f"{record['epochs_run']} epochs in all, log {args.csv}")
           + (f", curves {curves}" if curves else ""))
     return 0
 

@@ -19,7 +19,8 @@ __all__ = ["BenchmarkConfig", "BenchmarkError", "Unit", "list_units", "source_la
 
 ABLATION_PREFIX = "multifingan:"
 """A source ``multifingan:<name>`` is Multi-FinGAN with the checkpoint ``<name>`` of
-``BenchmarkConfig.ablations`` (Table II)."""
+``BenchmarkConfig.ablations`` (Table II, EGAD only) or of ``BenchmarkConfig.variants`` (every
+set)."""
 
 
 class BenchmarkError(TrialError):
@@ -44,6 +45,10 @@ class BenchmarkConfig:
     ablations: tuple[tuple[str, str], ...] = ()
     """(name, checkpoint path) of Table II's variants; each is the source
     ``multifingan:<name>``, run on the EGAD set only (as the paper's Table II)."""
+    variants: tuple[tuple[str, str], ...] = ()
+    """(name, checkpoint path) of Multi-FinGAN variants run on every set beside the full model
+    (e.g. the same network untrained: does the training carry the result?); each is the source
+    ``multifingan:<name>``."""
     seed: int = 0
     scenario: str = "default"
     objects_root: str = "data/objects"
@@ -58,19 +63,36 @@ class BenchmarkConfig:
         """What decides a unit's result (not which units run: ``poses``, ``objects``,
         ``names`` and the sources may grow between a run and its ``--resume``)."""
         fields = asdict(self)
-        for name in ("poses", "objects", "names", "sources", "sets", "ablations"):
+        for name in ("poses", "objects", "names", "sources", "sets", "ablations", "variants"):
             fields.pop(name)
         fields["objects_root"] = str(Path(self.objects_root).resolve())
         text = json.dumps(fields, sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
+    def __post_init__(self) -> None:
+        names = [name for name, _ in self.ablations + self.variants]
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise BenchmarkError(f"checkpoint name {', '.join(twice)} given more than once "
+                                 "(--ablation and --variant names are the sources "
+                                 "multifingan:NAME and must differ)")
+
+    def role_of(self, source: str) -> str:
+        """``"variant"`` or ``"ablation"`` for a source ``multifingan:<name>`` (which list
+        names it), else ``"source"``."""
+        if not source.startswith(ABLATION_PREFIX):
+            return "source"
+        return ("variant" if source[len(ABLATION_PREFIX):] in dict(self.variants)
+                else "ablation")
+
     def checkpoint_of(self, source: str) -> str | None:
         if source.startswith(ABLATION_PREFIX):
             name = source[len(ABLATION_PREFIX):]
-            found = dict(self.ablations).get(name)
+            found = dict(self.ablations + self.variants).get(name)
             if found is None:
-                raise BenchmarkError(f"source {source}: no ablation checkpoint named {name!r} "
-                                     f"(given: {', '.join(dict(self.ablations)) or 'none'})")
+                given = ", ".join(dict(self.ablations + self.variants)) or "none"
+                raise BenchmarkError(f"source {source}: no ablation or variant checkpoint "
+                                     f"named {name!r} (given: {given})")
             return found
         return self.checkpoint if source == "multifingan" else None
 
@@ -99,11 +121,14 @@ class Unit:
 
 def list_units(config: BenchmarkConfig) -> list[Unit]:
     """Every unit of ``config``: pose 0 of every object first (the sets interleaved), then pose
-    1, ..., the sources of an (object, pose) one after the other; so a run stopped early has
-    paired sources over as many objects of every set as it could."""
+    1, ..., the sources of an (object, pose) one after the other (the variants after the
+    sources, the ablations on EGAD last); so a run stopped early has paired sources over as
+    many objects of every set as it could."""
     from trial.setup import object_names
 
-    sources = list(config.sources) + [ABLATION_PREFIX + name for name, _ in config.ablations]
+    ablations = [ABLATION_PREFIX + name for name, _ in config.ablations]
+    sources = (list(config.sources) + [ABLATION_PREFIX + name for name, _ in config.variants]
+               + ablations)
     per_set = []
     for object_set in config.sets:
         split = None if object_set == "primitives" else config.split
@@ -116,4 +141,4 @@ def list_units(config: BenchmarkConfig) -> list[Unit]:
     return [Unit(object_set, name, split, pose, source)
             for pose in range(config.poses) for object_set, name, split in objects
             for source in sources
-            if not (source.startswith(ABLATION_PREFIX) and object_set != "egad")]
+            if not (source in ablations and object_set != "egad")]

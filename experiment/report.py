@@ -13,6 +13,10 @@ PNGs.
 - **Grasp shapes** of the Table I grasps per source, pooled over units (``shapes``).
 - **Table II** (EGAD): each ablation checkpoint (``multifingan:<name>``) against the full model,
   when the run has any.
+- **Variants** (every set): each other checkpoint run beside the full model (``--variant``,
+  e.g. the network untrained), paired by unit: physics success with the exact McNemar test,
+  the top-10 epsilon with the Wilcoxon test, each one-sided for the full model
+  (``table_variants``).
 - **Table III analogue**: each source's physics success rate with its Wilson 95 % interval,
   overall and per set; a one-sided Fisher exact test against ``sa``; the median shape-completion,
   sampling, evaluation and planning times of its trials.
@@ -53,6 +57,7 @@ from experiment.report_tables import (
     table_one,
     table_three,
     table_two,
+    table_variants,
 )
 
 __all__ = ["EXCLUDED_STAGES", "GOALS", "build_report", "write_report"]
@@ -68,6 +73,7 @@ def build_report(rows, config=None) -> dict:
     sets = sorted({r.object_set for r in rows})
     paper = table_one(rows, sources, sets, "paper")
     three = table_three(rows, sources, sets)
+    variants = table_variants(rows, sets)
     objects = sorted({(r.object_set, r.object_name) for r in rows})
     grid = {f"{s}/{n}": {f"{source_of(r)}/pose{pose_of(r)}": (
         "success" if r.success else (r.failed_stage or "failed"))
@@ -81,10 +87,11 @@ def build_report(rows, config=None) -> dict:
                                        if quality_of(r).get("status") != "ok")),
         "table_one": paper, "table_one_trial": table_one(rows, sources, sets, "table"),
         "shapes": shapes(rows, sources), "table_two": table_two(rows), "table_three": three,
+        "variants": variants,
         "failures": {s: dict(Counter(failure(r) for r in judged(rows)
                                      if source_of(r) == s).most_common()) for s in sources},
         "executed": executed(rows, sources), "success_grid": grid,
-        "alpha": GOALS["alpha"], "goals": goals(paper, three)}
+        "alpha": GOALS["alpha"], "goals": goals(paper, three, variants)}
 
 
 def _plots(rows, report: dict, folder: Path) -> list[Path]:

@@ -89,10 +89,34 @@ def _table_one_goals(table_one: dict, alpha: float) -> dict:
     return goals
 
 
-def goals(table_one: dict, table_three: dict) -> dict:
-    """{goal: {"met", "p", "figure"}} of the paper's Table I and the Table III analogue."""
+def _variant_goals(variants: dict, alpha: float) -> dict:
+    """The full model above each variant (e.g. untrained): physics success by the paired exact
+    McNemar test, the paper's top-10 epsilon by the paired Wilcoxon test, one-sided."""
+    goals = {}
+    for variant, entry in variants.items():
+        cell = entry["all"]
+        if cell["pairs"]:
+            p = cell["p_mcnemar_full_greater"]
+            goals[f"physics success above {variant} (McNemar p < {alpha})"] = {
+                "met": p is not None and p < alpha, "p": p,
+                "figure": f"{cell['full_successes']}/{cell['pairs']} vs "
+                          f"{cell['variant_successes']}/{cell['pairs']} (paired units)"}
+        eps = cell["eps10_paper"]
+        if eps["pairs"]:
+            p = eps["p_full_greater"]
+            goals[f"top-10 epsilon above {variant} (p < {alpha})"] = {
+                "met": p is not None and p < alpha, "p": p,
+                "figure": f"mean {_fmt(eps['full'])} vs {_fmt(eps['variant'])} "
+                          f"({eps['pairs']} pairs)"}
+    return goals
+
+
+def goals(table_one: dict, table_three: dict, variants: dict | None = None) -> dict:
+    """{goal: {"met", "p", "figure"}} of the paper's Table I, the Table III analogue and the
+    full model against its variants (``report_tables.table_variants``)."""
     alpha = GOALS["alpha"]
     out = _table_one_goals(table_one, alpha)
+    out.update(_variant_goals(variants or {}, alpha))
     mf, sa = table_three.get(LEARNED), table_three.get(BASELINE)
     if mf and mf["overall"]["trials"]:
         o = mf["overall"]

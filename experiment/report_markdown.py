@@ -127,6 +127,7 @@ def _table_two_three(report: dict) -> list[str]:
                      f"{_p(t.get('fisher_p_greater_than_sa'))} | {_seconds(m['completion'])} | "
                      f"{_seconds(m['grasp_source'])} | {_seconds(m['evaluation'])} | "
                      f"{_seconds(m['planning'])} |")
+    lines += _variants(report)
     lines += ["", "## Goals", "",
               "A goal that a source is better than SA is met only when its one-sided p < "
               f"{report['alpha']} (p —: no test, under 2 pairs or every pair equal).", "",
@@ -134,6 +135,29 @@ def _table_two_three(report: dict) -> list[str]:
     for goal, g in report["goals"].items():
         lines.append(f"| {goal} | {'yes' if g['met'] else '**no**'} | "
                      f"{'—' if g.get('p') is None else _p(g['p'])} | {g['figure']} |")
+    return lines
+
+
+def _variants(report: dict) -> list[str]:
+    lines = ["", "## The full model against its variants (every set)", ""]
+    if not report.get("variants"):
+        return lines + ["No variant checkpoints in this run (`--variant NAME=CHECKPOINT`, e.g. "
+                        "the network untrained: `apps/train_multifingan.py --untrained`)."]
+    lines += ["Paired by unit (same object, pose, views and placement); p one-sided for the "
+              "full model: physics by the exact McNemar test, ε by the Wilcoxon test.", "",
+              "| variant | set | physics pairs | full | variant | McNemar p | Fisher p | "
+              "top-10 ε full | variant | p | top-10 ε as the trial filters, full | variant | p |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for variant, entry in report["variants"].items():
+        for object_set, c in entry.items():
+            paper, table = c["eps10_paper"], c["eps10_table"]
+            lines.append(
+                f"| {variant} | {object_set} | {c['pairs']} | {c['full_successes']} | "
+                f"{c['variant_successes']} | {_p(c['p_mcnemar_full_greater'])} | "
+                f"{_p(c['p_fisher_full_greater'])} | {_fmt(paper['full'])} | "
+                f"{_fmt(paper['variant'])} | {_p(paper['p_full_greater'])} | "
+                f"{_fmt(table['full'])} | {_fmt(table['variant'])} | "
+                f"{_p(table['p_full_greater'])} |")
     return lines
 
 

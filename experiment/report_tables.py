@@ -13,8 +13,8 @@ from trial.stats import wilson_interval
 from trial.stop import ABORTED_STAGE
 
 __all__ = ["BASELINE", "EXCLUDED_STAGES", "LEARNED", "TABLE_ONE_METRICS", "executed",
-           "judged", "settings", "shapes", "source_of", "table_one", "table_three",
-           "table_two"]
+           "judged", "mcnemar_greater", "role_of", "settings", "shapes", "source_of",
+           "table_one", "table_three", "table_two", "table_variants"]
 
 BASELINE = "sa"
 LEARNED = "multifingan"
@@ -27,6 +27,16 @@ on the true mesh, every grasp) and as the trial filters (``experiment.table_one`
 
 def source_of(row) -> str:
     return row.extra["benchmark"]["unit"]["source"]
+
+
+def role_of(row) -> str:
+    """``"source"``, ``"variant"`` (Multi-FinGAN with another checkpoint on every set) or
+    ``"ablation"`` (Table II), as ``BenchmarkConfig.role_of`` logged it; units logged before
+    roles were recorded: every ``multifingan:<name>`` an ablation."""
+    role = (row.extra["benchmark"].get("settings") or {}).get("role")
+    if role is not None:
+        return role
+    return "ablation" if source_of(row).startswith(LEARNED + ":") else "source"
 
 
 def pose_of(row) -> int:
@@ -130,7 +140,7 @@ def table_one(rows, sources, sets, which: str = "paper") -> dict:
 def table_two(rows) -> dict:
     """Ablations on EGAD against the full model, paired by unit."""
     egad = [r for r in rows if r.object_set == "egad"]
-    variants = sorted({source_of(r) for r in egad if source_of(r).startswith(LEARNED + ":")})
+    variants = sorted({source_of(r) for r in egad if role_of(r) == "ablation"})
     out = {}
     for variant in variants:
         found = list(pairs(egad, variant, LEARNED, "egad").values())
@@ -142,6 +152,59 @@ def table_two(rows) -> dict:
             "full_int10_cm3": mean_std([b["int10_cm3"] for _, b in found]),
             "p_full_eps_greater": wilcoxon([b["eps10"] for _, b in found],
                                            [a["eps10"] for a, _ in found], "greater")}
+    return out
+
+
+def mcnemar_greater(wins: int, losses: int) -> float | None:
+    """One-sided exact McNemar p that the first of a paired comparison succeeds more often:
+    P(X >= wins) for X ~ Binomial(wins + losses, 1/2), ``wins`` the pairs only the first held,
+    ``losses`` those only the second held (None: no discordant pair)."""
+    from scipy.stats import binom
+
+    n = wins + losses
+    return None if n == 0 else float(binom.sf(wins - 1, n, 0.5))
+
+
+def _physics_pairs(rows, source: str, other: str, object_set: str | None) -> list:
+    """(source's success, other's success) of every (object, pose) both have a verdict of."""
+    verdicts = {(r.object_set, r.object_name, pose_of(r), source_of(r)): bool(r.success)
+                for r in judged(rows) if object_set is None or r.object_set == object_set}
+    return [(won, verdicts[(s, n, p, other)]) for (s, n, p, src), won in verdicts.items()
+            if src == source and (s, n, p, other) in verdicts]
+
+
+def table_variants(rows, sets) -> dict:
+    """Each Multi-FinGAN variant (role ``variant``: the same sampling and refinement with
+    another checkpoint, e.g. the network untrained) against the full model, over all sets and
+    per set, paired by unit: physics successes of both with the one-sided exact McNemar p
+    (full model more often) and Fisher's on the totals; the top-10 epsilon of both Table I's
+    (the paper's and as the trial filters) with the one-sided Wilcoxon p (full model
+    greater)."""
+    from scipy.stats import fisher_exact
+
+    names = sorted({source_of(r) for r in rows if role_of(r) == "variant"})
+    out = {}
+    for variant in names:
+        entry = {}
+        for object_set in [None, *sets]:
+            physics = _physics_pairs(rows, LEARNED, variant, object_set)
+            full, var = sum(a for a, _ in physics), sum(b for _, b in physics)
+            n = len(physics)
+            cell = {"pairs": n, "full_successes": full, "variant_successes": var,
+                    "p_mcnemar_full_greater": mcnemar_greater(
+                        sum(a and not b for a, b in physics),
+                        sum(b and not a for a, b in physics)),
+                    "p_fisher_full_greater": float(fisher_exact(
+                        [[full, n - full], [var, n - var]], alternative="greater").pvalue)
+                    if n else None}
+            for which in TABLE_ONE_METRICS:
+                found = list(pairs(rows, LEARNED, variant, object_set, which).values())
+                cell[f"eps10_{which}"] = {
+                    "pairs": len(found), "full": mean_std([a["eps10"] for a, _ in found]),
+                    "variant": mean_std([b["eps10"] for _, b in found]),
+                    "p_full_greater": _paired(found, "eps10", "greater")}
+            entry["all" if object_set is None else object_set] = cell
+        out[variant] = entry
     return out
 
 
@@ -254,7 +317,7 @@ def settings(rows, sources) -> dict:
         values: dict[str, Counter] = {}
         for row in mine:
             for key, value in (row.extra["benchmark"].get("settings") or {}).items():
-                if key != "source":
+                if key not in ("source", "role"):
                     values.setdefault(key, Counter())[value] += 1
         out[source] = {"units": len(mine),
                        **{key: sorted(c, key=str) for key, c in sorted(values.items())}}

@@ -112,7 +112,7 @@ def _settings(config: BenchmarkConfig, unit: Unit) -> dict:
     from planner.annealing import FULL_ITERATIONS
 
     source = source_label(unit.source)
-    out = {"source": unit.source, "views": config.views}
+    out = {"source": unit.source, "views": config.views, "role": config.role_of(unit.source)}
     if source == "sa":
         out["sa_iterations"] = config.sa_iterations or FULL_ITERATIONS
         out["sa_full_schedule"] = config.sa_iterations is None

@@ -113,6 +113,12 @@ CASES = [
     ("benchmark", ["--poses", "0", "--out", "{tmp}/b"], "--poses must be >= 1"),
     ("benchmark", ["--ablation", "nolosses", "--out", "{tmp}/b"], "give NAME=CHECKPOINT"),
     ("benchmark", ["--ablation", "a={tmp}/missing.pt", "--out", "{tmp}/b"], "--checkpoint"),
+    ("benchmark", ["--variant", "untrained", "--out", "{tmp}/b"], "give NAME=CHECKPOINT"),
+    ("benchmark", ["--variant", "a b={repo}/models/checkpoints/multifingan.pt", "--out",
+                   "{tmp}/b"], "NAME of letters"),
+    ("benchmark", ["--variant", "u={repo}/models/checkpoints/multifingan.pt", "--ablation",
+                   "u={repo}/models/checkpoints/multifingan.pt", "--out", "{tmp}/b"],
+     "must be given once"),
     ("benchmark", ["--objects-root", "{tmp}/none", "--out", "{tmp}/b"], "make_objects"),
     ("benchmark", ["--report-only", "--out", "{tmp}/b"], "no log"),
 ]
@@ -140,7 +146,7 @@ def test_bad_input_stops_before_any_work(app, args, message, files, tmp_path, ca
     import re
 
     log = tmp_path / "trials.sqlite"
-    argv = [a.replace("{tmp}", str(files)) for a in args]
+    argv = [a.replace("{tmp}", str(files)).replace("{repo}", str(REPO_ROOT)) for a in args]
     if app == "run_grasp_trial":
         argv = ["--log", str(log), *argv]
     try:

@@ -22,12 +22,13 @@ from models.multifingan.model import (
                                        sphere_rotations,
 )
 from models.multifingan.refinement import FingerRefinement
-from models.multifingan.training import Validator, train
+from models.multifingan.training import Validator, start_untrained, train
 from models.multifingan.volumes import SdfVolumes
 
 __all__ = ["DEFAULT_CHECKPOINT", "FingerRefinement", "LossWeights", "MultiFinGan",
            "MultiFinGanCheckpointError", "MultiFinGanConfig", "MultiFinGanConfigError",
            "NetworkConfig", "RefinementConfig", "SampledGrasps", "SamplingConfig", "SdfVolumes",
            "TrainingConfig",
-           "TrainingSet", "Validator", "prepare_image", "sphere_rotations", "train",
+           "TrainingSet", "Validator", "prepare_image", "sphere_rotations", "start_untrained",
+           "train",
            "view_context"]

@@ -25,7 +25,8 @@ from models.multifingan.losses import (
 from models.multifingan.model import MultiFinGan
 from models.multifingan.network import Discriminator
 
-__all__ = ["CSV_FIELDS", "Validator", "compute_contact_vertices", "generator_terms", "train"]
+__all__ = ["CSV_FIELDS", "Validator", "compute_contact_vertices", "generator_terms", "start_untrained",
+           "train"]
 
 _log = logging.getLogger(__name__)
 
@@ -130,6 +131,7 @@ def train(model: MultiFinGan, data: TrainingSet, validator: Validator | None, st
         opt_d.load_state_dict(state["opt_d"])
         model.contact_index = state["contact_index"]
         rows, epoch0 = state["rows"], state["epoch"]
+        model.record["untrained_validation"] = state.get("untrained_validation")
         gen.set_state(state["generator"])
         _log.info("resumed at epoch %d from %s", epoch0, state_path)
     elif resume and model.record.get("epochs"):
@@ -141,8 +143,7 @@ def train(model: MultiFinGan, data: TrainingSet, validator: Validator | None, st
         _log.info("no training state at %s: going on from the checkpoint's %d epochs with "
                   "fresh optimisers", state_path, epoch0)
     else:
-        model.contact_index = compute_contact_vertices(model, data, t.contact_distance,
-                                                       t.contact_fraction, seed=t.seed)
+        start_untrained(model, data, validator)
     pos_weight = _class_pos_weight(data)
     area = model.kinematics.point_area.float()
     w = config.losses
@@ -220,10 +221,32 @@ def train(model: MultiFinGan, data: TrainingSet, validator: Validator | None, st
         torch.save({"net": net.state_dict(), "opt_g": opt_g.state_dict(),
                     "opt_d": opt_d.state_dict(), "contact_index": model.contact_index,
                     "rows": rows, "epoch": epoch + 1, "generator": gen.get_state(),
-                    "config": config.to_dict()}, tmp)
+                    "config": config.to_dict(),
+                    "untrained_validation": model.record.get("untrained_validation")}, tmp)
         tmp.replace(state_path)
     return {"config": config.to_dict(), "epochs": rows, "epochs_run": len(rows),
+            "untrained_validation": model.record.get("untrained_validation"),
             "torch": torch.__version__}
+
+
+def start_untrained(model: MultiFinGan, data: TrainingSet, validator: Validator | None) -> dict:
+    """Prepare a fresh model for training on ``data``: its contact vertices; and score its
+    initial weights (the seeded initialisation) with ``validator``, the epoch-0 row that the
+    trained epochs are compared with (``model.record["untrained_validation"]``). Returns the
+    record of the untrained model."""
+    t = model.config.training
+    torch.set_num_threads(t.threads)
+    model.contact_index = compute_contact_vertices(model, data, t.contact_distance,
+                                                   t.contact_fraction, seed=t.seed)
+    initial = None
+    if validator is not None:
+        model.net.eval()
+        initial = validator(model)
+        _log.info("untrained: %s", {k: round(v, 5) if isinstance(v, float) else v
+                                    for k, v in initial.items()})
+    model.record = {**model.record, "untrained_validation": initial}
+    return {"config": model.config.to_dict(), "epochs": [], "epochs_run": 0,
+            "untrained": True, "untrained_validation": initial, "torch": torch.__version__}
 
 
 class _Means:

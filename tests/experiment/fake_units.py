@@ -31,7 +31,8 @@ def fake_record(unit: Unit, config: BenchmarkConfig, success: bool | None = None
                "sample_s": 1.0, "evaluate_s": 0.1,
                "table": {"grasps": 10, "feasible": 5, "feasible_share": 0.5, "eps10": 0.8 * eps,
                          "int10_cm3": 1.0, "fc_share": 0.4}}
-    settings = {"source": unit.source, "views": config.views}
+    settings = {"source": unit.source, "views": config.views,
+                "role": config.role_of(unit.source)}
     if unit.source == "sa":
         settings.update(sa_iterations=config.sa_iterations or 40_000,
                         sa_full_schedule=config.sa_iterations is None)

@@ -50,8 +50,20 @@ def test_units_pair_the_sources_and_ablations_run_on_egad_only():
                              ablations=(("no_contact", "x.pt"),))
     assert {u.source for u in list_units(config)} == {"multifingan", "sa"}
     assert config.checkpoint_of("multifingan:no_contact") == "x.pt"
-    with pytest.raises(BenchmarkError, match="no ablation checkpoint named 'other'"):
+    with pytest.raises(BenchmarkError, match="no ablation or variant checkpoint named 'other'"):
         config.checkpoint_of("multifingan:other")
+
+
+def test_variants_run_on_every_set_beside_the_full_model():
+    config = BenchmarkConfig(sets=("primitives",), poses=1, names=("box_5x5x5",),
+                             variants=(("untrained", "u.pt"),),
+                             ablations=(("no_contact", "x.pt"),))
+    assert [u.source for u in list_units(config)] == ["multifingan", "sa",
+                                                      "multifingan:untrained"]
+    assert config.checkpoint_of("multifingan:untrained") == "u.pt"
+    assert config.key() == BenchmarkConfig(sets=("primitives",)).key()  # adds units only
+    with pytest.raises(BenchmarkError, match="untrained given more than once"):
+        BenchmarkConfig(variants=(("untrained", "u.pt"),), ablations=(("untrained", "v.pt"),))
 
 
 def test_the_settings_key_ignores_what_only_adds_units():

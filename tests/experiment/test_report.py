@@ -153,3 +153,47 @@ def test_grasp_shapes_are_pooled_over_units_into_the_report(tmp_path):
     text = (tmp_path / "report.md").read_text()
     assert "## Grasp shapes (Table I grasps)" in text
     assert "| multifingan | 2 | 5 | 40% | 40% | 20% |" in text
+
+
+def _variant_units(full_wins: int, variant_wins: int, units: int, full_eps=0.3, variant_eps=0.1):
+    """``units`` EGAD-like and YCB objects, the full model and an untrained variant each;
+    the first ``*_wins`` of them held."""
+    config = BenchmarkConfig(sets=("egad", "ycb"), variants=(("untrained", "u.pt"),),
+                             ablations=(("no_contact", "x.pt"),))
+    records = []
+    for k in range(units):
+        object_set = ("egad", "ycb")[k % 2]
+        for source, wins, eps in (("multifingan", full_wins, full_eps + 0.01 * k),
+                                  ("multifingan:untrained", variant_wins, variant_eps + 0.01 * k),
+                                  ("sa", 0, 0.1)):
+            records.append(fake_record(Unit(object_set, f"{object_set}_{k}", "test", 0, source),
+                                       config, success=k < wins, eps=eps))
+    records.append(fake_record(Unit("egad", "egad_0", "test", 0, "multifingan:no_contact"),
+                               config, success=True, eps=0.2))
+    return records
+
+
+def test_the_full_model_against_its_variant_is_paired_by_unit(tmp_path):
+    from scipy.stats import binom
+
+    report, _ = write_report(_rows(_variant_units(14, 4, 16)), tmp_path)
+    assert set(report["variants"]) == {"multifingan:untrained"}  # the ablation is Table II's
+    assert set(report["table_two"]) == {"multifingan:no_contact"}
+    cell = report["variants"]["multifingan:untrained"]["all"]
+    assert (cell["pairs"], cell["full_successes"], cell["variant_successes"]) == (16, 14, 4)
+    # 10 pairs only the full model held, none only the variant: P(X >= 10), X ~ B(10, 1/2).
+    assert cell["p_mcnemar_full_greater"] == pytest.approx(binom.sf(9, 10, 0.5))
+    per_set = report["variants"]["multifingan:untrained"]
+    assert per_set["egad"]["pairs"] + per_set["ycb"]["pairs"] == 16
+    assert cell["eps10_paper"]["p_full_greater"] < 0.05
+    goal = report["goals"]["physics success above multifingan:untrained (McNemar p < 0.05)"]
+    assert goal["met"] and "14/16 vs 4/16" in goal["figure"]
+    assert report["goals"]["top-10 epsilon above multifingan:untrained (p < 0.05)"]["met"]
+    text = (tmp_path / "report.md").read_text()
+    assert "| multifingan:untrained | all | 16 | 14 | 4 |" in text
+    # The same successes, but each unit held by one of the two: no evidence either way.
+    report = build_report(_rows(_variant_units(8, 8, 16, variant_eps=0.3)))
+    goal = report["goals"]["physics success above multifingan:untrained (McNemar p < 0.05)"]
+    assert not goal["met"] and goal["p"] is None  # every pair concordant: no test
+    goal = report["goals"]["top-10 epsilon above multifingan:untrained (p < 0.05)"]
+    assert not goal["met"] and goal["p"] is None  # equal epsilon in every pair

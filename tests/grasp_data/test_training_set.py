@@ -113,3 +113,32 @@ def test_app_trains_writes_checkpoint_and_record_and_refuses_bad_input(data_root
     assert app.main(["--data", str(tmp_path / "nothing"), "--state",
                      str(tmp_path / "no_state.pt")]) == 2
     assert "make_grasp_data" in capsys.readouterr().err
+
+
+def test_the_untrained_checkpoint_is_the_seeded_start_of_training(data_root, tmp_path, capsys):
+    import apps.train_multifingan as app
+    base = ["--data", str(data_root), "--val-split", "train", "--val-objects", "1",
+            "--val-grasps", "8", "--batch-size", "2", "--state", str(tmp_path / "state.pt"),
+            "--csv", str(tmp_path / "log.csv")]
+    untrained_path, trained_path = tmp_path / "u.pt", tmp_path / "t.pt"
+    assert app.main([*base, "--untrained", "--out", str(untrained_path)]) == 0
+    untrained = MultiFinGan.load(untrained_path)
+    assert untrained.record["untrained"] and untrained.record["epochs_run"] == 0
+    assert len(untrained.contact_index) > 0
+    assert not (tmp_path / "state.pt").exists()  # no training state: nothing to resume
+    start = MultiFinGan(untrained.config)  # the seeded initial weights, stored in half
+    for name, value in start.net.state_dict().items():
+        stored = untrained.net.state_dict()[name]
+        torch.testing.assert_close(stored, value.half().to(value.dtype), msg=name)
+    assert app.main([*base, "--epochs", "1", "--out", str(trained_path)]) == 0
+    trained = MultiFinGan.load(trained_path)
+    # The trained record starts from the same epoch-0 validation, and its weights moved.
+    initial = trained.record["untrained_validation"]
+    assert initial is not None and initial.keys() == untrained.record["untrained_validation"].keys()
+    for key, value in untrained.record["untrained_validation"].items():
+        assert initial[key] == pytest.approx(value, rel=1e-3, abs=1e-6), key
+    assert "| 0 (untrained) |" in trained_path.with_suffix(".md").read_text()
+    assert any(not torch.equal(a, b) for a, b in zip(
+        trained.net.state_dict().values(), untrained.net.state_dict().values(), strict=True))
+    assert app.main([*base, "--untrained", "--resume", "--out", str(untrained_path)]) == 2
+    assert "--untrained writes a fresh network" in capsys.readouterr().err
