@@ -114,7 +114,8 @@ def _config(args):
         sources=sources, sets=sets, split=args.split, poses=args.poses, views=args.views,
         grasps=args.grasps, sa_iterations=args.sa_iterations,
         checkpoint=None if args.checkpoint is None else str(args.checkpoint.resolve()),
-        ablations=tuple(ablations), variants=tuple(variants), seed=args.seed, scenario=args.scenario,
+        ablations=tuple(ablations), variants=tuple(variants), seed=args.seed,
+        scenario=args.scenario,
         objects_root=str(args.objects_root), objects=args.objects,
         physics_trial=not args.no_trial,
         names=tuple(n.strip() for n in args.names.split(",")) if args.names else ())

@@ -25,8 +25,8 @@ from models.multifingan.losses import (
 from models.multifingan.model import MultiFinGan
 from models.multifingan.network import Discriminator
 
-__all__ = ["CSV_FIELDS", "Validator", "compute_contact_vertices", "generator_terms", "start_untrained",
-           "train"]
+__all__ = ["CSV_FIELDS", "Validator", "compute_contact_vertices", "generator_terms",
+           "start_untrained", "train"]
 
 _log = logging.getLogger(__name__)
 
