@@ -23,7 +23,7 @@ from planner.evaluate import EvaluationConfig, evaluate_grasps
 from planner.evaluate_io import annotated_grasps
 from planner.grasp_io import save_grasps
 from planner.hand import PlannerHand
-from planner.objects import load_object
+from planner.objects import analysed, read_object
 from planner.quality import QualityConfig
 from trial import inputs
 from trial.cli import run_app
@@ -52,8 +52,10 @@ def _main(argv: list[str] | None = None) -> int:
     inputs.check_number("--scale", args.scale, 0, exclusive_minimum=True)
     inputs.check_output("--out", args.out)
     grasps = inputs.check_grasp_file(args.grasps)
-    obj = load_object(args.object, args.objects_root, repair=args.repair, scale=args.scale)
-    inputs.check_grasps_match(grasps, obj.name, obj.mesh, args.any_object)
+    name, path, mesh = read_object(args.object, args.objects_root, repair=args.repair,
+                                   scale=args.scale)
+    inputs.check_grasps_match(grasps, name, mesh, args.any_object)  # before the costly grid
+    obj = analysed(name, path, mesh)
     config = EvaluationConfig(close_hand=args.close_hand,
                               quality=replace(QualityConfig(), mu=args.mu, volume=args.volume))
     hand = PlannerHand()

@@ -72,8 +72,8 @@ def _parse(argv):
                    help="object name, 'random' (drawn from --set/--split per trial), or a mesh "
                         "file of your own (.obj/.stl/.ply/.off, metres); default: the "
                         "scenario's object")
-    p.add_argument("--scale", type=float, default=1.0,
-                   help="with a mesh file: factor to metres (0.001 for millimetres)")
+    p.add_argument("--scale", type=float, default=None,
+                   help="with a mesh file: factor to metres (0.001 for millimetres; default 1)")
     p.add_argument("--density", type=float, default=None,
                    help="with a mesh file: density [kg/m^3] of its mass (default 800)")
     p.add_argument("--repair", action="store_true",
@@ -156,7 +156,8 @@ def _with_own_mesh(scenario, args):
 
     density = DEFAULT_DENSITY if args.density is None else args.density
     record = user_object(args.object, DEFAULT_USER_ROOT,
-                         UserMeshConfig(scale=args.scale, density=density, repair=args.repair))
+                         UserMeshConfig(scale=args.scale or 1.0, density=density,
+                                        repair=args.repair))
     _log.info("own object %s: %.3f kg, extents %s m", record.name, record.mass,
               record.extents.round(3).tolist())
     obj = dataclasses.replace(scenario.object, set="user", name=record.name,
@@ -174,6 +175,12 @@ def _checked(args):
     check("--sa-iterations", args.sa_iterations, 1, integer=True)
     check("--scale", args.scale, 0, exclusive_minimum=True)
     check("--density", args.density, 0, exclusive_minimum=True)
+    mesh_file = args.object is not None and is_mesh_path(args.object)
+    for option, given in (("--scale", args.scale is not None),
+                          ("--density", args.density is not None), ("--repair", args.repair)):
+        if given and not mesh_file:
+            raise inputs.InputError(f"{option} is for a mesh file of your own given with "
+                                    "--object FILE; this run grasps a known object")
     if args.grasp_source not in grasp_source_names():
         raise inputs.InputError(f"unknown grasp source {args.grasp_source!r}; valid: "
                                 f"{', '.join(grasp_source_names())}")
@@ -218,7 +225,7 @@ def _checked(args):
             scenario.object, root=str(args.objects_root.resolve())))
     own_mesh = args.object is not None and is_mesh_path(args.object)
     if own_mesh:
-        inputs.check_user_mesh(args.object, args.scale, args.repair)
+        inputs.check_user_mesh(args.object, args.scale or 1.0, args.repair)
     elif args.object is not None:
         inputs.check_object(args.object, args.set, args.split, scenario.object.resolved_root())
     elif scenario.object.set not in ("primitives", "user"):

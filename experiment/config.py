@@ -59,15 +59,34 @@ class BenchmarkConfig:
     names: tuple[str, ...] = field(default=())
     """Only these objects (of the sets), when given."""
 
-    def key(self) -> str:
-        """What decides a unit's result (not which units run: ``poses``, ``objects``,
-        ``names`` and the sources may grow between a run and its ``--resume``)."""
+    def key_fields(self) -> dict:
+        """The settings that decide a unit's result (not which units run: ``poses``,
+        ``objects``, ``names`` and the sources may grow between a run and its ``--resume``),
+        as JSON values."""
         fields = asdict(self)
         for name in ("poses", "objects", "names", "sources", "sets", "ablations", "variants"):
             fields.pop(name)
         fields["objects_root"] = str(Path(self.objects_root).resolve())
-        text = json.dumps(fields, sort_keys=True, default=str)
+        return json.loads(json.dumps(fields, sort_keys=True, default=str))
+
+    def key(self) -> str:
+        """The hash of ``key_fields``: units of one run share it."""
+        text = json.dumps(self.key_fields(), sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def unknown_names(self) -> dict[str, list[str]]:
+        """{name: the closest known names} for each of ``names`` that is no object of
+        ``sets`` in ``split``."""
+        import difflib
+
+        from trial.setup import object_names
+
+        known = set()
+        for object_set in self.sets:
+            split = None if object_set == "primitives" else self.split
+            known.update(object_names(object_set, split, self.objects_root))
+        return {n: difflib.get_close_matches(n, sorted(known), n=3) for n in self.names
+                if n not in known}
 
     def __post_init__(self) -> None:
         names = [name for name, _ in self.ablations + self.variants]

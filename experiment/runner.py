@@ -54,9 +54,19 @@ def _done(log, config: BenchmarkConfig, resume: bool) -> set[str]:
                              "--resume to finish that run, or another --out for a new one")
     other = {r.extra["benchmark"]["config"] for r in rows} - {config.key()}
     if other:
-        raise BenchmarkError(f"{log.path} holds units made with other settings (keys "
-                             f"{', '.join(sorted(other))}, these are {config.key()}): resume "
-                             "with the same settings, or use another --out")
+        logged = next((r.extra["benchmark"].get("config_fields") for r in rows
+                       if r.extra["benchmark"]["config"] in other
+                       and r.extra["benchmark"].get("config_fields")), None)
+        if logged is not None:
+            now = config.key_fields()
+            diff = ", ".join(f"{k} {logged.get(k)!r} there, {now.get(k)!r} now"
+                             for k in sorted(set(logged) | set(now))
+                             if logged.get(k) != now.get(k))
+            what = f"settings that differ: {diff}"
+        else:  # units logged before their settings were
+            what = f"keys {', '.join(sorted(other))}, these are {config.key()}"
+        raise BenchmarkError(f"{log.path} holds units made with other settings ({what}): "
+                             "resume with the same settings, or use another --out")
     return {r.extra["benchmark"]["key"] for r in rows}
 
 
@@ -163,6 +173,12 @@ def run_benchmark(config: BenchmarkConfig, log_path: Path, workers: int = 2,
     docstring); ``progress`` gets a line per finished unit, with the estimated time left."""
     from trial.log import TrialLog
 
+    unknown = config.unknown_names()
+    if unknown:
+        hints = "; ".join(f"{n}: did you mean {' or '.join(close)}?" if close else n
+                          for n, close in unknown.items())
+        raise BenchmarkError(f"--names: no such object in {', '.join(config.sets)} of split "
+                             f"{config.split} under {config.objects_root} ({hints})")
     units = list_units(config)
     if not units:
         raise BenchmarkError(f"no objects of {', '.join(config.sets)} in split {config.split} "

@@ -151,7 +151,8 @@ def run_unit(unit: Unit, config: BenchmarkConfig):
     else:
         record = _not_run(base, series, unit)
     record.extra["benchmark"] = {"unit": asdict(unit), "key": unit.key,
-                                 "config": config.key(), "quality": quality,
+                                 "config": config.key(),
+                                 "config_fields": config.key_fields(), "quality": quality,
                                  "settings": _settings(config, unit),
                                  "unit_s": time.perf_counter() - start}
     _log.info("%s: quality %s, trial %s", unit.key, quality.get("status"),

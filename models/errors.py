@@ -13,3 +13,12 @@ class HandModelError(ModelsError):
 
 class KinematicsInputError(ModelsError):
     """A kinematics input has the wrong shape, dtype or device, or contains NaN/inf."""
+
+
+def first_line(error: BaseException, limit: int = 160) -> str:
+    """The first non-empty line of ``error``'s message, at most ``limit`` characters: what a
+    one-line error message quotes of a library's exception (torch's unpickling errors run to
+    six lines of advice)."""
+    lines = [line.strip() for line in str(error).splitlines() if line.strip()]
+    text = lines[0] if lines else type(error).__name__
+    return text if len(text) <= limit else text[:limit - 3] + "..."

@@ -289,6 +289,23 @@ def _split_file_spec(spec: str) -> tuple[Path, str | None] | None:
     return None
 
 
+def _check_fragment_keys(path: Path, top: dict, fields: set[str]) -> None:
+    """Raise ScenarioError for a file's top-level key that is no scenario field where the file
+    is a fragment of fields (some top-level key is a field, a key is close to a field's name,
+    or a value is no map, as a named scenario's is), naming the closest fields."""
+    import difflib
+
+    unknown = sorted(set(top) - fields)
+    close = {key: difflib.get_close_matches(key, sorted(fields)) for key in unknown}
+    named = all(not value or isinstance(value, dict) for value in top.values()) and not any(
+        close.values())  # a misspelt field reads as a scenario's name otherwise
+    if set(top) & fields or not named:
+        hints = "; ".join(f"{key!r} (did you mean {' or '.join(close[key])}?)" if close[key]
+                          else repr(key) for key in unknown)
+        raise ScenarioError(f"scenario file {path}: unknown top-level key {hints}; the fields "
+                            f"are {', '.join(sorted(fields))}")
+
+
 def load_scenarios(specs: str | list[str]) -> Scenario:
     """The scenario of one or more ``specs`` merged in order: the first a scenario name, a YAML
     file or ``FILE:NAME`` (a named scenario in the user's own file); each later one a YAML file
@@ -326,6 +343,7 @@ def load_scenarios(specs: str | list[str]) -> Scenario:
             raise ScenarioError(f"scenario file {path}: its top level must be a map of scenario "
                                 "fields or of named scenarios")
         if name is None and top and not set(top) <= fields:
+            _check_fragment_keys(path, top, fields)
             if len(top) != 1:
                 raise ScenarioError(f"scenario file {path} holds scenarios "
                                     f"{', '.join(sorted(top))}; pick one as {path}:NAME")

@@ -63,6 +63,11 @@ CASES = [
     ("run_grasp_trial", ["--grasp-source", "multifingan", "--checkpoint", "{tmp}/corrupt.pt"],
      "not a readable Multi-FinGAN checkpoint"),
     ("run_grasp_trial", ["--object", "no_such_object"], "unknown object 'no_such_object'"),
+    ("run_grasp_trial", ["--log", "/proc/nope/x.sqlite"], "cannot create anything in /proc"),
+    ("run_grasp_trial", ["--scale", "0.001"], "--scale is for a mesh file"),
+    ("run_grasp_trial", ["--repair"], "--repair is for a mesh file"),
+    ("run_grasp_trial", ["--completion-checkpoint", "{tmp}/corrupt.pt"],
+     r"^error: --completion network: \S+corrupt.pt is not a readable completion checkpoint"),
     ("run_grasp_trial", ["--scenario", "no_camera"], "'camera0' is not a camera"),
     ("run_grasp_trial", ["--grasps", "5"], "--grasps is for a learned source"),
     ("run_grasp_trial", ["--objects-root", "{tmp}/nowhere"], "not a directory"),
@@ -126,13 +131,18 @@ CASES = [
 
 @pytest.fixture
 def no_twin(monkeypatch):
-    """Building a twin (or streaming to one) fails the test."""
+    """Building a twin (or streaming to one), or an object's SDF grid, fails the test."""
+    from planner.sdf_grid import ObjectSdf
     from station.runner import StationSimulation
 
     def refuse(self, *args, **kwargs):
         raise AssertionError("a twin was started for bad input")
 
+    def no_grid(*args, **kwargs):
+        raise AssertionError("an SDF grid was built for bad input")
+
     monkeypatch.setattr(StationSimulation, "__init__", refuse)
+    monkeypatch.setattr(ObjectSdf, "from_mesh", no_grid)
 
 
 def test_at_least_twenty_bad_inputs_across_the_apps():
@@ -149,13 +159,16 @@ def test_bad_input_stops_before_any_work(app, args, message, files, tmp_path, ca
     argv = [a.replace("{tmp}", str(files)).replace("{repo}", str(REPO_ROOT)) for a in args]
     if app == "run_grasp_trial":
         argv = ["--log", str(log), *argv]
+    parsed = True
     try:
         code = _app(app).main(argv)
     except SystemExit as exit_:  # argparse's own errors
-        code = exit_.code
+        code, parsed = exit_.code, False
     err = capsys.readouterr().err
     assert code == 2, err
-    assert re.search(message, err), err
+    assert re.search(message, err, re.MULTILINE), err
+    if parsed:  # argparse prints its usage line above its own error line
+        assert len(err.strip().splitlines()) == 1, err
     assert "Traceback" not in err
     assert not log.exists(), "a trial log was written for bad input"
     assert not (files / "g.json").exists() and not (files / "e.json").exists()

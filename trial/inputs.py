@@ -10,6 +10,7 @@ manifest, checkpoints to their loaders, grasp files to ``planner.grasp_io``.
 from __future__ import annotations
 
 import logging
+import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -202,4 +203,15 @@ def check_output(option: str, path: str | Path) -> Path:
         parent = parent.parent
     if not parent.is_dir():
         raise InputError(f"{option} {path}: {parent} is not a directory")
+    if parent != path.parent or not path.exists():
+        # What will be created (the missing folders, the file) must be creatable in the
+        # nearest existing folder: tried there with a folder of its own, removed at once.
+        import tempfile
+        try:
+            tempfile.TemporaryDirectory(dir=parent).cleanup()
+        except OSError as error:
+            raise InputError(f"{option} {path}: cannot create anything in {parent} "
+                             f"({error.strerror or error})") from error
+    elif not os.access(path, os.W_OK):
+        raise InputError(f"{option} {path} is not writable")
     return path

@@ -15,7 +15,7 @@ import torch
 
 from cell.barrett import opened_posture
 from cell.paths import REPO_ROOT
-from models.errors import ModelsError
+from models.errors import ModelsError, first_line
 from models.kinematics import BarrettKinematics, HandKinematicsConfig
 from models.multifingan.config import MultiFinGanConfig, SamplingConfig
 from models.multifingan.network import NUM_CLASSES, MultiFinGanNet
@@ -115,9 +115,11 @@ class MultiFinGan:
     def load(cls, path: str | Path = DEFAULT_CHECKPOINT) -> MultiFinGan:
         path = Path(path)
         if not path.is_file():
+            other = "" if path.resolve() != DEFAULT_CHECKPOINT.resolve() else \
+                " or pass --checkpoint"
             raise MultiFinGanCheckpointError(
                 f"no Multi-FinGAN checkpoint at {path}; train one with "
-                "apps/train_multifingan.py or pass --checkpoint")
+                f"apps/train_multifingan.py{other}")
         try:
             data = torch.load(path, map_location="cpu", weights_only=False)
             config = MultiFinGanConfig.from_dict(data["config"])
@@ -127,7 +129,7 @@ class MultiFinGan:
         except (OSError, KeyError, RuntimeError, TypeError, ValueError, EOFError,
                 pickle.UnpicklingError) as exc:
             raise MultiFinGanCheckpointError(f"{path} is not a readable Multi-FinGAN "
-                                             f"checkpoint ({exc})") from exc
+                                             f"checkpoint ({first_line(exc)})") from exc
         net.eval()
         return cls(config, net, data["contact_index"], data.get("record", {}))
 

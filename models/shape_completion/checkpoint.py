@@ -9,6 +9,7 @@ from pathlib import Path
 
 import torch
 
+from models.errors import first_line
 from models.shape_completion.config import CompletionNetConfig, VoxelGridConfig
 from models.shape_completion.errors import CheckpointError
 from models.shape_completion.network import CompletionNet
@@ -42,6 +43,12 @@ def load_checkpoint(path: Path = DEFAULT_CHECKPOINT) -> tuple[CompletionNet, Vox
         net = CompletionNet(net_cfg, grid.resolution)
         net.load_state_dict({k: v.float() if v.is_floating_point() else v
                              for k, v in blob["state_dict"].items()})
-    except (KeyError, TypeError, RuntimeError, pickle.UnpicklingError) as error:
-        raise CheckpointError(f"checkpoint {path} does not match CompletionNet: {error}") from error
+    except pickle.UnpicklingError as error:  # not a torch file, or corrupt
+        why = ("corrupt, or it holds more than tensors and settings"
+               if str(error).startswith("Weights only load failed") else first_line(error))
+        raise CheckpointError(f"{path} is not a readable completion checkpoint ({why})"
+                              ) from error
+    except (KeyError, TypeError, RuntimeError, EOFError) as error:
+        raise CheckpointError(f"checkpoint {path} does not match CompletionNet: "
+                              f"{first_line(error)}") from error
     return net.eval(), grid, blob.get("record", {})

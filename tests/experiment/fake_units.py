@@ -40,7 +40,8 @@ def fake_record(unit: Unit, config: BenchmarkConfig, success: bool | None = None
         settings.update(grasps_per_view=config.grasps, checkpoint="models/checkpoints/x.pt",
                         checkpoint_epochs=200)
     record.extra["benchmark"] = {"unit": dict(vars(unit)), "key": unit.key,
-                                 "config": config.key(), "quality": quality,
+                                 "config": config.key(),
+                                 "config_fields": config.key_fields(), "quality": quality,
                                  "settings": settings, "unit_s": 0.0, "pid": os.getpid()}
     return record
 

@@ -91,8 +91,16 @@ def test_a_run_logs_each_unit_once_and_resume_adds_only_new_ones(tmp_path):
     keys = _keys(log)
     assert len(keys) == len(set(keys)) == 12
     other = BenchmarkConfig(sets=("primitives",), poses=2, names=PRIMITIVES.names, views=1)
-    with pytest.raises(BenchmarkError, match="other settings"):
+    with pytest.raises(BenchmarkError, match="other settings .settings that differ: views 5 "
+                                             "there, 1 now"):
         run_benchmark(other, log, workers=1, resume=True, unit_fn=fake_unit, progress=_quiet)
+
+
+def test_a_misspelt_object_name_is_refused_with_the_closest_names(tmp_path):
+    config = BenchmarkConfig(sets=("primitives",), names=("box_5x5x6", "cylinder_r3_h15"))
+    with pytest.raises(BenchmarkError, match="box_5x5x6: did you mean box_5x5x5"):
+        run_benchmark(config, tmp_path / "t.sqlite", unit_fn=fake_unit, progress=_quiet)
+    assert not (tmp_path / "t.sqlite").exists()  # refused before the log is made
 
 
 def test_a_unit_that_raises_is_not_logged_and_runs_again_on_resume(tmp_path):

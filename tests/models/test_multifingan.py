@@ -238,8 +238,9 @@ def test_checkpoint_round_trip_and_errors(tmp_path):
         a = model.net.classifier(model.net.encoder(image))
         b = loaded.net.classifier(loaded.net.encoder(image))
     np.testing.assert_allclose(a.numpy(), b.numpy(), atol=0.05)  # half-precision weights
-    with pytest.raises(MultiFinGanCheckpointError, match="train_multifingan"):
+    with pytest.raises(MultiFinGanCheckpointError, match="train_multifingan") as missing:
         MultiFinGan.load(tmp_path / "missing.pt")
+    assert "pass --checkpoint" not in str(missing.value)  # the user just passed one
     (tmp_path / "bad.pt").write_bytes(b"not a checkpoint")
     with pytest.raises(MultiFinGanCheckpointError, match="not a readable"):
         MultiFinGan.load(tmp_path / "bad.pt")

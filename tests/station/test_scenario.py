@@ -120,6 +120,19 @@ def test_a_fragment_changes_only_what_it_names(tmp_path):
     assert merged.contact.mu_grasp == pytest.approx(0.9)
 
 
+def test_a_misspelt_top_level_key_is_named_as_such(tmp_path):
+    from station.scenario import load_scenarios
+
+    path = tmp_path / "typo.yaml"
+    path.write_text("plant_confg: {time_step: 0.002}\n")  # a fragment, not a named scenario
+    with pytest.raises(ScenarioError, match=r"unknown top-level key 'plant_confg' \(did you "
+                                            "mean plant_config"):
+        load_scenarios(["default", str(path)])
+    path.write_text("contact: {mu_grasp: 0.9}\nobjekt: {name: box_5x5x5}\n")
+    with pytest.raises(ScenarioError, match="unknown top-level key 'objekt'"):
+        load_scenarios(["default", str(path)])
+
+
 def test_a_users_file_of_named_scenarios(tmp_path):
     from station.scenario import load_scenarios
 
