@@ -11,6 +11,9 @@ contact vertices and one validation, for the benchmark's ``--variant untrained=P
 training carry the result? A trained checkpoint's record holds the same epoch-0 validation
 (``untrained_validation``).
 
+Ctrl-C or SIGTERM ends the run after the current batch (or the epoch's validation): the unfinished
+epoch is dropped, the checkpoint and its record hold the finished ones, exit 130 / 143.
+
 ``--resume`` goes on from ``--state`` when it exists (weights, optimisers, data order), else
 from the checkpoint ``--out`` (weights, contact vertices, epochs of its record; fresh Adam).
 
@@ -49,6 +52,7 @@ from models.multifingan import (
     train,
 )
 from trial.cli import run_app
+from trial.stop import exit_code, stop_on_signals
 
 _log = logging.getLogger("train_multifingan")
 
@@ -221,9 +225,20 @@ def main(argv=None) -> int:
         bar.update(1)
 
     validator = None if val_set is None else multifingan_validator(val_set, args.seed)
-    record = train(model, train_set, validator, args.state, args.csv, args.resume, progress)
+    with stop_on_signals() as stop:  # Ctrl-C / SIGTERM: the batch ends, the epoch is dropped
+        record = train(model, train_set, validator, args.state, args.csv, args.resume, progress,
+                       should_stop=lambda: stop.requested)
     bar.close()
-    return _write(args, argv, model, record, train_set, val_set, start, curves=True)
+    if stop.requested and not record["epochs"]:
+        print(f"stopped by {stop.signal_name} before the first epoch ended: no checkpoint "
+              "written", file=sys.stderr)
+        return exit_code(stop)
+    code = _write(args, argv, model, record, train_set, val_set, start, curves=True)
+    if stop.requested:
+        print(f"stopped by {stop.signal_name}: the checkpoint holds the {record['epochs_run']} "
+              f"finished epochs; go on with --resume", file=sys.stderr)
+        return exit_code(stop)
+    return code
 
 
 def _write(args, argv, model, record, train_set, val_set, start, curves: bool) -> int:

@@ -49,7 +49,9 @@ from planner.sdf_kernel import sdf_channels
 from planner.virtual_contacts import VirtualContactConfig, barrett_virtual_contacts
 
 _log = logging.getLogger(__name__)
-STATUSES = ("ok", "no_force_closure_found", "no_legal_start")
+STOPPED = "stopped"
+"""Status of a search ended early by its ``should_stop``."""
+STATUSES = ("ok", "no_force_closure_found", "no_legal_start", STOPPED)
 
 
 @dataclass(frozen=True)
@@ -218,8 +220,12 @@ class _Kernel:
 
 def plan_grasps_sa(hand: PlannerHand, obj: ObjectInfo,
                    config: AnnealingConfig = AnnealingConfig(),
-                   progress: Callable[[int, float], None] | None = None) -> AnnealingResult:
-    """Anneal ``config.chains`` chains on ``obj`` and return the kept grasps (module doc)."""
+                   progress: Callable[[int, float], None] | None = None,
+                   should_stop: Callable[[], bool] | None = None) -> AnnealingResult:
+    """Anneal ``config.chains`` chains on ``obj`` and return the kept grasps (module doc).
+    ``progress(step, best energy)`` and ``should_stop()`` are called after each block of
+    ``config.progress_every`` steps; when ``should_stop`` returns True the search ends there
+    with no grasps (status ``"stopped"``)."""
     start = time.perf_counter()
     rng = np.random.default_rng(config.seed)
     runner = _Kernel(hand, obj, config)
@@ -239,6 +245,9 @@ def plan_grasps_sa(hand: PlannerHand, obj: ObjectInfo,
         hulls, overruns = hulls + counts[2] + counts[3], overruns + counts[3]
         if progress is not None:
             progress(k_end, best.best)
+        if should_stop is not None and k_end < config.steps and should_stop():
+            _log.info("annealing stopped at step %d of %d", k_end, config.steps)
+            return _empty_result(config, STOPPED, time.perf_counter() - start)
     timings = {"anneal": time.perf_counter() - start}
     if overruns:
         _log.debug("%d of %d force-space hulls went to qhull (degenerate for the kernel's hull)",

@@ -164,7 +164,8 @@ class _Trial:
         config = self.config
         mu = self.ctx.scenario.contact.mu_grasp
         source = make_grasp_source(config.grasp_source, config.seed, config.sa_iterations,
-                                   self.ctx.hand, mu, config.checkpoint, config.grasps)
+                                   self.ctx.hand, mu, config.checkpoint, config.grasps,
+                                   should_stop=lambda: self.stop.requested)
         self.ctx.hand = source.hand
 
         plane = None if estimate.segmentation is None else estimate.segmentation.plane

@@ -108,11 +108,14 @@ def generator_terms(model: MultiFinGan, data: TrainingSet, views: torch.Tensor,
 
 
 def train(model: MultiFinGan, data: TrainingSet, validator: Validator | None, state_path: Path,
-          csv_path: Path, resume: bool = False, progress=None) -> dict:
+          csv_path: Path, resume: bool = False, progress=None,
+          should_stop: Callable[[], bool] | None = None) -> dict:
     """Train for ``config.training.epochs`` (or until ``time_limit_s``); the state file holds
     everything to go on (``resume``; without one, ``resume`` goes on from a model loaded from
-    a checkpoint, with fresh optimisers); ``validator`` scores each epoch. Returns the record:
-    config, epochs run, per-epoch rows."""
+    a checkpoint, with fresh optimisers); ``validator`` scores each epoch. ``should_stop`` is
+    read after every batch: when it returns True the unfinished epoch is dropped (the weights
+    go back to the state file's last finished epoch) and the record says ``stopped``. Returns
+    the record: config, epochs run, per-epoch rows."""
     config = model.config
     t = config.training
     torch.set_num_threads(t.threads)
@@ -149,6 +152,7 @@ def train(model: MultiFinGan, data: TrainingSet, validator: Validator | None, st
     w = config.losses
     started = time.perf_counter()
     csv_path.parent.mkdir(parents=True, exist_ok=True)
+    stopped = False
     for epoch in range(epoch0, t.epochs):
         if t.time_limit_s is not None and time.perf_counter() - started > t.time_limit_s:
             _log.info("time limit reached before epoch %d", epoch + 1)
@@ -208,6 +212,15 @@ def train(model: MultiFinGan, data: TrainingSet, validator: Validator | None, st
             opt_g.step()
             if progress is not None:
                 progress(epoch, b, len(batches))
+            if should_stop is not None and should_stop():
+                stopped = True
+                break
+        if stopped:
+            _log.info("stopped in epoch %d: its batches are dropped", epoch + 1)
+            if state_path.is_file():
+                state = torch.load(state_path, map_location="cpu", weights_only=False)
+                net.load_state_dict(state["net"])
+            break
         row = {"epoch": epoch + 1, "lr": t.learning_rate * factor,
                **means.values()}
         if validator is not None:
@@ -226,7 +239,7 @@ def train(model: MultiFinGan, data: TrainingSet, validator: Validator | None, st
         tmp.replace(state_path)
     return {"config": config.to_dict(), "epochs": rows, "epochs_run": len(rows),
             "untrained_validation": model.record.get("untrained_validation"),
-            "torch": torch.__version__}
+            "stopped": stopped, "torch": torch.__version__}
 
 
 def start_untrained(model: MultiFinGan, data: TrainingSet, validator: Validator | None) -> dict:

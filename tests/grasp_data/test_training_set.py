@@ -142,3 +142,22 @@ def test_the_untrained_checkpoint_is_the_seeded_start_of_training(data_root, tmp
         trained.net.state_dict().values(), untrained.net.state_dict().values(), strict=True))
     assert app.main([*base, "--untrained", "--resume", "--out", str(untrained_path)]) == 2
     assert "--untrained writes a fresh network" in capsys.readouterr().err
+
+
+def test_a_stop_drops_the_unfinished_epoch(data_root, tmp_path):
+    data = load_training_set(data_root, "train")
+    one = MultiFinGan(_config(1))
+    train(one, data, None, tmp_path / "one.pt", tmp_path / "one.csv")
+    calls = []
+
+    def stop_in_epoch_two() -> bool:  # one batch per epoch here: the second call is epoch 2's
+        calls.append(1)
+        return len(calls) == 2
+
+    stopped = MultiFinGan(_config(3))
+    record = train(stopped, data, None, tmp_path / "s.pt", tmp_path / "s.csv",
+                   should_stop=stop_in_epoch_two)
+    assert record["stopped"] and record["epochs_run"] == 1 and len(calls) == 2
+    for (name, a), (_, b) in zip(one.net.state_dict().items(),
+                                 stopped.net.state_dict().items(), strict=True):
+        torch.testing.assert_close(a, b, rtol=0, atol=1e-6, msg=name)  # epoch 2's batch undone

@@ -141,6 +141,18 @@ def test_deterministic_for_a_seed(hand, box, box_run):
     assert not np.array_equal(a.states, c.states)
 
 
+def test_a_stop_ends_the_search_after_the_block_it_was_asked_in(hand, box):
+    steps = []
+    cfg = AnnealingConfig(steps=31_000, k0=30_000, chains=4, seed=3, evaluate=False,
+                          progress_every=100)
+    result = plan_grasps_sa(hand, box, cfg, lambda k, best: steps.append(k),
+                            should_stop=lambda: len(steps) >= 2)
+    assert result.status == "stopped" and len(result.X_OH) == 0
+    assert steps == [30_100, 30_200]  # two blocks of 100 of the 1000 steps, then no more
+    full = plan_grasps_sa(hand, box, cfg, should_stop=lambda: False)
+    assert full.status != "stopped"
+
+
 def test_returned_states_diverse_and_typed(box_run):
     r = box_run
     assert 1 <= len(r.states) <= SHORT.keep and r.iterations == SHORT.steps - SHORT.k0

@@ -78,6 +78,8 @@ def test_sigterm_to_the_app_holds_logs_aborted_and_exits_143(tmp_path,
          "--sa-iterations", "20000", "--verbose"])
     assert code == 143, err
     assert "stopped by SIGTERM" in out and "success 0/0" in out
+    # The annealing itself ends at its next block, not after the whole schedule.
+    assert "annealing stopped at step" in err and "sa: 20000/20000" not in err, err
     with TrialLog(log) as trials:
         (row,) = trials.trials()
     assert row.failed_stage == ABORTED_STAGE and row.extra["aborted"]["signal"] == "SIGTERM"

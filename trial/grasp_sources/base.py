@@ -79,7 +79,9 @@ class GraspSourceOptions:
     """What a factory gets: the trial's seed, the ``sa`` source's iteration count (None: its
     full schedule), a hand model to share between trials (None: the source makes one), the
     hand-object friction ``mu`` [-] the candidates are judged with (the scenario's), and for
-    learned sources a checkpoint (None: the committed one) and the number of grasps."""
+    learned sources a checkpoint (None: the committed one) and the number of grasps;
+    ``should_stop``, read between the blocks of a long search (the annealing), ends it early
+    when it returns True (a Ctrl-C or SIGTERM of the trial: ``trial.stop``)."""
 
     seed: int = 0
     sa_iterations: int | None = None
@@ -87,6 +89,7 @@ class GraspSourceOptions:
     mu: float = PAD_FRICTION
     checkpoint: str | None = None
     grasps: int | None = None
+    should_stop: Callable[[], bool] | None = None
 
 
 GraspSourceFactory = Callable[[GraspSourceOptions], GraspSource]
@@ -109,12 +112,14 @@ def grasp_source_names() -> tuple[str, ...]:
 
 def make_grasp_source(name: str, seed: int = 0, sa_iterations: int | None = None,
                       hand: PlannerHand | None = None, mu: float = PAD_FRICTION,
-                      checkpoint: str | None = None, grasps: int | None = None) -> GraspSource:
+                      checkpoint: str | None = None, grasps: int | None = None,
+                      should_stop: Callable[[], bool] | None = None) -> GraspSource:
     """The grasp source called ``name`` (one of :func:`grasp_source_names`), seeded, for
-    hand-object friction ``mu`` [-]."""
+    hand-object friction ``mu`` [-] (``GraspSourceOptions``)."""
     valid = ", ".join(grasp_source_names())
     if name not in _REGISTRY:
         if name in _ANNOUNCED:
             raise GraspSourceError(f"grasp source {name!r}: {_ANNOUNCED[name]}; valid: {valid}")
         raise GraspSourceError(f"unknown grasp source {name!r}; valid: {valid}")
-    return _REGISTRY[name](GraspSourceOptions(seed, sa_iterations, hand, mu, checkpoint, grasps))
+    return _REGISTRY[name](GraspSourceOptions(seed, sa_iterations, hand, mu, checkpoint, grasps,
+                                              should_stop))

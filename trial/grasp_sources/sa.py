@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
@@ -19,22 +20,29 @@ __all__ = ["SaGraspSource"]
 LOGGER = logging.getLogger(__name__)
 
 
+BLOCKS = 50
+"""The schedule runs in this many blocks, ``should_stop`` read after each: GraspIt!'s full
+schedule took 25-27 s here, so a stop waits about half a second."""
+
+
 class SaGraspSource:
     """The simulated-annealing baseline on the estimated mesh (``planner.plan_grasps_sa``)."""
 
     name = "sa"
 
     def __init__(self, config: AnnealingConfig = AnnealingConfig(),
-                 hand: PlannerHand | None = None):
+                 hand: PlannerHand | None = None,
+                 should_stop: Callable[[], bool] | None = None):
         self.config = replace(config, evaluate=False)
         self.hand = hand or PlannerHand()
+        self.should_stop = should_stop
 
     @classmethod
     def from_options(cls, options: GraspSourceOptions) -> SaGraspSource:
         config = AnnealingConfig(seed=options.seed).with_friction(options.mu)
         if options.sa_iterations is not None:
             config = config.with_iterations(options.sa_iterations)
-        return cls(config, options.hand)
+        return cls(config, options.hand, options.should_stop)
 
     def generate(self, obj: ObjectInfo, table_plane_O=None, view=None) -> CandidateSet:
         """Candidates on ``obj``; ``table_plane_O``: ``(nx, ny, nz, offset)`` of the table in O
@@ -42,13 +50,18 @@ class SaGraspSource:
         start = time.perf_counter()
         total = self.config.steps - self.config.k0
 
+        block = max(1, total // BLOCKS)
+        logged = [self.config.k0]
+
         def progress(step: int, best: float) -> None:
-            LOGGER.info("sa: %d/%d iterations, best energy %.4g, %.0f s", step - self.config.k0,
-                        total, best, time.perf_counter() - start)
+            if step - logged[0] >= total // 5 or step == self.config.steps:
+                logged[0] = step
+                LOGGER.info("sa: %d/%d iterations, best energy %.4g, %.0f s",
+                            step - self.config.k0, total, best, time.perf_counter() - start)
 
         plane = None if table_plane_O is None else tuple(float(v) for v in table_plane_O)
-        config = replace(self.config, progress_every=max(1, total // 5), table_plane=plane)
-        result = plan_grasps_sa(self.hand, obj, config, progress)
+        config = replace(self.config, progress_every=block, table_plane=plane)
+        result = plan_grasps_sa(self.hand, obj, config, progress, self.should_stop)
         timings = {"anneal": time.perf_counter() - start}
         meta = {"iterations": self.config.iterations, "k0": self.config.k0,
                 "chains": self.config.chains,
