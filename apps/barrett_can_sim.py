@@ -15,11 +15,11 @@ import sys
 
 from station.barrett_can_peer import BarrettCanPeer, BarrettPeerConfig
 from trial import inputs
-from trial.cli import run_app, stop_with_signals
+from trial.cli import run_app, stop_with_signals, summary
 
 
 def _main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(description=summary(__doc__))
     p.add_argument("--interface", default="udp_multicast",
                    help="python-can interface (one that works across processes)")
     p.add_argument("--channel", default="239.74.163.2")

@@ -17,13 +17,13 @@ import sys
 import time
 
 from trial import inputs
-from trial.cli import run_app, stop_with_signals
+from trial.cli import run_app, stop_with_signals, summary
 
 
 def _main(argv=None) -> int:
     from station.barrett_serial_peer import BarrettSerialPeer, BarrettSerialPeerConfig, open_pty
 
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(description=summary(__doc__))
     p.add_argument("--speed", type=float, default=2.0, help="[rad/s] of every motor")
     p.add_argument("--object-at", type=float, default=None,
                    help="[rad] proximal angle where closing fingers meet an object")

@@ -28,11 +28,11 @@ import sys
 from pathlib import Path
 
 from trial import inputs
-from trial.cli import require_results, run_app
+from trial.cli import require_results, run_app, summary
 
 
 def _parse(argv):
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(description=summary(__doc__))
     p.add_argument("--sources", default="multifingan,sa", help="comma-separated grasp sources")
     p.add_argument("--sets", default="ycb,egad", help="comma-separated object sets")
     p.add_argument("--split", default="test", help="train, val or test (primitives: all)")

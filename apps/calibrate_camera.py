@@ -41,13 +41,13 @@ from calibration.hand_eye import HandEyeConfig
 from planner.motion import PlanningModel
 from station.runner import StationSimulation
 from trial import inputs
-from trial.cli import run_app
+from trial.cli import run_app, summary
 
 _log = logging.getLogger("apps.calibrate_camera")
 
 
 def _parse(argv):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=summary(__doc__))
     parser.add_argument("--method", choices=("eye-to-hand", "board"), default="eye-to-hand")
     parser.add_argument("--poses", type=int, default=12, help="robot poses (eye-to-hand)")
     parser.add_argument("--scenario", nargs="+", default=["default"], metavar="NAME|FILE",

@@ -26,11 +26,11 @@ from planner.hand import PlannerHand
 from planner.objects import analysed, read_object
 from planner.quality import QualityConfig
 from trial import inputs
-from trial.cli import run_app
+from trial.cli import run_app, summary
 
 
 def _main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(description=summary(__doc__))
     p.add_argument("--object", required=True, help="object-set name or mesh file")
     p.add_argument("--grasps", required=True, type=Path, help="input grasp JSON")
     p.add_argument("--out", required=True, type=Path, help="output grasp JSON with scores")

@@ -29,13 +29,13 @@ from models.shape_completion import VoxelGridConfig, object_samples, save_sample
 from models.shape_completion.dataset import mesh_samples
 from models.shape_completion.shapes import SHAPE_KINDS, procedural_shape
 from objects import load_manifest
-from trial.cli import run_app
+from trial.cli import run_app, summary
 
 _log = logging.getLogger("make_completion_data")
 
 
 def _parse_args(argv: list[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=summary(__doc__))
     parser.add_argument("--objects", type=Path, default=Path("data/objects"))
     parser.add_argument("--split", choices=("train", "val", "test"), default="train")
     parser.add_argument("--sets", default="ycb,egad,primitives")

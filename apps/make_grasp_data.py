@@ -29,13 +29,13 @@ from grasp_data.config import GraspSearchConfig, ViewConfig
 from grasp_data.errors import DatasetExistsError, GraspDataError
 from grasp_data.pipeline import ObjectTask, run_tasks
 from grasp_data.store import build_index, complete_objects, remove_partial
-from trial.cli import run_app
+from trial.cli import run_app, summary
 
 SETS = ("ycb", "egad", "primitives")
 
 
 def _parse(argv):
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(description=summary(__doc__))
     p.add_argument("--split", required=True, choices=("train", "val", "test"))
     p.add_argument("--out", type=Path, default=Path("data/grasps"))
     p.add_argument("--objects", default=None,

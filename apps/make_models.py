@@ -9,11 +9,11 @@ from pathlib import Path
 
 from cell.authoring.write import stale_models, write_models
 from cell.paths import SDF_DIR
-from trial.cli import run_app
+from trial.cli import run_app, summary
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(description=summary(__doc__))
     parser.add_argument("--out", type=Path, default=SDF_DIR,
                         help="sdf folder (default: %(default)s)")
     parser.add_argument("--check", action="store_true",

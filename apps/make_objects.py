@@ -36,13 +36,13 @@ from objects import (
     object_family,
     planned_names,
 )
-from trial.cli import run_app
+from trial.cli import run_app, summary
 
 _log = logging.getLogger("make_objects")
 
 
 def _parse_args(argv: list[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=summary(__doc__))
     parser.add_argument(
         "--sets",
         default=",".join(SET_NAMES),

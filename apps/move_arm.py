@@ -22,11 +22,11 @@ import logging
 import sys
 
 from trial import inputs
-from trial.cli import run_app
+from trial.cli import run_app, summary
 
 
 def _parse(argv):
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(description=summary(__doc__))
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--sim", action="store_true", default=True, help="the twin (default)")
     mode.add_argument("--hardware", action="store_true", help="the real cell over LCM/CAN")

@@ -25,13 +25,13 @@ from station.panda_lcm_peer import (
     PandaProtocolError,
 )
 from trial import inputs
-from trial.cli import run_app, stop_with_signals
+from trial.cli import run_app, stop_with_signals, summary
 
 DEFAULT_URL = "udpm://239.255.76.67:7667?ttl=0"
 
 
 def _parse(argv):
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(description=summary(__doc__))
     p.add_argument("--lcm-url", default=DEFAULT_URL, help=f"LCM URL (default {DEFAULT_URL})")
     p.add_argument("--command-channel", default="PANDA_COMMAND")
     p.add_argument("--status-channel", default="PANDA_STATUS")

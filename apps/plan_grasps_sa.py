@@ -28,11 +28,11 @@ from planner.grasp_io import Grasp, GraspSet, save_grasps
 from planner.hand import PlannerHand
 from planner.objects import load_object
 from trial import inputs
-from trial.cli import run_app
+from trial.cli import run_app, summary
 
 
 def _main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(description=summary(__doc__))
     p.add_argument("--object", required=True, help="object-set name or mesh file")
     p.add_argument("--iterations", type=int, default=AnnealingConfig().iterations,
                    help="annealing iterations per chain (default: GraspIt!'s full schedule, "

@@ -16,11 +16,11 @@ import sys
 from pathlib import Path
 
 from trial import inputs
-from trial.cli import run_app
+from trial.cli import run_app, summary
 
 
 def _main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(description=summary(__doc__))
     p.add_argument("--scenario", nargs="+", default=["default"], metavar="NAME|FILE")
     p.add_argument("--camera", default="camera0")
     p.add_argument("--object", default=None, help="object name (default: the scenario's)")

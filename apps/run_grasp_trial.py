@@ -39,14 +39,14 @@ from pathlib import Path
 
 from objects.user import is_mesh_path
 from trial import inputs
-from trial.cli import run_app
+from trial.cli import run_app, summary
 
 _log = logging.getLogger("run_grasp_trial")
 DEFAULT_LOG = Path("results/trials.sqlite")
 
 
 def _parse(argv):
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(description=summary(__doc__))
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--sim", action="store_true", default=True,
                       help="run on the simulated twin (default)")
@@ -135,10 +135,17 @@ def _meshcat(args):
 
 
 def _line(outcome) -> str:
+    from trial.stop import ABORTED_STAGE
+
     trial_id, choice, result, wall = (outcome.trial_id, outcome.choice, outcome.result,
                                       outcome.wall_time)
     record = result.record
-    verdict = "SUCCESS" if result.success else f"FAIL at {result.failed_stage}: {result.reason}"
+    if result.success:
+        verdict = "SUCCESS"
+    elif result.failed_stage == ABORTED_STAGE:  # no verdict on the grasp
+        verdict = f"ABORTED: {result.reason}"
+    else:
+        verdict = f"FAIL at {result.failed_stage}: {result.reason}"
     mode = " [oracle perception]" if record.oracle_perception else ""
     grasp = ""
     if record.epsilon is not None:

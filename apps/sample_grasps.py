@@ -29,14 +29,14 @@ from grasp_data.errors import GraspDataError
 from grasp_data.sampling import ViewSampler
 from grasp_data.views import render_view
 from trial import inputs
-from trial.cli import run_app
+from trial.cli import run_app, summary
 from trial.grasp_sources import grasp_source_names
 
 _log = logging.getLogger("sample_grasps")
 
 
 def _parse(argv):
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(description=summary(__doc__))
     p.add_argument("--source", required=True, choices=grasp_source_names())
     p.add_argument("--object", required=True, help="object name in --set")
     p.add_argument("--set", default="primitives", choices=("primitives", "ycb", "egad"))

@@ -30,14 +30,14 @@ from planner.motion import PlanningModel
 from planner.motion.setup import pose_hand_over_object
 from station.runner import StationSimulation
 from trial import inputs
-from trial.cli import run_app
+from trial.cli import run_app, summary
 from trial.sequences import close_lift_rotate
 
 _log = logging.getLogger("station_demo")
 
 
 def _parse(argv):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=summary(__doc__))
     parser.add_argument("--scenario", nargs="+", default=["default"], metavar="NAME|FILE",
                         help="a named scenario, or YAML files merged over it in order")
     parser.add_argument("--objects-root", type=Path, default=None,

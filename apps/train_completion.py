@@ -44,13 +44,13 @@ from models.shape_completion import (
 )
 from models.shape_completion.checkpoint import DEFAULT_CHECKPOINT, load_checkpoint
 from models.shape_completion.network import CompletionNet
-from trial.cli import run_app
+from trial.cli import run_app, summary
 
 _log = logging.getLogger("train_completion")
 
 
 def _parse_args(argv: list[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=summary(__doc__))
     parser.add_argument("--train", type=Path, default=Path("data/completion/train.npz"))
     parser.add_argument("--val", type=Path, default=Path("data/completion/val.npz"))
     parser.add_argument("--out", type=Path, default=DEFAULT_CHECKPOINT)

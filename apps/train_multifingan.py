@@ -51,14 +51,14 @@ from models.multifingan import (
     start_untrained,
     train,
 )
-from trial.cli import run_app
+from trial.cli import run_app, summary
 from trial.stop import exit_code, stop_on_signals
 
 _log = logging.getLogger("train_multifingan")
 
 
 def _parse_args(argv):
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(description=summary(__doc__))
     p.add_argument("--data", type=Path, default=Path("data/grasps"))
     p.add_argument("--train-split", default="train")
     p.add_argument("--val-split", default="val", help="'none' to skip validation")

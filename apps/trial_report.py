@@ -25,7 +25,7 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
-from trial.cli import run_app
+from trial.cli import run_app, summary
 from trial.log import TrialLog, id_ranges
 from trial.stats import (
     failure_counts,
@@ -42,7 +42,7 @@ camera and oracle-perception trials (and simulated and hardware ones) are never 
 
 
 def _main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(description=summary(__doc__))
     p.add_argument("--log", type=Path, default=Path("results/trials.sqlite"))
     p.add_argument("--csv", type=Path, help="CSV to write (default: next to the log)")
     p.add_argument("--by", choices=sorted(BY), default="source,object")

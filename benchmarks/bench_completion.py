@@ -38,6 +38,7 @@ from models.shape_completion import (
 from models.shape_completion.shapes import SHAPE_KINDS, procedural_shape
 from objects import load_manifest
 from trial.cli import require_results, run_app
+from trial.cli import summary as app_summary
 
 BOX_FAMILIES = ("box", "plate", "l_block", "t_block", "rect_frustum", "026", "010", "food_boxes",
                 "cubes", "036", "061")
@@ -58,7 +59,7 @@ def _forward_ms(completer: VoxelShapeCompleter, repeat: int = 20) -> float:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=app_summary(__doc__))
     parser.add_argument("--objects-root", type=Path, default=Path("data/objects"),
                         help="the object sets whose test split is scored (`make objects`)")
     parser.add_argument("--checkpoint", type=Path, default=DEFAULT_CHECKPOINT)

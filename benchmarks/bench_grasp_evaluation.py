@@ -25,7 +25,7 @@ from planner.hand import PlannerHand
 from planner.objects import load_object
 from planner.quality import QualityConfig, epsilon_quality
 from planner.sampling import surface_approach_grasps
-from trial.cli import require_results, run_app
+from trial.cli import require_results, run_app, summary
 
 
 def epsilon_rate(n_contacts: int, trials: int, rng: np.random.Generator, method: str
@@ -43,7 +43,7 @@ def epsilon_rate(n_contacts: int, trials: int, rng: np.random.Generator, method:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(description=summary(__doc__))
     ap.add_argument("--objects", default="006_mustard_bottle,005_tomato_soup_can,011_banana")
     ap.add_argument("--grasps", type=int, default=550)
     ap.add_argument("--repeats", type=int, default=5)

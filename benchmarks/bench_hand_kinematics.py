@@ -18,7 +18,7 @@ import time
 import torch
 
 from models.kinematics import BarrettKinematics
-from trial.cli import run_app
+from trial.cli import run_app, summary
 
 
 def _sync(device: str) -> None:
@@ -49,7 +49,7 @@ def _inputs(n: int, dtype: torch.dtype, device: str, grad: bool) -> list[torch.T
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=summary(__doc__))
     parser.add_argument("--grasps", type=int, default=1000)
     parser.add_argument("--repeats", type=int, default=50)
     parser.add_argument("--threads", type=int, default=None, help="torch CPU threads")

@@ -22,7 +22,7 @@ import numpy as np
 from cell.panda import PANDA_READY_Q
 from planner.motion.limits import FrankaLimits, check_command_stream
 from planner.motion.timing import time_joint_path
-from trial.cli import require_results, run_app
+from trial.cli import require_results, run_app, summary
 
 
 def _families(rng: np.random.Generator, n: int, limits: FrankaLimits):
@@ -41,7 +41,7 @@ def _families(rng: np.random.Generator, n: int, limits: FrankaLimits):
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=summary(__doc__))
     parser.add_argument("--paths", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)

@@ -37,7 +37,7 @@ from planner.evaluate import EvaluationConfig, ObjectInfo, evaluate_grasps
 from planner.hand import PlannerHand
 from planner.sdf_grid import ObjectSdf
 from station.scenario import ObjectConfig, Scenario
-from trial.cli import require_results, run_app
+from trial.cli import require_results, run_app, summary
 from trial.inputs import InputError
 from trial.perception_stage import true_object_mesh
 from trial.setup import choose_object, object_names
@@ -50,7 +50,7 @@ def _top(ev, k: int = 10) -> tuple[float, float, float]:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(description=summary(__doc__))
     p.add_argument("--objects", type=int, default=3)
     p.add_argument("--sets", default="ycb,egad", help="comma-separated: ycb, egad, primitives")
     p.add_argument("--split", default="test")

@@ -41,7 +41,7 @@ from station.panda_lcm import PandaFaultError, PandaLcmArm, PandaLcmConfig
 from station.realtime import DEFAULT_REALTIME_PRIORITY, StallProbe, check_priority
 from station.streaming import CommandStream
 from trial import inputs
-from trial.cli import require_results, run_app
+from trial.cli import require_results, run_app, summary
 
 TARGET_GAP = 0.020
 """[s] the largest pause of the command stream the hardware station aims at
@@ -131,7 +131,7 @@ def _run(priority: int, seconds: float, load: int, host_busy: bool, url: str,
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=summary(__doc__))
     parser.add_argument("--seconds", type=float, default=20.0, help="streaming time per run")
     parser.add_argument("--load", type=int, default=2, help="busy processes beside it")
     parser.add_argument("--host-busy", action="store_true",

@@ -31,7 +31,7 @@ from planner.motion import GraspCandidate, MotionPlanConfig, PlanningModel, plan
 from planner.sampling import surface_approach_grasps
 from station.scenario import load_scenario
 from station.scene_object import object_pose
-from trial.cli import require_results, run_app
+from trial.cli import require_results, run_app, summary
 from trial.evaluation import evaluate_candidates, object_info
 from trial.grasp_sources.base import CandidateSet
 from trial.perception_stage import true_object_mesh
@@ -39,7 +39,7 @@ from trial.setup import ObjectChoice, place_object
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=summary(__doc__))
     ap.add_argument("--sets", default="ycb,egad")
     ap.add_argument("--split", default="test")
     ap.add_argument("--limit", type=int, default=10, help="objects (listed order, all sets)")

@@ -20,13 +20,13 @@ import numpy as np
 from planner.annealing import AnnealingConfig, plan_grasps_sa
 from planner.hand import PlannerHand
 from planner.objects import load_object
-from trial.cli import require_results, run_app
+from trial.cli import require_results, run_app, summary
 
 DEFAULT_OBJECTS = "003_cracker_box,005_tomato_soup_can,006_mustard_bottle,011_banana,025_mug"
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(description=summary(__doc__))
     ap.add_argument("--objects", default=DEFAULT_OBJECTS)
     ap.add_argument("--iterations", type=int, default=AnnealingConfig().iterations,
                     help="annealing iterations per chain (GraspIt!'s full schedule: 40000, "

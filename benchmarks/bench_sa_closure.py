@@ -25,7 +25,7 @@ from planner.annealing_energy import force_epsilon
 from planner.hand import PlannerHand
 from planner.objects import load_object
 from planner.quality import tangent_basis
-from trial.cli import run_app
+from trial.cli import run_app, summary
 
 
 def _force_space_closure(contacts, mu: float, edges: int = 8) -> bool:
@@ -40,7 +40,7 @@ def _force_space_closure(contacts, mu: float, edges: int = 8) -> bool:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(description=summary(__doc__))
     ap.add_argument("--objects", default="011_banana,006_mustard_bottle")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--objects-root", type=Path, default=Path("data/objects"),

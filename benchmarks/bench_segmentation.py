@@ -36,7 +36,7 @@ from perception.twin import (
 )
 from station.scenario import load_scenario
 from station.scene_object import ObjectPlacementError
-from trial.cli import run_app
+from trial.cli import run_app, summary
 
 PHASES = ("points", "plane", "filter", "cluster", "crop", "total")
 
@@ -67,7 +67,7 @@ def _frame(set_name, name, vertices, root, lying, rng):
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=summary(__doc__))
     parser.add_argument("--egad", type=int, default=4, help="EGAD-like objects to add")
     parser.add_argument("--repeat", type=int, default=5, help="segmentations per frame")
     parser.add_argument("--seed", type=int, default=0, help="seed of the object poses")

@@ -23,7 +23,7 @@ from planner.motion.setup import pose_hand_over_object
 from station.builder import MakeStation
 from station.runner import StationSimulation
 from station.scenario import load_scenario
-from trial.cli import run_app
+from trial.cli import run_app, summary
 from trial.sequences import close_lift_rotate
 
 
@@ -38,7 +38,7 @@ def _sequence_rtf(scenario) -> tuple[float, float, str]:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=summary(__doc__))
     parser.add_argument("--scenario", default="default")
     parser.add_argument("--object", default="cylinder_r3_h15")
     parser.add_argument("--set", default="primitives", help="primitives, ycb or egad")

@@ -34,7 +34,7 @@ from models.shape_completion import DEFAULT_COMPLETION, make_completer
 from objects import load_manifest, object_family
 from objects.user import DEFAULT_USER_ROOT, UserMeshConfig, is_mesh_path, user_object
 from station.scenario import load_scenario
-from trial.cli import require_results, run_app
+from trial.cli import require_results, run_app, summary
 from trial.log import TrialLog
 from trial.run import STAGES, TrialConfig
 from trial.series import SeriesConfig, run_series
@@ -42,7 +42,7 @@ from trial.stats import wilson_interval
 
 
 def _parse(argv):
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(description=summary(__doc__))
     p.add_argument("--sets", default="ycb,egad")
     p.add_argument("--split", default="test")
     p.add_argument("--names", default=None, help="comma-separated object names or mesh files "

@@ -108,8 +108,8 @@ class ObjectSdf:
         axes = [lo[i] + spacing * np.arange(shape[i]) for i in range(3)]
         grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
         sdf._set_values(sdf._grid_values(grid, samples).reshape(shape))
-        _log.info("SDF grid %s, cell %.2f mm, %d surface samples", tuple(shape), spacing * 1e3,
-                  len(samples))
+        _log.info("SDF grid %s, cell %.2f mm, %d surface samples",
+                  "x".join(str(int(n)) for n in shape), spacing * 1e3, len(samples))
         return sdf
 
     def exact(self, points: np.ndarray) -> ExactQuery:

@@ -37,4 +37,4 @@ if ! .venv/bin/python -c 'import torch' >/dev/null 2>&1; then
 fi
 echo "setup: installing the project and its dependencies (editable, with dev extras)"
 .venv/bin/python -m pip install -q -e '.[dev]'
-.venv/bin/python -c 'import pydrake, torch, cv2, trimesh, pyrealsense2; print("setup: ok (drake", pydrake.__file__.split("/")[-3], ", torch", torch.__version__, ", opencv", cv2.__version__, ")")'
+.venv/bin/python -c 'import importlib.metadata as m, pydrake, torch, cv2, trimesh, pyrealsense2; print("setup: ok (drake " + m.version("drake") + ", torch " + torch.__version__ + ", opencv " + cv2.__version__ + ")")'

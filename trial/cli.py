@@ -27,13 +27,20 @@ from trial.errors import TrialError
 from trial.inputs import EXIT_BAD_INPUT, InputError
 
 __all__ = ["EXIT_BROKEN_PIPE", "EXIT_INTERRUPTED", "EmptyResultError", "project_errors",
-           "require_results", "run_app", "stop_with_signals"]
+           "require_results", "run_app", "stop_with_signals", "summary"]
 
 _log = logging.getLogger(__name__)
 
 EXIT_FAILED = 1
 EXIT_INTERRUPTED = 130
 EXIT_BROKEN_PIPE = 141
+
+
+def summary(doc: str | None) -> str:
+    """An app's ``--help`` description: the first paragraph of its module docstring as one
+    line (a first line alone may end mid-sentence)."""
+    paragraph = (doc or "").strip().split("\n\n")[0]
+    return " ".join(line.strip() for line in paragraph.splitlines())
 
 
 class EmptyResultError(TrialError):

@@ -216,10 +216,11 @@ class _Trial:
 
         model, plan = self._stage("planning", run)
         self.out.plan = plan
-        LOGGER.info("planning: %s after %d attempts in %.1f s%s", plan.status,
-                    len(plan.attempts), plan.timings.get("total", 0.0),
-                    f"; candidate {plan.chosen_index}, {plan.duration:.1f} s of arm motion"
-                    if plan.success else "")
+        failed = len(plan.attempts)  # the attempts that failed, before the one that worked
+        LOGGER.info("planning: %s in %.1f s: %s", plan.status, plan.timings.get("total", 0.0),
+                    f"candidate {plan.chosen_index} ({failed} failed attempts before it), "
+                    f"{plan.duration:.1f} s of arm motion" if plan.success
+                    else f"{failed} failed attempts")
         self.extra["plan"] = {"status": plan.status, "phases": plan.phases,
                               "attempts": plan.attempts, "timings": plan.timings,
                               "arm_motion_duration": plan.duration if plan.success else None}
@@ -294,6 +295,15 @@ def run_trial(sim: StationRunner, context: TrialContext, config: TrialConfig = T
     return trial.out
 
 
+def _source_settings(config: TrialConfig) -> dict:
+    """The grasp source's own settings for the record: SA's iterations, or a learned source's
+    checkpoint and grasp count (None: its defaults)."""
+    if config.grasp_source == "sa":
+        return {"sa_iterations": FULL_ITERATIONS if config.sa_iterations is None
+                else config.sa_iterations}
+    return {"checkpoint": config.checkpoint, "grasps": config.grasps}
+
+
 def _record(trial: _Trial, stream: CommandStream, started: str) -> TrialRecord:
     out, ctx, config = trial.out, trial.ctx, trial.config
     chosen = epsilon = volume = closure = None
@@ -323,9 +333,7 @@ def _record(trial: _Trial, stream: CommandStream, started: str) -> TrialRecord:
         oracle_perception=config.oracle_perception,
         hardware=not isinstance(trial.sim, SimulatedStationRunner),
         trajectory_t=t, trajectory_q=Q, extra={**trial.extra, "arm_moved": moved,
-                                               "sa_iterations": FULL_ITERATIONS
-                                               if config.sa_iterations is None
-                                               else config.sa_iterations,
+                                               **_source_settings(config),
                                                "completion": None if config.oracle_perception
                                                or ctx.completer is None
                                                else ctx.completer.name,

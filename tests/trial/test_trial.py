@@ -299,6 +299,9 @@ def test_multifingan_source_runs_a_trial_end_to_end(tmp_path, completer):
         (row,) = log.trials()
     assert row.grasp_source == "multifingan" and row.num_candidates == 60
     assert "grasp_source" in row.stage_times
+    # The record carries this source's settings, not SA's.
+    assert "sa_iterations" not in row.extra
+    assert row.extra["checkpoint"] == str(checkpoint) and row.extra["grasps"] == 60
     if row.chosen_grasp is not None:  # the robot closes from the source's pre-grasp posture
         from planner.motion.model import preshape
         from trial.grasp_sources.multifingan import PRESHAPE_OPENINGS
