@@ -152,6 +152,10 @@ def _line(outcome) -> str:
         closure = "force closure" if record.force_closure else "no force closure"
         volume = (record.interpenetration or 0.0) * 1e6
         grasp = f"; grasp eps {record.epsilon:.3g}, {closure}, interpenetration {volume:.2f} cm^3"
+    over = ((record.extra or {}).get("plan") or {}).get("passed_over")
+    if over and (over["rank"] > 0 or over["force_closure_below_table"]):
+        from trial.evaluation import passed_over_text
+        grasp += f"; {passed_over_text(over)}"
     return (f"trial {trial_id}: {choice.set}/{choice.name}{mode} {verdict}{grasp} "
             f"(mu {record.mu:.2f}, {record.num_candidates} candidates, {wall:.0f} s)")
 

@@ -19,7 +19,7 @@ from planner.sdf_grid import ObjectSdf
 from trial.grasp_sources.base import CandidateSet
 
 __all__ = ["RankedCandidates", "evaluate_candidates", "hand_heights", "object_info",
-           "source_table_plane", "table_plane_in_object"]
+           "passed_over", "passed_over_text", "source_table_plane", "table_plane_in_object"]
 
 LOGGER = logging.getLogger(__name__)
 
@@ -111,3 +111,42 @@ def evaluate_candidates(hand: PlannerHand, obj: ObjectInfo, candidates: Candidat
     return RankedCandidates(evaluation, order[above[order]], np.asarray(evaluation.q),
                             evaluation.epsilon, np.asarray(evaluation.interpenetration_cm3),
                             dict(evaluation.timings), low)
+
+
+def passed_over(ranked: RankedCandidates, chosen_index: int, attempts: list[dict]) -> dict:
+    """Why the candidates ranked above the executed one were not executed: its rank (0: the
+    first), per failed phase the count of better-ranked candidates whose last planning attempt
+    failed there (``plan_grasp_motion``'s attempts), those never tried, how many of them had
+    force closure, and the force-closure candidates the table filter left out of the order."""
+    order = [int(i) for i in ranked.order]
+    rank = order.index(int(chosen_index))
+    fc = ranked.evaluation.force_closure
+    last: dict[int, str] = {}
+    for attempt in attempts:
+        last[int(attempt["index"])] = attempt["phase"]
+    by_phase: dict[str, int] = {}
+    for index in order[:rank]:
+        phase = last.get(index, "not tried")
+        by_phase[phase] = by_phase.get(phase, 0) + 1
+    return {"rank": rank, "by_phase": by_phase,
+            "force_closure_above": int(sum(bool(fc[i]) for i in order[:rank])),
+            "force_closure_below_table": int(sum(bool(f) for i, f in enumerate(fc)
+                                                 if i not in set(order)))}
+
+
+def passed_over_text(summary: dict) -> str:
+    """``passed_over`` in one phrase, e.g. "rank 8: ranks 1-7 (3 with force closure) failed
+    planning at pregrasp 5, approach 2; 2 force-closure candidates reach below the table"."""
+    parts = []
+    rank = summary["rank"]
+    if rank > 0:
+        phases = ", ".join(f"{phase} {n}" for phase, n in sorted(
+            summary["by_phase"].items(), key=lambda item: -item[1]))
+        above = "rank 1" if rank == 1 else f"ranks 1-{rank}"
+        parts.append(f"{above} ({summary['force_closure_above']} with force closure) failed "
+                     f"planning at {phases}")
+    if summary["force_closure_below_table"]:
+        parts.append(f"{summary['force_closure_below_table']} force-closure candidates reach "
+                     "below the table")
+    return f"executed rank {rank + 1}" + (": " + "; ".join(parts) if parts else "")
+

@@ -34,6 +34,8 @@ from trial.evaluation import (
     RankedCandidates,
     evaluate_candidates,
     object_info,
+    passed_over,
+    passed_over_text,
     source_table_plane,
 )
 from trial.execute import ExecutionConfig, ExecutionResult, execute_plan
@@ -224,6 +226,10 @@ class _Trial:
         self.extra["plan"] = {"status": plan.status, "phases": plan.phases,
                               "attempts": plan.attempts, "timings": plan.timings,
                               "arm_motion_duration": plan.duration if plan.success else None}
+        if plan.success:
+            self.extra["plan"]["passed_over"] = summary = passed_over(
+                ranked, plan.chosen_index, plan.attempts)
+            LOGGER.info("planning: %s", passed_over_text(summary))
         if not plan.success:
             raise _Failed("planning", plan.status)
         return model, plan

@@ -64,6 +64,9 @@ def test_seeded_end_to_end_trials_on_a_primitive_succeed_and_are_logged(tmp_path
     assert row.extra["sa_iterations"] == 2000
     assert "cylinder_r3_h15" in row.extra["scenario_yaml"]  # stored for replay
     assert row.num_candidates > 0 and row.chosen_grasp is not None
+    over = row.extra["plan"]["passed_over"]  # why better-ranked candidates were not executed
+    assert over["rank"] == row.chosen_grasp["rank"]
+    assert sum(over["by_phase"].values()) == over["rank"]
     assert row.mu == load_scenario("default").contact.mu_grasp  # one friction model, logged
     assert row.force_closure == bool(row.epsilon > 0)
     assert set(row.stage_times) >= {"perception", "completion", "grasp_source", "evaluation",
@@ -341,3 +344,26 @@ def test_hardware_judges_from_the_hand_and_from_the_operator():
         operator.observe(phase)
     result = operator.result()
     assert result.failed_phase == "rotate_minus" and "the operator" in result.status
+
+
+def test_the_record_says_why_better_ranked_candidates_were_passed_over():
+    from types import SimpleNamespace
+
+    from trial.evaluation import passed_over, passed_over_text
+
+    # Six candidates: 0 and 4 have force closure, 4 reaches below the table (left out).
+    evaluation = SimpleNamespace(force_closure=np.array([True, False, False, False, True,
+                                                         False]))
+    ranked = SimpleNamespace(order=np.array([0, 2, 1, 3, 5]), evaluation=evaluation)
+    attempts = [{"index": 0, "opening": None, "phase": "pregrasp", "reason": "no IK"},
+                {"index": 2, "opening": 0.1, "phase": "approach", "reason": "collision"},
+                {"index": 2, "opening": 0.3, "phase": "pregrasp", "reason": "no IK"}]
+    summary = passed_over(ranked, 1, attempts)  # executed: candidate 1, rank 2 (0-based)
+    assert summary == {"rank": 2, "by_phase": {"pregrasp": 2}, "force_closure_above": 1,
+                       "force_closure_below_table": 1}
+    assert passed_over_text(summary) == (
+        "executed rank 3: ranks 1-2 (1 with force closure) failed planning at pregrasp 2; "
+        "1 force-closure candidates reach below the table")
+    first = passed_over(ranked, 0, [])
+    assert first["rank"] == 0 and passed_over_text(first).startswith("executed rank 1")
+    assert passed_over(ranked, 3, attempts[:1])["by_phase"] == {"pregrasp": 1, "not tried": 2}
