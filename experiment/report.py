@@ -98,21 +98,26 @@ def _plots(rows, report: dict, folder: Path) -> list[Path]:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+    from matplotlib.ticker import MaxNLocator
 
     written = []
     sources = report["sources"]
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
-    for ax, (key, label) in zip(axes, (("eps10", "top-10 epsilon"),
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), layout="constrained")
+    for ax, (key, label) in zip(axes, (("eps10", "top-10 epsilon [-]"),
                                        ("int10_cm3", "top-10 interpenetration [cm^3]")),
                                 strict=True):
         values = [[quality_of(r)[key] for r in rows
                    if source_of(r) == s and quality_of(r).get("status") == "ok"] for s in sources]
         if any(values):
-            ax.hist(values, bins=12, label=sources)
-            ax.legend()
+            ax.hist(values, bins=12, label=sources,
+                    color=[f"C{i}" for i in range(len(sources))])
+            ax.legend(fontsize=8)
         ax.set_xlabel(label)
-        ax.set_ylabel("units")
-    fig.tight_layout()
+        ax.set_ylabel("number of units")
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    fig.suptitle("Fig. 5 analogue: the top-10 grasps of each unit, per grasp source")
     written.append(folder / "fig5_histograms.png")
     fig.savefig(written[-1], dpi=90)
     plt.close(fig)
@@ -123,16 +128,19 @@ def _plots(rows, report: dict, folder: Path) -> list[Path]:
         codes = {"success": 2, None: 0}
         data = np.array([[codes.get(cells.get(c), 1) for c in columns]
                          for cells in grid.values()], dtype=float)
-        fig, ax = plt.subplots(figsize=(1.2 + 0.9 * len(columns), 1.0 + 0.25 * len(grid)))
-        from matplotlib.colors import ListedColormap
-        ax.imshow(data, cmap=ListedColormap(["#dddddd", "#d9534f", "#5cb85c"]), vmin=0, vmax=2,
-                  aspect="auto")
-        ax.set_xticks(range(len(columns)), columns, rotation=45, ha="right", fontsize=7)
-        ax.set_yticks(range(len(grid)), list(grid), fontsize=7)
-        ax.set_title("success (green), failure (red), not run (grey)", fontsize=8)
-        fig.tight_layout()
+        colours = ["#dddddd", "#d9534f", "#5cb85c"]
+        fig, ax = plt.subplots(figsize=(3.0 + 0.5 * len(columns), 1.6 + 0.22 * len(grid)))
+        ax.imshow(data, cmap=ListedColormap(colours), vmin=0, vmax=2, aspect="auto")
+        ax.set_xticks(range(len(columns)), columns, rotation=45, ha="right", fontsize=8)
+        ax.set_yticks(range(len(grid)), list(grid), fontsize=8)
+        ax.set_title("trial outcome per object, source and pose", fontsize=10)
+        ax.legend(handles=[Patch(color=c, label=t) for c, t in
+                           zip(colours[::-1], ("success", "failure", "not run"), strict=True)],
+                  loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
         written.append(folder / "success_grid.png")
-        fig.savefig(written[-1], dpi=90)
+        # Sized by the labels, whatever their number and length: the saved area is what is
+        # drawn.
+        fig.savefig(written[-1], dpi=90, bbox_inches="tight", pad_inches=0.1)
         plt.close(fig)
     return written
 

@@ -4,7 +4,9 @@ Meshcat recording when there is one. One folder per trial, named by its log id.
 
 - ``rgb.png`` colour; ``depth.npy`` float32 [m] and ``depth_mm.png`` uint16 [mm] (as the
   D435's Z16 stream), both with 0 where there is no data (the port contract's convention);
-  ``camera.npz`` K and X_WC;
+  ``depth_preview.png`` the depth to look at (an 8-bit colour map stretched over the measured
+  range, near bright; black where there is no data: ``depth_mm.png`` looks black in an image
+  viewer, its millimetres filling a sixtieth of 16 bits); ``camera.npz`` K and X_WC;
 - ``mask.png``: the object's pixels, one 8-bit channel, 255 object / 0 the rest;
 - ``completed_O.obj`` the completed mesh in the estimated object frame, ``X_WO_estimate.txt``;
 - ``candidates.json`` (``docs/grasp_schema.md``), ``plan.json``, ``recording.html``."""
@@ -19,7 +21,7 @@ import numpy as np
 
 from planner.grasp_io import save_grasps
 
-__all__ = ["no_data_as_zero", "write_artifacts"]
+__all__ = ["depth_preview", "no_data_as_zero", "write_artifacts"]
 
 LOGGER = logging.getLogger(__name__)
 
@@ -57,6 +59,22 @@ def _plan_json(plan) -> dict:
                          "waypoints": np.asarray(m.waypoints).tolist()} for m in plan.motions]}
 
 
+def depth_preview(depth: np.ndarray) -> np.ndarray:
+    """(H, W, 3) uint8 colour image of ``depth`` [m, 0: no data]: the measured range (1st to
+    99th percentile) stretched over a colour map, near bright, no data black."""
+    import matplotlib
+
+    valid = depth > 0
+    out = np.zeros(depth.shape + (3,), np.uint8)
+    if not np.any(valid):
+        return out
+    near, far = np.percentile(depth[valid], [1, 99])
+    scaled = 1.0 - np.clip((depth - near) / max(far - near, 1e-6), 0.0, 1.0)
+    colours = matplotlib.colormaps["viridis"](scaled)[..., :3]
+    out[valid] = np.round(255 * colours[valid]).astype(np.uint8)
+    return out
+
+
 def write_artifacts(folder: str | Path, result, object_name: str, source: str,
                     recording_html: str | None = None) -> Path:
     """Write what ``result`` (a ``trial.run.TrialResult``) holds into ``folder``."""
@@ -69,6 +87,7 @@ def write_artifacts(folder: str | Path, result, object_name: str, source: str,
         np.save(folder / "depth.npy", depth)
         _raw_png(folder / "depth_mm.png",
                  np.clip(np.round(depth * 1000.0), 0, 65535).astype(np.uint16))
+        _png(folder / "depth_preview.png", depth_preview(depth))
         np.savez(folder / "camera.npz", K=capture.K, X_WC=capture.X_WC)
     estimate = result.estimate
     if estimate is not None and estimate.segmentation is not None:

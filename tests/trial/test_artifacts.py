@@ -32,6 +32,9 @@ def test_mask_is_binary_and_depth_has_zero_for_no_data(tmp_path):
     assert np.all(saved[2:] == np.float32(0.8))
     mm = cv2.imread(str(folder / "depth_mm.png"), cv2.IMREAD_UNCHANGED)
     assert mm.dtype == np.uint16 and mm[0, 0] == 0 and mm[3, 3] == 800
+    preview = cv2.imread(str(folder / "depth_preview.png"), cv2.IMREAD_UNCHANGED)
+    assert preview.dtype == np.uint8 and preview.shape[:2] == (6, 8)
+    assert np.all(preview[0, :, :3] == 0) and preview[3, 3, :3].max() > 60  # no data black
     assert (folder / "completed_O.obj").is_file()
 
 
