@@ -60,8 +60,8 @@ def _parse(argv):
     p.add_argument("--recording", type=Path, default=None,
                    help="hardware: play this RealSense .db3 instead of a camera (dry runs; "
                         "default: the scenario's realsense entry)")
-    p.add_argument("--judge", choices=("hand", "operator"), default="hand",
-                   help="hardware: the hand's joint state, or ask y/n at the terminal")
+    p.add_argument("--judge", choices=("hand", "operator"), default=None,
+                   help="hardware: the hand's joint state (default), or ask y/n at the terminal")
     p.add_argument("--scenario", nargs="+", default=["default"], metavar="NAME|FILE",
                    help="a named scenario, or YAML files of your own merged over it in order "
                         "(e.g. default results/calibration/camera_pose.scenario.yaml); "
@@ -192,6 +192,17 @@ def _checked(args):
         if given and not mesh_file:
             raise inputs.InputError(f"{option} is for a mesh file of your own given with "
                                     "--object FILE; this run grasps a known object")
+    # Options of the other mode: an error, not ignored.
+    cell_only = (("--lcm-url", args.lcm_url is not None),
+                 ("--camera-serial", args.camera_serial is not None),
+                 ("--recording", args.recording is not None), ("--judge", args.judge is not None))
+    twin_only = (("--record", args.record is not None), ("--meshcat", args.meshcat),
+                 ("--artifacts", args.artifacts is not None), ("--pose", args.pose is not None),
+                 ("--resume", args.resume), ("--objects-root", args.objects_root is not None))
+    for option, given in (twin_only if args.hardware else cell_only):
+        if given:
+            other = "the twin (without --hardware)" if args.hardware else "--hardware"
+            raise inputs.InputError(f"{option} is for {other}; it does not apply to this run")
     if args.grasp_source not in grasp_source_names():
         raise inputs.InputError(f"unknown grasp source {args.grasp_source!r}; valid: "
                                 f"{', '.join(grasp_source_names())}")
@@ -341,7 +352,7 @@ def _run_hardware(args, scenario, completer) -> int:
                     return 1
     finally:
         runner.close()
-    _summary(results, aborted, stop, args.log, f" [hardware, judge {args.judge}]")
+    _summary(results, aborted, stop, args.log, f" [hardware, judge {args.judge or 'hand'}]")
     return exit_code(stop)
 
 

@@ -65,6 +65,8 @@ CASES = [
     ("run_grasp_trial", ["--object", "no_such_object"], "unknown object 'no_such_object'"),
     ("run_grasp_trial", ["--log", "/proc/nope/x.sqlite"], "cannot create anything in /proc"),
     ("run_grasp_trial", ["--scale", "0.001"], "--scale is for a mesh file"),
+    ("run_grasp_trial", ["--judge", "operator"], "--judge is for --hardware"),
+    ("run_grasp_trial", ["--hardware", "--meshcat"], "--meshcat is for the twin"),
     ("run_grasp_trial", ["--repair"], "--repair is for a mesh file"),
     ("run_grasp_trial", ["--completion-checkpoint", "{tmp}/corrupt.pt"],
      r"^error: --completion network: \S+corrupt.pt is not a readable completion checkpoint"),
