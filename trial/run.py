@@ -214,7 +214,8 @@ class _Trial:
                 plan_config = replace(plan_config,
                                       preshape_openings=tuple(candidates.preshape_openings))
             return model, plan_grasp_motion(model, q_start, estimate.X_WO, cands,
-                                            ranked.order, plan_config)
+                                            ranked.order, plan_config,
+                                            should_stop=lambda: self.stop.requested)
 
         model, plan = self._stage("planning", run)
         self.out.plan = plan

@@ -18,6 +18,7 @@ import logging
 import os
 import tempfile
 import time
+from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Protocol
@@ -29,9 +30,11 @@ from ompl import util as ou
 
 from planner.errors import MotionInputError
 
-__all__ = ["ArmChecker", "PathPlannerConfig", "PathResult", "plan_joint_path"]
+__all__ = ["STOPPED", "ArmChecker", "PathPlannerConfig", "PathResult", "plan_joint_path"]
 
 LOGGER = logging.getLogger(__name__)
+STOPPED = "stopped"
+"""Status of a search ended by its ``should_stop``."""
 OMPL_LOGGER = logging.getLogger(__name__ + ".ompl")
 _PLANNERS = {"rrt_connect": og.RRTConnect, "rrt": og.RRT}
 _MOTION_CHECKS = ("checker", "discrete")
@@ -196,8 +199,10 @@ class _OmplProblem:
     def from_path(self, path) -> np.ndarray:
         return np.array([_to_q(path.getState(k), self.n) for k in range(path.getStateCount())])
 
-    def solve(self, qa: np.ndarray, qb: np.ndarray, timeout: float) -> np.ndarray | None:
-        """(k, n) vertices of an exact solution qa -> qb within ``timeout`` [s], else None."""
+    def solve(self, qa: np.ndarray, qb: np.ndarray, timeout: float,
+              should_stop: Callable[[], bool] | None = None) -> np.ndarray | None:
+        """(k, n) vertices of an exact solution qa -> qb within ``timeout`` [s] (or until
+        ``should_stop`` returns True), else None."""
         setup = og.SimpleSetup(self.si)
         setup.setStartAndGoalStates(self.to_state(qa), self.to_state(qb))
         planner = _PLANNERS[self.config.planner](self.si)
@@ -205,8 +210,9 @@ class _OmplProblem:
         setup.setPlanner(planner)
         deadline = time.perf_counter() + timeout
         checker = self.checker  # the condition holds no OMPL object: no reference cycle
+        stop = should_stop or (lambda: False)
         setup.solve(ob.PlannerTerminationCondition(
-            lambda: checker.error is not None or time.perf_counter() > deadline))
+            lambda: checker.error is not None or time.perf_counter() > deadline or stop()))
         self.checker.raise_stored()
         if not setup.haveExactSolutionPath():
             return None
@@ -290,8 +296,11 @@ def _validate(problem: _OmplProblem, checker: _Counted, Q: np.ndarray,  # noqa: 
 
 
 def plan_joint_path(checker: ArmChecker, q_start, q_goal,
-                    config: PathPlannerConfig = PathPlannerConfig()) -> PathResult:
+                    config: PathPlannerConfig = PathPlannerConfig(),
+                    should_stop: Callable[[], bool] | None = None) -> PathResult:
     """Collision-free joint-space path ``q_start`` -> ``q_goal`` [rad] (see the module doc).
+    ``should_stop`` is read by OMPL's termination condition and between attempts: when it
+    returns True the search ends with status ``"stopped"``.
 
     Raises :class:`MotionInputError` for malformed limits or configurations (shape, NaN);
     collisions, limits and planning failures are reported in ``PathResult.status``.
@@ -325,9 +334,13 @@ def plan_joint_path(checker: ArmChecker, q_start, q_goal,
     found = False
     with _ompl_log_to_python():
         for attempt in range(config.attempts):
+            if should_stop is not None and should_stop():
+                return result(STOPPED)
             ou.RNG.setSeed(int((config.seed + attempt) % (2**32 - 1)) + 1)  # OMPL ignores 0
             problem = _OmplProblem(counted, lo, hi, config)
-            raw = problem.solve(qs, qg, config.timeout)
+            raw = problem.solve(qs, qg, config.timeout, should_stop)
+            if should_stop is not None and should_stop():
+                return result(STOPPED)
             if raw is None:
                 LOGGER.info("attempt %d: no path within %.2f s", attempt, config.timeout)
                 continue

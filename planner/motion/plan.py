@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -46,7 +47,7 @@ from planner.motion.ik import (
     solve_hand_ik,
 )
 from planner.motion.model import ArmCollisionChecker, PlanningModel, hand_q8, preshape
-from planner.motion.path_planner import PathPlannerConfig, plan_joint_path
+from planner.motion.path_planner import STOPPED, PathPlannerConfig, plan_joint_path
 from planner.motion.timing import TimingConfig, time_joint_path
 from planner.motion.trajectory import TimedTrajectory
 
@@ -109,7 +110,8 @@ class PlannedPhase:
 class PlanResult:
     success: bool
     status: str
-    """``ok``, ``no_candidates``, ``no_reachable_grasp (...)``, or a single motion's failure."""
+    """``ok``, ``no_candidates``, ``no_reachable_grasp (...)``, ``stopped`` (its
+    ``should_stop``), or a single motion's failure."""
     phases: dict[str, bool] = field(default_factory=dict)
     """Per PHASES entry, of the chosen (or last tried) candidate."""
     chosen_index: int | None = None
@@ -137,9 +139,16 @@ class _PhaseFailed(Exception):
 
 
 class _Timer:
-    def __init__(self):
+    """The phases' time totals, and the caller's ``should_stop`` that path searches read."""
+
+    def __init__(self, should_stop: Callable[[], bool] | None = None):
         self.totals: dict[str, float] = {"screen": 0.0, "ik": 0.0, "paths": 0.0,
                                          "timing": 0.0}
+        self.should_stop = should_stop
+
+    @property
+    def stopped(self) -> bool:
+        return self.should_stop is not None and bool(self.should_stop())
 
     def add(self, key: str, start: float) -> None:
         self.totals[key] += time.perf_counter() - start
@@ -156,7 +165,7 @@ def _timed(name, waypoints, kind, config, timer) -> PlannedPhase:
 
 def _path(name, checker, qa, qb, config, timer) -> np.ndarray:
     start = time.perf_counter()
-    result = plan_joint_path(checker, qa, qb, config.path)
+    result = plan_joint_path(checker, qa, qb, config.path, timer.should_stop)
     timer.add("paths", start)
     if not result.success:
         raise _PhaseFailed(name, f"path: {result.status}")
@@ -290,18 +299,24 @@ def _check_start(model: PlanningModel, q_start) -> np.ndarray:
 
 def plan_grasp_motion(model: PlanningModel, q_start, X_WO: RigidTransform,
                       candidates: list[GraspCandidate], order=None,
-                      config: MotionPlanConfig = MotionPlanConfig()) -> PlanResult:
+                      config: MotionPlanConfig = MotionPlanConfig(),
+                      should_stop: Callable[[], bool] | None = None) -> PlanResult:
     """Plan the trial's arm motion for the first reachable candidate in ``order`` (indices
     into ``candidates``; default: as given). Returns a :class:`PlanResult`; a failure commands
-    nothing and says, per candidate tried, which phase failed and why."""
+    nothing and says, per candidate tried, which phase failed and why. ``should_stop`` is read
+    between candidates and by every path search (``plan_joint_path``): when it returns True
+    planning ends with status ``"stopped"``."""
     start = time.perf_counter()
     q_start = _check_start(model, q_start)
     order = list(range(len(candidates))) if order is None else [int(i) for i in order]
-    timer = _Timer()
+    timer = _Timer(should_stop)
     result = PlanResult(False, "no_candidates")
     planned = 0
     for index in order[:config.screen_candidates]:
         if planned >= config.max_candidates:
+            break
+        if timer.stopped:
+            result = PlanResult(False, STOPPED, attempts=result.attempts)
             break
         try:
             q_seed, q_pre_seed = _screen(model, q_start, X_WO, candidates[index], config, timer)
@@ -335,7 +350,7 @@ def plan_grasp_motion(model: PlanningModel, q_start, X_WO: RigidTransform,
             break
         if result.success:
             break
-    if not result.success and result.attempts:
+    if not result.success and result.attempts and result.status != STOPPED:
         counts: dict[str, int] = {}
         for attempt in result.attempts:
             counts[attempt["phase"]] = counts.get(attempt["phase"], 0) + 1

@@ -141,6 +141,22 @@ def test_enclosed_goal_is_no_path_within_timeout():
     assert result.planning_time < config.attempts * config.timeout + 1.0
 
 
+def test_a_stop_ends_the_search_inside_an_attempt():
+    """No path exists and the limits are long: the caller's should_stop, read by OMPL's
+    termination condition, ends the search (here at its 50th reading)."""
+    checker = ToyChecker(wall=False, shell=(GOAL, 0.3, 0.45))
+    reads = []
+
+    def should_stop() -> bool:
+        reads.append(1)
+        return len(reads) >= 50
+
+    config = PathPlannerConfig(timeout=60.0, attempts=3)
+    result = plan_joint_path(checker, START, GOAL, config, should_stop)
+    assert not result.success and result.status == "stopped" and result.waypoints is None
+    assert 50 <= len(reads) <= 52  # one attempt's condition, then the checks around it
+
+
 def test_coarse_ompl_checks_never_return_unvalidated_edges():
     """A 0.04 rad thin wall (over all q1) separates start and goal; OMPL's discrete motion checks
     at 0.5 rad miss it: validation rejects the paths (repair re-plans as blindly, fails too)."""
