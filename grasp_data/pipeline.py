@@ -92,13 +92,16 @@ def make_object(task: ObjectTask) -> dict:
     mesh = true_object_mesh(base.object)
     choice = ObjectChoice(task.set, task.name, task.split)
     t = time.perf_counter()
-    views = [render_view(base, choice, completer, rng, task.views)
-             for _ in range(task.views.count)]
-    view_time = time.perf_counter() - t
-    t = time.perf_counter()
     info = ObjectInfo.from_sdf(ObjectSdf.from_mesh(mesh))
     grasps = find_object_grasps(hand, info, mesh, task.search, rng)
     grasp_time = time.perf_counter() - t
+    # Views only of objects with grasps: the training set leaves the others out (rendering
+    # took 30-70 s of each object, measured), on an rng of their own.
+    t = time.perf_counter()
+    view_rng = task_rng(task.seed, f"{task.name}/views")
+    views = [render_view(base, choice, completer, view_rng, task.views)
+             for _ in range(task.views.count if len(grasps) else 0)]
+    view_time = time.perf_counter() - t
     per_class = np.bincount(grasps.grasp_class, minlength=len(GRASP_CLASSES))
     summary = {
         "name": task.name, "set": task.set, "split": task.split, "seed": task.seed,

@@ -103,17 +103,22 @@ def _write_views(path: Path, views: list[View]) -> None:
         offsets.append(offsets[-1] + (len(v.points_W) if v.ok else 0))
     np.savez_compressed(
         path, crop=crop, crop_mask=crop_mask, mask=np.packbits(mask, axis=-1),
-        mask_shape=np.array([H, W]), X_WC=np.stack([v.X_WC for v in views]),
-        X_WO=np.stack([v.X_WO for v in views]),
-        X_WOhat=np.stack([v.X_WOhat if v.ok else nan for v in views]), ok=ok,
+        mask_shape=np.array([H, W]), X_WC=_stack([v.X_WC for v in views]),
+        X_WO=_stack([v.X_WO for v in views]),
+        X_WOhat=_stack([v.X_WOhat if v.ok else nan for v in views]), ok=ok,
         status=np.array([v.status for v in views]),
         points=np.concatenate(points).astype(np.float32) if points else np.zeros((0, 3),
                                                                                 np.float32),
         points_offset=np.array(offsets))
 
 
+def _stack(poses: list) -> np.ndarray:
+    """V x 4 x 4 (0 x 4 x 4 for an object without views: it had no grasps)."""
+    return np.stack(poses) if poses else np.zeros((0, 4, 4))
+
+
 def _write_meshes(path: Path, meshes: list) -> None:
-    verts, faces, vo, fo = [], [], [0], [0]
+    verts, faces, vo, fo = [np.zeros((0, 3))], [np.zeros((0, 3), dtype=np.int64)], [0], [0]
     for m in meshes:
         v = np.zeros((0, 3)) if m is None else np.asarray(m.vertices)
         f = np.zeros((0, 3), dtype=np.int64) if m is None else np.asarray(m.faces)

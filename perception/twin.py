@@ -74,20 +74,38 @@ def render_twin_frame(scenario, camera: str = "camera0",
         robot_boxes=robot_exclusion_boxes(sim.plant, query))
 
 
+KEEP_OUT_GAP = 0.005
+"""[m] gap kept between an object's footprint and a keep-out rectangle."""
+
+
 def resting_pose(vertices_O: np.ndarray, rng: np.random.Generator, x=(0.56, 0.70),
                  y=(-0.10, 0.15), lying: bool = False, clearance: float = 5.0e-4,
-                 table_z: float = 0.0):
+                 table_z: float = 0.0, keep_out=()):
     """X_WO (``RigidTransform``) placing a mesh (vertices in the object frame [m]) with its
     lowest vertex ``clearance`` [m] above the table at ``table_z`` [m]: uniform yaw, then x,
-    y [m]; with ``lying`` first turned 90 deg about x (a cylinder or box on its side)."""
+    y [m]; with ``lying`` first turned 90 deg about x (a cylinder or box on its side).
+    ``keep_out``: (x0, x1, y0, y1) rectangles of the table [m] (e.g. the calibration board)
+    that the object's footprint must clear by ``KEEP_OUT_GAP``: a footprint that overlaps one
+    is moved the shortest way out of it (a large object drawn next to the board lies beside
+    it, no longer on it); the draws are the same either way."""
     from pydrake.math import RigidTransform, RotationMatrix
 
     yaw = rng.uniform(-np.pi, np.pi)
     R = RotationMatrix.MakeZRotation(yaw)
     if lying:
         R = R @ RotationMatrix.MakeXRotation(np.pi / 2)
-    z = table_z + clearance - float(np.min(vertices_O @ R.matrix().T[:, 2]))
-    return RigidTransform(R, [rng.uniform(*x), rng.uniform(*y), z])
+    turned = vertices_O @ R.matrix().T
+    z = table_z + clearance - float(np.min(turned[:, 2]))
+    p = np.array([rng.uniform(*x), rng.uniform(*y)])
+    for x0, x1, y0, y1 in keep_out:
+        lo, hi = turned[:, :2].min(axis=0) + p, turned[:, :2].max(axis=0) + p
+        g = KEEP_OUT_GAP
+        if lo[0] >= x1 + g or hi[0] <= x0 - g or lo[1] >= y1 + g or hi[1] <= y0 - g:
+            continue
+        pushes = [np.array([x1 + g - lo[0], 0.0]), np.array([x0 - g - hi[0], 0.0]),
+                  np.array([0.0, y1 + g - lo[1]]), np.array([0.0, y0 - g - hi[1]])]
+        p = p + min(pushes, key=lambda d: float(np.abs(d).sum()))
+    return RigidTransform(R, [float(p[0]), float(p[1]), z])
 
 
 def resting_pose_yaml(vertices_O: np.ndarray, rng: np.random.Generator, x=(0.56, 0.70),

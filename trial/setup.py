@@ -77,6 +77,23 @@ def choose_object(name: str | None, object_set: str, split: str | None, root,
     raise UnknownObjectError(name, [n for n, _ in entries])
 
 
+def board_footprint(scenario: Scenario) -> tuple[tuple[float, float, float, float], ...]:
+    """The calibration board's plate on the table as an (x0, x1, y0, y1) rectangle in world
+    [m] (``cell.authoring.scene.BoardModelSpec``: the pattern and its margin), or none when
+    the scenario has no board."""
+    from cell.authoring.scene import BoardModelSpec
+
+    if scenario.board is None or not scenario.board.add:
+        return ()
+    spec = BoardModelSpec()
+    w, h = spec.board.size
+    m = spec.margin
+    corners = np.array([[u, v, 0.0, 1.0] for u in (-m, w + m) for v in (-m, h + m)])
+    world = (scenario.board.X_WB.GetDeterministicValue().GetAsMatrix4() @ corners.T)[:2]
+    return ((float(world[0].min()), float(world[0].max()), float(world[1].min()),
+             float(world[1].max())),)
+
+
 def place_object(scenario: Scenario, choice: ObjectChoice, rng: np.random.Generator | None,
                  config: PlacementConfig = PlacementConfig()) -> Scenario:
     """A copy of ``scenario`` holding the chosen object; with ``rng`` at a random upright pose
@@ -85,7 +102,8 @@ def place_object(scenario: Scenario, choice: ObjectChoice, rng: np.random.Genera
     obj = dataclasses.replace(base, set=choice.set, name=choice.name)
     if rng is not None:
         X_WO = resting_pose(np.asarray(true_object_mesh(obj).vertices), rng, config.x,
-                            config.y, clearance=config.clearance, table_z=obj.table_z)
+                            config.y, clearance=config.clearance, table_z=obj.table_z,
+                            keep_out=board_footprint(scenario))
         obj = dataclasses.replace(obj, X_WO=Transform(X_WO), random_on_table=None)
     return dataclasses.replace(scenario, object=obj).validate()
 

@@ -161,3 +161,17 @@ def test_a_stop_drops_the_unfinished_epoch(data_root, tmp_path):
     for (name, a), (_, b) in zip(one.net.state_dict().items(),
                                  stopped.net.state_dict().items(), strict=True):
         torch.testing.assert_close(a, b, rtol=0, atol=1e-6, msg=name)  # epoch 2's batch undone
+
+
+def test_an_object_without_grasps_gets_no_views_and_is_left_out(data_root, tmp_path):
+    import shutil
+
+    out = tmp_path / "grasps"
+    shutil.copytree(data_root, out)
+    nothing = GraspSearchConfig(target=8, batch=250, max_batches=0, sa_runs=0)
+    summary = make_object(ObjectTask("primitives", "cylinder_r3_h15", "train", str(out),
+                                     ViewConfig(count=2), nothing, seed=3))
+    assert summary["grasps"] == 0 and summary["views"] == 0  # none rendered
+    build_index(out, "train")
+    data = load_training_set(out, "train")
+    assert data.names == ["box_5x5x5"] and data.num_views == 2
