@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from cell.errors import ProjectError
 
-class CalibrationError(Exception):
+
+class CalibrationError(ProjectError):
     """Base class of every error raised by :mod:`calibration`."""
 
 

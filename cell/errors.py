@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
-__all__ = ["BoardSpecError", "CellError"]
+__all__ = ["BoardSpecError", "CellError", "ProjectError"]
 
 
-class CellError(Exception):
+class ProjectError(Exception):
+    """The root of every error this project raises on purpose: each package's own root error
+    (``CellError``, ``ObjectsError``, ..., ``GraspDataError``) derives from it, so the apps'
+    exit handling (``trial.cli.run_app``) catches them all without importing the packages."""
+
+
+class CellError(ProjectError):
     """Base class of every error raised by :mod:`cell`."""
 
 

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from cell.errors import ProjectError
 
-class GraspDataError(Exception):
+
+class GraspDataError(ProjectError):
     """Bad settings or inputs of the data pipeline; the message says what to change."""
 
 

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from cell.errors import ProjectError
 
-class ModelsError(Exception):
+
+class ModelsError(ProjectError):
     """Base class of all errors raised by the `models` package."""
 
 

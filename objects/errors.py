@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from cell.errors import ProjectError
+
 __all__ = [
     "ManifestError",
     "MeshProcessingError",
@@ -15,7 +17,7 @@ __all__ = [
 _MAX_LISTED_NAMES = 8
 
 
-class ObjectsError(Exception):
+class ObjectsError(ProjectError):
     """Base class of the errors of :mod:`objects`."""
 
 

@@ -6,10 +6,12 @@ errors; these exceptions are for malformed inputs and inconsistent configuration
 
 from __future__ import annotations
 
+from cell.errors import ProjectError
+
 __all__ = ["PerceptionConfigError", "PerceptionError", "SegmentationInputError"]
 
 
-class PerceptionError(Exception):
+class PerceptionError(ProjectError):
     """Base class of every error raised by ``perception``."""
 
 

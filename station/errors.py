@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from cell.errors import ProjectError
 
-class StationError(Exception):
+
+class StationError(ProjectError):
     """Base class of every error raised by the ``station`` package."""
 
 

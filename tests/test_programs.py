@@ -102,6 +102,11 @@ def test_run_app_exit_codes():
     assert run_app(lambda argv=None: None, []) == 0
     assert run_app(raising(InputError("--x must be >= 1")), []) == 2
     assert run_app(raising(ObjectsError("no manifest")), []) == 2
+    from grasp_data.errors import GraspDataError  # a layer-3 package's error, never named
+    from station.errors import CellFaultError
+
+    assert run_app(raising(GraspDataError("no grasp data")), []) == 2
+    assert run_app(raising(CellFaultError("reflex: joint 4 torque")), []) == 1  # not the user's
     assert run_app(raising(KeyboardInterrupt()), []) == 130
     assert run_app(raising(BrokenPipeError()), []) == 141
     with pytest.raises(RuntimeError):  # a bug is a traceback, not bad input

@@ -1,5 +1,5 @@
-"""Grasp trials on the station, the top library layer (``docs/architecture.md``): the stages
-(``perception_stage``, the grasp-source registry ``grasp_sources``, ``evaluation``,
+"""Grasp trials on the station, the library layer under ``experiment`` (``docs/architecture.md``):
+the stages (``perception_stage``, the grasp-source registry ``grasp_sources``, ``evaluation``,
 ``execute``, ``judge``), one trial end to end (``run``), series and set-up (``series``,
 ``setup``), the close-lift-rotate sequence of the demo (``sequences``), the SQLite trial log
 (``log``), success statistics (``stats``), per-trial artifacts (``artifacts``) and replay.

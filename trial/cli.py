@@ -4,8 +4,9 @@
 and one line on stderr, never a traceback for a user's mistake:
 
 - 0 done, 1 the work ran and failed (the app says so; for a benchmark, an empty or NaN result:
-  :func:`require_results`), 2 bad input (:class:`InputError` or any
-  of the project's typed errors: the message says what to change), 130 / 143 stopped by
+  :func:`require_results`; a fault of the cell, ``station.errors.CellFaultError``), 2 bad
+  input (:class:`InputError` or any other of the project's typed errors, all rooted in
+  ``cell.errors.ProjectError``: the message says what to change), 130 / 143 stopped by
   SIGINT / SIGTERM (``trial.stop``), 141 quietly when the reader of stdout went away
   (``| head``).
 
@@ -23,11 +24,13 @@ import signal
 import sys
 from collections.abc import Callable, Sequence
 
+from cell.errors import ProjectError
+from station.errors import CellFaultError
 from trial.errors import TrialError
 from trial.inputs import EXIT_BAD_INPUT, InputError
 
-__all__ = ["EXIT_BROKEN_PIPE", "EXIT_INTERRUPTED", "EmptyResultError", "project_errors",
-           "require_results", "run_app", "stop_with_signals", "summary"]
+__all__ = ["EXIT_BROKEN_PIPE", "EXIT_INTERRUPTED", "EmptyResultError", "require_results",
+           "run_app", "stop_with_signals", "summary"]
 
 _log = logging.getLogger(__name__)
 
@@ -75,24 +78,6 @@ def require_results(what: str, result) -> None:
         raise EmptyResultError(f"{what}: no result (no object or sample was measured)")
 
 
-_ROOT_ERRORS = (("cell", "CellError"), ("objects", "ObjectsError"), ("station", "StationError"),
-                ("perception", "PerceptionError"), ("planner", "PlannerError"),
-                ("models", "ModelsError"), ("calibration", "CalibrationError"),
-                ("trial", "TrialError"), ("grasp_data", "GraspDataError"))
-"""Each package's root error, in its ``<package>.errors`` module."""
-
-
-def project_errors() -> tuple[type[Exception], ...]:
-    """The root errors of the packages loaded so far (one that was never imported cannot have
-    raised), found without importing anything, so this layer names layer-3 siblings too."""
-    found = []
-    for package, name in _ROOT_ERRORS:
-        module = sys.modules.get(f"{package}.errors")
-        if module is not None and isinstance(getattr(module, name, None), type):
-            found.append(getattr(module, name))
-    return tuple(found)
-
-
 def run_app(main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | None = None,
             errors: tuple[type[Exception], ...] = ()) -> int:
     """``main(argv)``'s status (``main()`` when ``argv`` is None: a program that reads
@@ -108,7 +93,10 @@ def run_app(main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | N
     except InputError as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except (*project_errors(), *errors) as error:
+    except CellFaultError as error:  # the cell refused or faulted: not the user's mistake
+        print(f"error: {error}", file=sys.stderr)
+        return EXIT_FAILED
+    except (ProjectError, *errors) as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except BrokenPipeError:

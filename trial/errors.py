@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from cell.errors import ProjectError
+
 __all__ = ["GraspSourceError", "ReplayError", "TrialError"]
 
 
-class TrialError(Exception):
+class TrialError(ProjectError):
     """Base class of every error raised by :mod:`trial`."""
 
 
