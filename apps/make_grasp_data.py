@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import shlex
 import sys
 import time
@@ -131,8 +132,15 @@ def main(argv=None) -> int:
                         str(args.objects_root)) for s, n in todo]
     failed = []
     start = time.perf_counter()
+    command = "apps/make_grasp_data.py " + " ".join(shlex.quote(a) for a in (argv or
+                                                                               sys.argv[1:]))
+    run_id = f"{time.strftime('%Y%m%dT%H%M%S', time.gmtime())}-{os.getpid()}"
+    made = [0]
     with tqdm(total=len(tasks), unit="obj", desc=args.split) as bar:
         def on_done(summary):
+            made[0] += "error" not in summary
+            record_run(args.out, args.split, command, time.perf_counter() - start, made[0],
+                       len(failed) + ("error" in summary), run_id, finished=False)
             if "error" in summary:
                 failed.append(summary)
                 tqdm.write(f"{summary['name']}: FAILED ({summary['error']})")
@@ -148,9 +156,8 @@ def main(argv=None) -> int:
             return 130
     wall = time.perf_counter() - start
     index = build_index(args.out, args.split)
-    command = "apps/make_grasp_data.py " + " ".join(shlex.quote(a) for a in (argv or
-                                                                               sys.argv[1:]))
-    record_run(args.out, args.split, command, wall, len(tasks) - len(failed), len(failed))
+    record_run(args.out, args.split, command, wall, len(tasks) - len(failed), len(failed),
+               run_id)
     card = write_card(args.out, command, {args.split: wall}, args.seed)
     print(f"made {len(tasks) - len(failed)} objects in {wall / 60:.1f} min; index {index}; "
           f"card {card}")

@@ -38,13 +38,19 @@ RUNS_FILE = "runs.json"
 
 
 def record_run(out: Path, split: str, command: str, wall_s: float, made: int,
-               failed: int) -> list[dict]:
-    """Append one run of the app to ``<out>/<split>/runs.json``; returns every run so far."""
+               failed: int, run_id: str | None = None, finished: bool = True) -> list[dict]:
+    """Record one run of the app in ``<out>/<split>/runs.json``: appended, or with ``run_id``
+    the entry of that id updated (the app updates its entry after every object, so a run
+    killed before its end keeps the wall time and objects it had; ``finished`` False marks it
+    as still running, which a kill leaves standing). Returns every run so far."""
     path = Path(out) / split / RUNS_FILE
-    runs = load_runs(out, split)
-    runs.append({"finished": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
-                 "command": command, "wall_s": round(float(wall_s), 1), "made": int(made),
-                 "failed": int(failed)})
+    runs = [r for r in load_runs(out, split) if run_id is None or r.get("id") != run_id]
+    entry = {"finished": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()) if finished
+             else None, "command": command, "wall_s": round(float(wall_s), 1),
+             "made": int(made), "failed": int(failed)}
+    if run_id is not None:
+        entry["id"] = run_id
+    runs.append(entry)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".tmp")
     tmp.write_text(json.dumps(runs, indent=1) + "\n")
@@ -62,7 +68,9 @@ def _runs_line(runs: list[dict]) -> str:
         return "runs: not recorded"
     total = sum(r["wall_s"] for r in runs) / 60.0
     each = "; ".join(f"`{r['command']}` {r['wall_s'] / 60:.1f} min ({r['made']} made, "
-                     f"{r['failed']} failed)" for r in runs)
+                     f"{r['failed']} failed"
+                     + (", stopped before its end" if r.get("finished", "") is None else "")
+                     + ")" for r in runs)
     return f"all {len(runs)} runs: {total:.1f} min of wall time ({each})"
 
 

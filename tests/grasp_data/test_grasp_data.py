@@ -219,3 +219,18 @@ def test_ray_tasks_make_the_same_object_as_local_processes(tmp_path):
     a = _arrays(objects_dir(tmp_path / "local", "train") / "box_5x5x5")
     b = _arrays(objects_dir(tmp_path / "ray", "train") / "box_5x5x5")
     _assert_same_arrays(a, b)
+
+
+def test_a_killed_run_keeps_its_wall_time_on_the_card(tmp_path):
+    from grasp_data.card import _runs_line, load_runs, record_run
+
+    # The app updates its run's entry after every object; a kill leaves the last update.
+    record_run(tmp_path, "train", "apps/make_grasp_data.py --split train", 60.0, 1, 0, "a",
+               finished=False)
+    record_run(tmp_path, "train", "apps/make_grasp_data.py --split train", 125.0, 2, 0, "a",
+               finished=False)
+    record_run(tmp_path, "train", "apps/make_grasp_data.py --resume", 30.0, 1, 0, "b")
+    runs = load_runs(tmp_path, "train")
+    assert [(r["id"], r["wall_s"], r["made"]) for r in runs] == [("a", 125.0, 2), ("b", 30.0, 1)]
+    line = _runs_line(runs)
+    assert "all 2 runs: 2.6 min" in line and "(2 made, 0 failed, stopped before its end)" in line
