@@ -28,10 +28,23 @@ def readme_commands() -> list[tuple[str, tuple[str, ...]]]:
     return out
 
 
+def _help(script: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(REPO_ROOT / script), "--help"], cwd=REPO_ROOT,
+                          capture_output=True, text=True, timeout=300)
+
+
 @cache
+def help_texts() -> dict[str, subprocess.CompletedProcess]:
+    """Every README script's ``--help``, two at a time (each imports its libraries)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    scripts = sorted({s for s, _ in readme_commands() if (REPO_ROOT / s).is_file()})
+    with ThreadPoolExecutor(2) as pool:
+        return dict(zip(scripts, pool.map(_help, scripts), strict=True))
+
+
 def help_options(script: str) -> frozenset[str]:
-    done = subprocess.run([sys.executable, str(REPO_ROOT / script), "--help"], cwd=REPO_ROOT,
-                          capture_output=True, text=True, timeout=120)
+    done = help_texts()[script]
     assert done.returncode == 0, f"{script} --help: exit {done.returncode}\n{done.stderr}"
     return frozenset(OPTION.findall(done.stdout))
 
