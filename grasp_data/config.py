@@ -83,6 +83,7 @@ class GraspSearchConfig:
     symmetry_tolerance: float = 0.0015
     min_translation: float = 0.01
     min_rotation_deg: float = 15.0
+    max_class_share: float = 0.35
 
     def __post_init__(self) -> None:
         if (self.target < 1 or self.batch < 1 or self.max_batches < 0 or self.sa_runs < 0
@@ -100,6 +101,9 @@ class GraspSearchConfig:
                 and self.approach_extra >= 0.0 and self.preflex_max >= 0.0):
             raise GraspDataError("approach_step must be in (0, approach_max]; approach_gap, "
                                  "approach_extra and preflex_max >= 0.")
+        if not 0.0 < self.max_class_share <= 1.0:
+            raise GraspDataError(f"max_class_share must be in (0, 1], got "
+                                 f"{self.max_class_share}.")
         if not 0.0 < self.mu:
             raise GraspDataError(f"mu must be > 0, got {self.mu}.")
         if not 0.0 <= self.min_epsilon < 1.0:

@@ -110,14 +110,20 @@ def _rotation_angles(R: np.ndarray, kept: np.ndarray) -> np.ndarray:
 
 
 def distinct(X_OH: np.ndarray, order: np.ndarray, config: GraspSearchConfig,
-             kept: list[int] | None = None, pool: np.ndarray | None = None) -> list[int]:
+             kept: list[int] | None = None, pool: np.ndarray | None = None,
+             labels: np.ndarray | None = None, held: np.ndarray | None = None,
+             cap: int | None = None) -> list[int]:
     """Greedy selection in ``order``: a grasp is kept when every grasp kept before it (``kept``
     indices into ``pool``, default X_OH itself) is at least ``min_translation`` away or rotated
-    by at least ``min_rotation_deg``. Returns the indices into X_OH kept."""
+    by at least ``min_rotation_deg``, and, with ``labels`` (class per grasp), while its class
+    holds fewer than ``cap`` (``held``: the counts per class before, updated in place); a
+    grasp passed over for its class keeps no other out. Returns the indices into X_OH kept."""
     chosen: list[int] = []
     ref_R = [] if pool is None or not kept else [pool[k, :3, :3] for k in kept]
     ref_t = [] if pool is None or not kept else [pool[k, :3, 3] for k in kept]
     for i in order:
+        if labels is not None and held[labels[i]] >= cap:
+            continue
         if ref_R:
             far = np.linalg.norm(np.asarray(ref_t) - X_OH[i, :3, 3], axis=1) \
                 >= config.min_translation
@@ -126,6 +132,8 @@ def distinct(X_OH: np.ndarray, order: np.ndarray, config: GraspSearchConfig,
             if not np.all(far | turned):
                 continue
         chosen.append(int(i))
+        if labels is not None:
+            held[labels[i]] += 1
         ref_R.append(X_OH[i, :3, :3])
         ref_t.append(X_OH[i, :3, 3])
     return chosen
@@ -144,6 +152,12 @@ class _Collector:
         self.palm = hand.link_names.index(HAND_BASE_LINK)
         self.rows: list[dict] = []
         self.candidates = dict.fromkeys(SOURCES, 0)
+        self.cap_base = config.target
+        """The count the class cap is a share of (``GraspSearchConfig.max_class_share``)."""
+
+    def class_cap(self) -> int:
+        """Most grasps of one class kept (the cap's share of ``cap_base``, at least 1)."""
+        return max(1, int(np.ceil(self.config.max_class_share * self.cap_base)))
 
     def add(self, X_OH: np.ndarray, q_pre: np.ndarray, source: str) -> int:
         """Evaluate candidates and keep the good, distinct ones; returns how many were kept."""
@@ -164,10 +178,12 @@ class _Collector:
         # Ties (a grasp and its symmetric copy) stay in candidate order: epsilon is rounded
         # below the last bits that differ between processes (thread counts change the sums).
         order = idx[np.argsort(-np.round(eps[idx], EPSILON_DECIMALS), kind="stable")]
-        pool = (np.stack([r["X_OH"] for r in self.rows]) if self.rows else None)
-        chosen = distinct(X_OH, order, self.config, list(range(len(self.rows))), pool)
         palm = np.array([np.any(c.link == self.palm) for c in ev.contacts])
         labels = label_grasps(ev.q, palm)
+        pool = (np.stack([r["X_OH"] for r in self.rows]) if self.rows else None)
+        held = np.bincount([r["class"] for r in self.rows], minlength=len(GRASP_CLASSES))
+        chosen = distinct(X_OH, order, self.config, list(range(len(self.rows))), pool,
+                          labels, held, self.class_cap())
         for i in chosen:
             self.rows.append({"X_OH": X_OH[i], "q": ev.q[i], "q_pre": q_pre[i],
                               "epsilon": eps[i], "interp": ev.interpenetration_cm3[i],
@@ -314,6 +330,7 @@ def find_object_grasps(hand: PlannerHand, obj: ObjectInfo, mesh, config: GraspSe
         X_kept = np.stack([r["X_OH"] for r in collector.rows])
         q_kept = np.stack([r["q_pre"] for r in collector.rows])
         X_sym = np.concatenate([rotated_about_vertical(X_kept, centre, a) for a in angles])
+        collector.cap_base = config.target * (1 + len(angles))
         kept = collector.add(X_sym, np.tile(q_kept, (len(angles), 1)), "symmetry")
         _log.info("symmetry: %d turns, %d of %d copies kept", len(angles), kept, len(X_sym))
     timings["symmetry"] = time.perf_counter() - t

@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import multiprocessing
+import os
 import time
 import zlib
 from collections.abc import Callable
@@ -138,6 +139,14 @@ def shape_summary(hand, info, grasps) -> dict:
             "palm_contacts": int(np.sum(grasps.palm_contact))}
 
 
+def _worker_init(threads: int) -> None:
+    """A pool worker's threads, sized once: the cores shared by the workers (two workers of
+    two torch threads each on two cores slowed each other's SDF lookups and completion)."""
+    import torch
+
+    torch.set_num_threads(threads)
+
+
 def _run_one(task: ObjectTask) -> dict:
     try:
         return make_object(task)
@@ -167,7 +176,9 @@ def run_tasks(tasks: list[ObjectTask], workers: int = 1,
     # only the process's exit returns. A worker that dies (e.g. out of memory) fails its
     # object instead of hanging the run.
     context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(workers, mp_context=context, max_tasks_per_child=1) as pool:
+    threads = max(1, (os.cpu_count() or 1) // workers)
+    with ProcessPoolExecutor(workers, mp_context=context, max_tasks_per_child=1,
+                             initializer=_worker_init, initargs=(threads,)) as pool:
         futures = {pool.submit(_run_one, t): t for t in tasks}
         for future in as_completed(futures):
             try:

@@ -86,5 +86,6 @@ class CompletionConfig:
     """Occupancy probability of the marching-cubes iso-surface."""
     merge_observed: bool = True
     """Union the prediction with the observed voxels."""
-    num_threads: int = 2
-    """torch CPU threads."""
+    num_threads: int | None = None
+    """torch CPU threads for the network; None leaves the process's setting alone (whoever
+    owns the process sizes its threads once: a data worker of two on two cores uses 1)."""

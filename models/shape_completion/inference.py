@@ -85,7 +85,8 @@ class VoxelShapeCompleter:
 
     def predict(self, observed: np.ndarray) -> np.ndarray:
         """Occupancy probabilities (R^3) of one boolean observed grid."""
-        torch.set_num_threads(self.config.num_threads)
+        if self.config.num_threads is not None:
+            torch.set_num_threads(self.config.num_threads)
         x = torch.from_numpy(np.asarray(observed, np.float32))[None, None]
         with torch.inference_mode():
             return self.net.probabilities(x)[0, 0].numpy()

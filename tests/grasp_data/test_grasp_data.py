@@ -59,7 +59,7 @@ def test_views_are_the_trial_perception_of_the_twin(made):
     # The same seed renders the same first view through render_view (perception's code path).
     base = Scenario()
     base.object = ObjectConfig(set="primitives", name="box_5x5x5")
-    again = render_view(base, ObjectChoice(*BOX), make_completer(), task_rng(3, "box_5x5x5"),
+    again = render_view(base, ObjectChoice(*BOX), make_completer(), task_rng(3, "box_5x5x5/views"),
                         VIEWS)
     np.testing.assert_allclose(crop[0].astype(float), np.nan_to_num(again.crop, posinf=0.0),
                                atol=2e-3)
@@ -128,6 +128,39 @@ def test_kept_grasps_are_distinct(made):
             cos = (np.trace(X[i, :3, :3].T @ X[j, :3, :3]) - 1) / 2
             turned = np.degrees(np.arccos(np.clip(cos, -1, 1))) >= SEARCH.min_rotation_deg
             assert far or turned
+
+
+def test_no_class_holds_more_than_its_share(box_mesh):
+    """Without the cap one class takes more than a quarter of the box's sampled grasps; with
+    a cap of a quarter none does (symmetric copies have a cap of their own)."""
+    from dataclasses import replace
+
+    from grasp_data.grasps import SOURCES, find_object_grasps
+
+    hand = PlannerHand()
+    info = ObjectInfo.from_sdf(ObjectSdf.from_mesh(box_mesh))
+    counts = {}
+    for share in (1.0, 0.25):
+        config = replace(SEARCH, max_class_share=share, symmetry_copies=0)
+        g = find_object_grasps(hand, info, box_mesh, config, np.random.default_rng(5))
+        counts[share] = np.bincount(g.grasp_class[g.source == SOURCES.index("sampler")],
+                                    minlength=7)
+    cap = int(np.ceil(0.25 * SEARCH.target))
+    assert counts[1.0].max() > cap
+    assert counts[0.25].max() <= cap and counts[0.25].sum() >= cap
+
+
+def test_distinct_caps_each_class_and_a_capped_grasp_keeps_none_out():
+    from grasp_data.grasps import distinct
+
+    X = np.tile(np.eye(4), (4, 1, 1))
+    X[:, 0, 3] = [0.0, 0.002, 0.05, 0.1]  # grasps 0 and 1 are near copies
+    labels = np.array([2, 5, 2, 2])
+    held = np.zeros(7, int)
+    kept = distinct(X, np.arange(4), SEARCH, labels=labels, held=held, cap=2)
+    assert kept == [0, 2] and held[2] == 2  # grasp 1 is a copy of 0; grasp 3's class is full
+    held = np.array([0, 0, 2, 0, 0, 0, 0])  # class 2 already full: grasp 0 is passed over
+    assert distinct(X, np.arange(4), SEARCH, labels=labels, held=held, cap=2) == [1]
 
 
 def _app(args):
