@@ -12,29 +12,32 @@ from cell.paths import REPO_ROOT
 PROGRAMS = sorted([*REPO_ROOT.glob("apps/*.py"), *REPO_ROOT.glob("benchmarks/*.py")])
 
 
-def test_there_are_programs():
-    assert len(PROGRAMS) > 10
-
-
-@pytest.mark.parametrize("path", PROGRAMS, ids=[f"{p.parent.name}/{p.name}" for p in PROGRAMS])
-def test_program_imports_and_has_a_main(path):
-    spec = importlib.util.spec_from_file_location(f"program_{path.stem}", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)  # module level only: main() is not run
-    assert callable(getattr(module, "main", None)), f"{path.name} has no main()"
-
-
 def _load(path):
     spec = importlib.util.spec_from_file_location(f"program_{path.stem}", path)
     module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    spec.loader.exec_module(module)  # module level only: main() is not run
     return module
 
 
+MAKE_TARGETS = {"make_models.py": "make models", "make_objects.py": "make objects"}
+"""Programs the README names by their Makefile target."""
+
+
+def test_every_program_is_documented():
+    """A user finds every program in the README or docs/ (by file name, or its make target)."""
+    text = "\n".join(p.read_text() for p in [REPO_ROOT / "README.md",
+                                              *sorted((REPO_ROOT / "docs").glob("*.md"))])
+    missing = [f"{p.parent.name}/{p.name}" for p in PROGRAMS
+               if p.name not in text and MAKE_TARGETS.get(p.name, p.name) not in text]
+    assert not missing, f"not named in README.md or docs/: {missing}"
+
+
 @pytest.mark.parametrize("path", PROGRAMS, ids=[f"{p.parent.name}/{p.name}" for p in PROGRAMS])
-def test_program_help_starts_on_a_fresh_clone(path, capsys):
+def test_program_imports_and_its_help_starts_on_a_fresh_clone(path, capsys):
+    module = _load(path)
+    assert callable(getattr(module, "main", None)), f"{path.name} has no main()"
     with pytest.raises(SystemExit) as exit_:
-        _load(path).main(["--help"])
+        module.main(["--help"])
     assert exit_.value.code == 0
     assert "usage:" in capsys.readouterr().out
 

@@ -5,7 +5,6 @@ timeout."""
 
 from __future__ import annotations
 
-import os
 import signal
 import subprocess
 import sys
@@ -13,6 +12,7 @@ import time
 
 import numpy as np
 import pytest
+from free_ports import multicast_group  # tests/free_ports.py (tests/ is on sys.path)
 
 from cell.barrett import CAN_PUCK_IDS
 from cell.paths import REPO_ROOT
@@ -33,7 +33,8 @@ PEER = REPO_ROOT / "apps" / "barrett_can_sim.py"
 
 
 def _channel(offset: int) -> str:
-    return f"239.74.{163 + offset}.{(os.getpid() % 200) + 2}"
+    """A CAN bus (multicast group) of its own for each call."""
+    return multicast_group(74)
 
 
 class _Pucks:

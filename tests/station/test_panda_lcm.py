@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import os
 import re
 import signal
 import subprocess
@@ -16,6 +15,7 @@ import time
 
 import numpy as np
 import pytest
+from free_ports import lcm_url  # tests/free_ports.py (tests/ is on sys.path)
 
 from cell.panda import PANDA_DRIVER_EXPIRE, PANDA_READY_Q
 from cell.paths import REPO_ROOT
@@ -32,8 +32,8 @@ PEER = REPO_ROOT / "apps" / "panda_lcm_sim.py"
 
 
 def _url(offset: int = 0) -> str:
-    port = 7700 + (os.getpid() * 7 + offset) % 250
-    return f"udpm://239.255.76.67:{port}?ttl=0"
+    """A bus of its own for each call (``offset`` names the call site only)."""
+    return lcm_url()
 
 
 class _Peer:

@@ -6,7 +6,6 @@
 from __future__ import annotations
 
 import importlib.util
-import os
 import re
 import signal
 import subprocess
@@ -14,6 +13,7 @@ import sys
 
 import numpy as np
 import pytest
+from free_ports import lcm_url, multicast_group  # tests/free_ports.py (tests/ is on sys.path)
 
 from cell.panda import PANDA_DRIVER_EXPIRE, PANDA_READY_Q
 from cell.paths import REPO_ROOT
@@ -46,9 +46,7 @@ class _Process:
 @pytest.fixture
 def buses(tmp_path):
     """A unique LCM URL and CAN group, and a scenario fragment naming the CAN group."""
-    k = os.getpid() % 200
-    url = f"udpm://239.255.76.67:{7860 + k}?ttl=0"
-    group = f"239.74.{180 + k % 50}.{2 + k}"
+    url, group = lcm_url(), multicast_group(75)
     fragment = tmp_path / "can.yaml"
     fragment.write_text("model_drivers:\n  bh282: !BarrettHandDriver\n"
                         f"    can_interface: udp_multicast\n    can_channel: {group}\n")

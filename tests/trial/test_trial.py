@@ -68,7 +68,11 @@ def test_seeded_end_to_end_trials_on_a_primitive_succeed_and_are_logged(tmp_path
     assert over["rank"] == row.chosen_grasp["rank"]
     assert sum(over["by_phase"].values()) == over["rank"]
     assert row.mu == load_scenario("default").contact.mu_grasp  # one friction model, logged
-    assert row.force_closure == bool(row.epsilon > 0)
+    # The logged scores are those of the executed candidate (not of the best-ranked one).
+    ranked, chosen = result.ranked, row.chosen_index
+    assert row.epsilon == pytest.approx(float(ranked.epsilon[chosen]))
+    assert row.force_closure == bool(ranked.evaluation.force_closure[chosen])
+    np.testing.assert_allclose(row.chosen_grasp["q"], ranked.q_grasp[chosen])
     assert set(row.stage_times) >= {"perception", "completion", "grasp_source", "evaluation",
                                     "planning", "execution", "judge"}
     # The logged command stream is what the station received at 1 kHz: within Franka's limits,
