@@ -124,6 +124,7 @@ def _curves(csv_path: Path) -> Path | None:
         ax.set_xlabel("epoch")
     for ax in list(axes.flat)[len(keys):]:
         ax.axis("off")
+    fig.suptitle(f"Multi-FinGAN training: {len(rows)} epoch(s), losses on train, metrics on val")
     fig.tight_layout()
     out = csv_path.with_suffix(".png")
     fig.savefig(out, dpi=80)

@@ -187,6 +187,7 @@ def _histograms(rows: list[dict], path: Path) -> Path | None:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+        from matplotlib.ticker import MaxNLocator
     except ImportError:
         return None
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
@@ -196,8 +197,10 @@ def _histograms(rows: list[dict], path: Path) -> Path | None:
         values = [[r[f"mf_{key}"] for r in rows], [r[f"sa_{key}"] for r in rows]]
         ax.hist(values, bins=10, label=["Multi-FinGAN", "SA"])
         ax.set_xlabel(label)
-        ax.set_ylabel("objects")
+        ax.set_ylabel("number of objects")
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
         ax.legend()
+    fig.suptitle(f"Table I per object ({len(rows)} objects): Multi-FinGAN against SA")
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)

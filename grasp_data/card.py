@@ -105,13 +105,34 @@ def shape_lines(rows: list[dict]) -> list[str]:
             f"quantiles: {quantiles}"]
 
 
-def write_card(out: Path, command: str, run_wall_s: dict[str, float], seed: int) -> Path:
-    """Write ``README.md`` and ``class_histogram.png`` for every split under ``out``."""
+def class_histogram(totals: dict[str, np.ndarray], path: Path) -> Path:
+    """Bars of the grasps per taxonomy class, one colour per split (``totals``: split ->
+    counts per class of ``GRASP_CLASSES``)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
+    fig, ax = plt.subplots(figsize=(8, 4))
+    width = 0.8 / max(len(totals), 1)
+    for si, (split, total) in enumerate(totals.items()):
+        ax.bar(np.arange(len(GRASP_CLASSES)) + si * width, total, width, label=split)
+    ax.set_xticks(np.arange(len(GRASP_CLASSES)) + width * (len(totals) - 1) / 2)
+    ax.set_xticklabels(GRASP_CLASSES, rotation=30, ha="right")
+    ax.set_ylabel("number of grasps")
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_title("grasps per taxonomy class")
+    if totals:
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return Path(path)
+
+
+def write_card(out: Path, command: str, run_wall_s: dict[str, float], seed: int) -> Path:
+    """Write ``README.md`` and ``class_histogram.png`` for every split under ``out``."""
     out = Path(out)
     splits = [s for s in ("train", "val", "test") if complete_objects(out, s)]
     lines = ["# Multi-FinGAN training data", "",
@@ -120,9 +141,8 @@ def write_card(out: Path, command: str, run_wall_s: dict[str, float], seed: int)
              "closure only; classes: `planner.taxonomy`). Layout: `grasp_data/store.py`.", "",
              f"Command: `{command}`", "", f"Seed: {seed}", "",
              "Versions: " + ", ".join(f"{k} {v}" for k, v in _versions().items()), ""]
-    fig, ax = plt.subplots(figsize=(8, 4))
-    width = 0.8 / max(len(splits), 1)
-    for si, split in enumerate(splits):
+    totals: dict[str, np.ndarray] = {}
+    for split in splits:
         rows = split_summaries(out, split)
         per_class = np.array([[r["grasps_per_class"][c] for c in GRASP_CLASSES] for r in rows])
         total = per_class.sum(axis=0)
@@ -150,15 +170,8 @@ def write_card(out: Path, command: str, run_wall_s: dict[str, float], seed: int)
             with_it = int(sum(r["class_vector"][ci] for r in rows))
             lines.append(f"| {name} | {int(total[ci])} | {share:.1%} | {with_it} |")
         lines += ["", *shape_lines(rows), ""]
-        ax.bar(np.arange(len(GRASP_CLASSES)) + si * width, total, width, label=split)
-    ax.set_xticks(np.arange(len(GRASP_CLASSES)) + width * (len(splits) - 1) / 2)
-    ax.set_xticklabels(GRASP_CLASSES, rotation=30, ha="right")
-    ax.set_ylabel("grasps")
-    ax.set_title("grasps per taxonomy class")
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / "class_histogram.png", dpi=100)
-    plt.close(fig)
+        totals[split] = total
+    class_histogram(totals, out / "class_histogram.png")
     lines += ["![grasps per class](class_histogram.png)", ""]
     path = out / "README.md"
     path.write_text("\n".join(lines))

@@ -107,3 +107,56 @@ def test_the_benchmark_report_plots_read(tmp_path, checked_figures, objects):
         assert any(checked_figures[name]["titles"]), f"{name} has no title"
     assert any(checked_figures["fig5_histograms.png"]["legends"])
     assert np.all([(tmp_path / n).stat().st_size > 0 for n in pngs])
+
+
+def _program(folder: str, name: str):
+    import importlib.util
+
+    path = REPO_ROOT / folder / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"program_{name}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("splits", [1, 3])
+def test_the_dataset_cards_class_histogram_reads(tmp_path, checked_figures, splits):
+    from grasp_data.card import class_histogram
+
+    rng = np.random.default_rng(splits)
+    totals = {s: rng.integers(0, 4000, 7) for s in ("train", "val", "test")[:splits]}
+    totals[next(iter(totals))][3] = 0  # an empty class
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        class_histogram(totals, tmp_path / "class_histogram.png")
+    facts = checked_figures["class_histogram.png"]
+    assert any(facts["titles"]) and any(facts["legends"])
+
+
+@pytest.mark.parametrize("epochs", [1, 40])
+def test_the_training_curves_read(tmp_path, checked_figures, epochs):
+    import csv
+
+    keys = ["epoch", "lr", "classification", "critic", "contact", "interpenetration",
+            "val_top_epsilon", "val_force_closure", "val_class_f1", "seconds"]
+    path = tmp_path / "train_log.csv"
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, keys)
+        writer.writeheader()
+        for e in range(1, epochs + 1):
+            writer.writerow({k: e if k == "epoch" else 1.0 / (e + 1) for k in keys})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        out = _program("apps", "train_multifingan")._curves(path)
+    assert out.name in checked_figures and any(checked_figures[out.name]["titles"])
+
+
+@pytest.mark.parametrize("objects", [1, 40])
+def test_the_table_one_histograms_read(tmp_path, checked_figures, objects):
+    rows = [{"mf_eps10": 0.1 + 0.01 * k, "sa_eps10": 0.08, "mf_int10": 0.2, "sa_int10": 0.3 * k}
+            for k in range(objects)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        _program("benchmarks", "bench_multifingan")._histograms(rows, tmp_path / "fig5.png")
+    facts = checked_figures["fig5.png"]
+    assert any(facts["titles"]) and all(facts["legends"])
