@@ -26,7 +26,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from grasp_data.card import record_run, write_card
-from grasp_data.config import GraspSearchConfig, ViewConfig
+from grasp_data.config import GraspSearchConfig, RenderedViewConfig
 from grasp_data.errors import DatasetExistsError, GraspDataError
 from grasp_data.pipeline import ObjectTask, run_tasks
 from grasp_data.store import build_index, complete_objects, remove_partial
@@ -43,7 +43,7 @@ def _parse(argv):
                    help="the first N objects of the split, or comma-separated names")
     p.add_argument("--sets", default="ycb,egad", help=f"object sets ({', '.join(SETS)})")
     p.add_argument("--objects-root", type=Path, default=Path("data/objects"))
-    p.add_argument("--views", type=int, default=ViewConfig().count)
+    p.add_argument("--views", type=int, default=RenderedViewConfig().count)
     p.add_argument("--grasps", type=int, default=GraspSearchConfig().target,
                    help="grasps to keep per object (the sampler stops there)")
     p.add_argument("--sa-runs", type=int, default=GraspSearchConfig().sa_runs,
@@ -109,7 +109,7 @@ def main(argv=None) -> int:
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(asctime)s %(name)s: %(message)s")
     try:
-        views = ViewConfig(count=args.views)
+        views = RenderedViewConfig(count=args.views)
         search = GraspSearchConfig(target=args.grasps, sa_runs=args.sa_runs)
         if args.workers < 1:
             raise GraspDataError(f"--workers must be >= 1, got {args.workers}")

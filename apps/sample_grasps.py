@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from grasp_data.config import ViewConfig
+from grasp_data.config import RenderedViewConfig
 from grasp_data.errors import GraspDataError
 from grasp_data.sampling import ViewSampler
 from grasp_data.views import render_view
@@ -73,7 +73,7 @@ def _main(argv=None) -> int:
     base.object = ObjectConfig(set=choice.set, name=choice.name, root=str(args.objects_root))
     true_mesh = true_object_mesh(base.object)
     start = time.perf_counter()
-    views = [render_view(base, choice, completer, rng, ViewConfig(count=args.views))
+    views = [render_view(base, choice, completer, rng, RenderedViewConfig(count=args.views))
              for _ in range(args.views)]
     t_views = time.perf_counter() - start
     sampler = ViewSampler(args.source, args.grasps, args.sa_iterations, base.contact.mu_grasp,

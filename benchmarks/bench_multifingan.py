@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from grasp_data.config import ViewConfig
+from grasp_data.config import RenderedViewConfig
 from grasp_data.sampling import ViewSampler
 from grasp_data.views import render_view
 from models.multifingan import DEFAULT_CHECKPOINT, MultiFinGan
@@ -90,7 +90,7 @@ def main(argv=None) -> int:
         base = Scenario()
         base.object = ObjectConfig(set=choice.set, name=choice.name,
                                    root=str(args.objects_root))
-        views = [render_view(base, choice, completer, rng, ViewConfig(count=args.views))
+        views = [render_view(base, choice, completer, rng, RenderedViewConfig(count=args.views))
                  for _ in range(args.views)]
         info = ObjectInfo.from_sdf(ObjectSdf.from_mesh(true_object_mesh(base.object)))
         mf = mf_sampler.sample(views, args.seed)

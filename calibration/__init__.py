@@ -25,7 +25,7 @@ from calibration.hand_eye import (
     solve_eye_to_hand,
 )
 from calibration.intrinsics import CameraIntrinsics
-from calibration.motion import MoveResult, PlannedMover, PlannedMoverConfig
+from calibration.motion import CalibrationMoveResult, PlannedMover, PlannedMoverConfig
 from calibration.output import (
     camera_scenario_fragment,
     extrinsics_report,
@@ -60,7 +60,7 @@ __all__ = [
     "EyeToHandConfig",
     "EyeToHandRun",
     "ExtrinsicsResult",
-    "MoveResult",
+    "CalibrationMoveResult",
     "PlannedMover",
     "PlannedMoverConfig",
     "HandEyeConfig",

@@ -15,7 +15,7 @@ from planner.motion import MotionPlanConfig, PlanningModel, plan_joint_motion
 from station.protocols import StationRunner
 from station.streaming import CommandStream
 
-__all__ = ["MoveResult", "PlannedMover", "PlannedMoverConfig"]
+__all__ = ["CalibrationMoveResult", "PlannedMover", "PlannedMoverConfig"]
 
 _log = logging.getLogger(__name__)
 
@@ -30,7 +30,7 @@ class PlannedMoverConfig:
 
 
 @dataclass(frozen=True)
-class MoveResult:
+class CalibrationMoveResult:
     success: bool
     status: str
     """``arrived``, ``plan: <why>`` (nothing was sent) or ``tracking_error (...)``."""
@@ -48,14 +48,14 @@ class PlannedMover:
         self.runner, self.model, self.config = runner, model, config
         self.stream = stream or CommandStream(runner)
 
-    def __call__(self, q_goal) -> MoveResult:
+    def __call__(self, q_goal) -> CalibrationMoveResult:
         q_hand = np.asarray(self.runner.hand_state().grasp_q, dtype=float)
         plan = plan_joint_motion(self.model, self.stream.position, np.asarray(q_goal, float),
                                  q_hand, self.config.plan)
         if not plan.success:
             _log.warning("no motion to the calibration pose: %s", plan.status)
-            return MoveResult(False, f"plan: {plan.status}")
+            return CalibrationMoveResult(False, f"plan: {plan.status}")
         (motion,) = plan.motions
         outcome = self.stream.follow(motion.trajectory, self.config.settle_time,
                                      self.config.tracking_tolerance)
-        return MoveResult(outcome.success, outcome.status, motion.trajectory.duration)
+        return CalibrationMoveResult(outcome.success, outcome.status, motion.trajectory.duration)

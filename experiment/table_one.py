@@ -5,7 +5,7 @@ object frame), in two versions, and what its grasps look like:
   epsilon and interpenetration [cm^3] of the 10 best by epsilon and the force-closure share
   (:func:`top_k`);
 - **Table I as the trial filters** (``table``): only the grasps the trial would try, those whose
-  hand, at the source's posture, stays above the table by ``RankingConfig.table_clearance`` at
+  hand, at the source's posture, stays above the table by ``RankingConfig.min_table_height`` at
   the grasp pose and at the pre-grasp pose ``MotionPlanConfig.pregrasp_distance`` back
   (``trial.evaluation.hand_heights``, as ``evaluate_candidates`` filters), closed on the true
   mesh with the true table plane stopping the fingers: their count and share, top-10 epsilon
@@ -36,9 +36,9 @@ class TableOneConfig:
     pregrasp_distance: float | None = None
     """[m] the pre-grasp pose's back-off along -z_H (None: the trial's,
     ``MotionPlanConfig.pregrasp_distance``)."""
-    table_clearance: float | None = None
+    min_table_height: float | None = None
     """[m] least hand height above the table for a grasp to be tried (None: the trial's,
-    ``RankingConfig.table_clearance``)."""
+    ``RankingConfig.min_table_height``)."""
     plane_tolerance: float = 1e-6
     """[m] (and [-] for the normal) the views' table planes in O may differ by."""
 
@@ -50,8 +50,8 @@ class TableOneConfig:
             self.k,
             trial.plan.pregrasp_distance if self.pregrasp_distance is None
             else self.pregrasp_distance,
-            trial.ranking.table_clearance if self.table_clearance is None
-            else self.table_clearance,
+            trial.ranking.min_table_height if self.min_table_height is None
+            else self.min_table_height,
             self.plane_tolerance)
 
 
@@ -98,7 +98,7 @@ def _feasible(hand, grasps, views, table_z: float, config: TableOneConfig) -> np
         low[mine] = np.minimum(
             hand_heights(hand, X, q, X_WO, plane),
             hand_heights(hand, X, q, X_WO, plane, config.pregrasp_distance))
-    return low > config.table_clearance
+    return low > config.min_table_height
 
 
 def _table_metrics(hand, info, grasps, feasible, table_O, config, evaluation) -> dict:

@@ -70,7 +70,7 @@ def _sampler(config: BenchmarkConfig, unit: Unit, base, hand, warm_up: bool = Fa
 
 def _quality(config: BenchmarkConfig, unit: Unit, base, completer, hand) -> dict:
     from experiment.table_one import measure_grasps
-    from grasp_data.config import ViewConfig
+    from grasp_data.config import RenderedViewConfig
     from grasp_data.errors import GraspDataError
     from grasp_data.views import render_view
     from planner.evaluate import ObjectInfo
@@ -82,7 +82,7 @@ def _quality(config: BenchmarkConfig, unit: Unit, base, completer, hand) -> dict
     rng = np.random.default_rng(seed)
     choice = choose_object(unit.object_name, unit.object_set, unit.split, base.object.root, rng)
     t = time.perf_counter()
-    views = [render_view(base, choice, completer, rng, ViewConfig(count=config.views))
+    views = [render_view(base, choice, completer, rng, RenderedViewConfig(count=config.views))
              for _ in range(config.views)]
     out = {"views": config.views, "views_ok": sum(v.ok for v in views),
            "render_s": time.perf_counter() - t}

@@ -2,7 +2,7 @@
 object (``apps/make_grasp_data.py``; the design in ``docs/architecture.md``), and the trial's
 grasp sources run on rendered views (``sampling``: Table I, ``apps/sample_grasps.py``)."""
 
-from grasp_data.config import GraspSearchConfig, ViewConfig
+from grasp_data.config import GraspSearchConfig, RenderedViewConfig
 from grasp_data.errors import DatasetExistsError, GraspDataError
 from grasp_data.grasps import SOURCES, ObjectGrasps, find_object_grasps
 from grasp_data.pipeline import ObjectTask, make_object, run_tasks, task_rng
@@ -16,7 +16,7 @@ __all__ = [
     "GraspSearchConfig",
     "ObjectGrasps",
     "ObjectTask",
-    "ViewConfig",
+    "RenderedViewConfig",
     "ViewGrasps",
     "ViewSampler",
     "build_index",

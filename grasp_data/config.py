@@ -117,7 +117,7 @@ class GraspSearchConfig:
 
 
 @dataclass(frozen=True)
-class ViewConfig:
+class RenderedViewConfig:
     """Rendered views: ``count`` per object; the twin's D435 looks at the object from
     ``distance`` [m] at ``elevation_deg`` [deg] above the table and a uniform azimuth in
     ``azimuth_deg`` [deg] about the vertical, measured from the world's -y axis towards +x (the

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from cell.taxonomy import GRASP_CLASSES
-from grasp_data.config import GraspSearchConfig, ViewConfig
+from grasp_data.config import GraspSearchConfig, RenderedViewConfig
 from grasp_data.errors import GraspDataError
 from grasp_data.grasps import SOURCES, find_object_grasps
 from grasp_data.store import write_object
@@ -45,7 +45,7 @@ class ObjectTask:
     name: str
     split: str
     out: str
-    views: ViewConfig = field(default_factory=ViewConfig)
+    views: RenderedViewConfig = field(default_factory=RenderedViewConfig)
     search: GraspSearchConfig = field(default_factory=GraspSearchConfig)
     seed: int = 0
     objects_root: str = "data/objects"

@@ -2,8 +2,8 @@
 
 Each view builds the simulated station with the object at a seeded random upright resting pose
 (``trial.setup.place_object``, as trials place it) and the D435 moved to a random viewpoint
-(``ViewConfig``: distance, elevation, azimuth about the object), renders one frame through the
-camera ports, and runs the trial's own perception on it (``trial.perception_stage``:
+(``RenderedViewConfig``: distance, elevation, azimuth about the object), renders one frame
+through the camera ports, and runs the trial's own perception on it (``trial.perception_stage``:
 segmentation, the 256 x 256 RGB-D crop, shape completion clipped to the table), so training sees
 exactly what a trial sees. The twin renders depth without noise, so the views have none either.
 """
@@ -20,7 +20,7 @@ import trimesh
 from pydrake.common.schema import Rotation, Transform
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
-from grasp_data.config import ViewConfig
+from grasp_data.config import RenderedViewConfig
 from grasp_data.errors import GraspDataError
 from perception.plane import Plane
 from perception.twin import RENDER_TIME
@@ -91,7 +91,7 @@ def with_camera_pose(scenario: Scenario, X_WB: RigidTransform) -> Scenario:
 
 
 def render_view(base: Scenario, choice: ObjectChoice, completer, rng: np.random.Generator,
-                config: ViewConfig = ViewConfig(),
+                config: RenderedViewConfig = RenderedViewConfig(),
                 placement: PlacementConfig = PlacementConfig()) -> View:
     """One view (module docstring) of ``choice``; ``completer`` a shape completer."""
     from station.runner import StationSimulation

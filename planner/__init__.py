@@ -8,7 +8,7 @@ pydrake and OMPL) plans the Panda's collision-free, Franka-limited motions.
 
 from planner.annealing import AnnealingConfig, AnnealingResult, plan_grasps_sa
 from planner.close_hand import STOP_REASONS, CloseHandConfig, CloseHandResult, close_hand
-from planner.contacts import ContactConfig, GraspContacts, LinkProximity, link_proximity
+from planner.contacts import ContactDetectionConfig, GraspContacts, LinkProximity, link_proximity
 from planner.errors import GraspInputError, PlannerError
 from planner.evaluate import (
     EvaluationConfig,
@@ -33,7 +33,7 @@ __all__ = [
     "AnnealingResult",
     "CloseHandConfig",
     "CloseHandResult",
-    "ContactConfig",
+    "ContactDetectionConfig",
     "EvaluationConfig",
     "Grasp",
     "GraspContacts",

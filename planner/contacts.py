@@ -45,7 +45,7 @@ PATCH_KINDS = ("point", "line", "face")
 
 
 @dataclass(frozen=True)
-class ContactConfig:
+class ContactDetectionConfig:
     """contact_distance [m]: a link whose closest sample is within this signed distance of the
     object is in contact (negative distances, penetrating, count too); patch_tolerance [m]:
     samples this much farther than a link's closest one still belong to its contact patch;
@@ -93,7 +93,7 @@ class GraspContacts:
 
 
 def link_proximity(hand: PlannerHand, sdf: ObjectSdf, link_poses: np.ndarray,
-                   config: ContactConfig = ContactConfig()) -> LinkProximity:
+                   config: ContactDetectionConfig = ContactDetectionConfig()) -> LinkProximity:
     B, L = link_poses.shape[:2]
     # Grid distances may differ from exact ones by about half a cell: query generously.
     reach = config.contact_distance + config.patch_tolerance + sdf.spacing
@@ -159,7 +159,7 @@ _DIRECTIONS = np.stack([np.cos(np.arange(16) * np.pi / 8), np.sin(np.arange(16) 
 
 
 def _patch_contacts(points: np.ndarray, patch: np.ndarray, centroid: np.ndarray,
-                    normal: np.ndarray | None, x_axis: np.ndarray, config: ContactConfig):
+                    normal: np.ndarray | None, x_axis: np.ndarray, config: ContactDetectionConfig):
     """Patch kind per link (n) and its contact samples: (kind n, grasp row m, sample m x 3).
 
     In the tangent plane at the patch centroid: the patch samples extreme along 16 directions

@@ -10,7 +10,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from planner.close_hand import CloseHandConfig, CloseHandResult, close_hand
-from planner.contacts import ContactConfig, GraspContacts, all_grasp_contacts, link_proximity
+from planner.contacts import (
+    ContactDetectionConfig,
+    GraspContacts,
+    all_grasp_contacts,
+    link_proximity,
+)
 from planner.hand import PlannerHand, check_grasps
 from planner.interpenetration import InterpenetrationConfig, interpenetration_volumes
 from planner.parallel import epsilon_many
@@ -27,7 +32,7 @@ class EvaluationConfig:
     close_hand: bool = False
     workers: int = 2
     close: CloseHandConfig = CloseHandConfig()
-    contact: ContactConfig = ContactConfig()
+    contact: ContactDetectionConfig = ContactDetectionConfig()
     quality: QualityConfig = QualityConfig()
     interpenetration: InterpenetrationConfig = InterpenetrationConfig()
 

@@ -26,7 +26,7 @@ __all__ = ["RankingConfig", "rank_grasps"]
 class RankingConfig:
     interpenetration_resolution: float = 0.1
     """[cm^3] volumes in the same multiple of this count as equal."""
-    table_clearance: float = 0.0
+    min_table_height: float = 0.0
     """[m] least height of the hand above the table plane for a candidate to be tried (used by
     the trial's evaluation stage, which knows the table)."""
     require_force_closure: bool = False

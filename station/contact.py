@@ -1,6 +1,6 @@
 """Contact properties of the station's collision geometry (the model files carry none).
 
-Hand links and the object get ``ContactConfig.mu_grasp`` and compliant hydroelastic properties;
+Hand links and the object get ``ContactModelConfig.mu_grasp`` and compliant hydroelastic properties;
 every other geometry gets ``mu_environment`` (and stays non-hydroelastic, so with
 ``hydroelastic_with_fallback`` its contacts use point contact).
 """
@@ -14,7 +14,7 @@ from pydrake.geometry import (
 )
 from pydrake.multibody.plant import CoulombFriction
 
-from station.scenario import ContactConfig
+from station.scenario import ContactModelConfig
 
 __all__ = ["apply_contact_properties"]
 
@@ -27,7 +27,7 @@ def _with_friction(props: ProximityProperties, mu: float) -> ProximityProperties
     return props
 
 
-def _compliant(props: ProximityProperties, modulus: float, config: ContactConfig):
+def _compliant(props: ProximityProperties, modulus: float, config: ContactModelConfig):
     for name in ("hydroelastic_modulus", "resolution_hint", "compliance_type", "slab_thickness",
                  "hunt_crossley_dissipation"):
         for group in ("hydroelastic", "material"):
@@ -39,7 +39,7 @@ def _compliant(props: ProximityProperties, modulus: float, config: ContactConfig
     return props
 
 
-def apply_contact_properties(plant, scene_graph, config: ContactConfig, hand_instance,
+def apply_contact_properties(plant, scene_graph, config: ContactModelConfig, hand_instance,
                              object_instance=None) -> None:
     """Replace the proximity properties of every collision geometry of ``plant`` (before
     ``Finalize``)."""

@@ -38,7 +38,7 @@ from station.errors import StationError
 __all__ = [
     "SCENARIOS_DIR",
     "BoardConfig",
-    "ContactConfig",
+    "ContactModelConfig",
     "ObjectConfig",
     "RandomPlacement",
     "RealSenseSelection",
@@ -114,7 +114,7 @@ class BoardConfig:
 
 
 @dataclass
-class ContactConfig:
+class ContactModelConfig:
     """Contact parameters applied to the collision geometry after parsing (the model files carry
     none). Used by ``contact_model`` ``hydroelastic_with_fallback`` (compliant hand links and
     object) or ``point`` (the hydroelastic values are ignored)."""
@@ -179,7 +179,7 @@ class Scenario:
     plant_config: MultibodyPlantConfig = field(default_factory=_default_plant_config)
     """Time step [s], contact model and discrete solver (SAP needed by the coupler constraints)."""
     simulator_config: SimulatorConfig = field(default_factory=SimulatorConfig)
-    contact: ContactConfig = field(default_factory=ContactConfig)
+    contact: ContactModelConfig = field(default_factory=ContactModelConfig)
     model_drivers: dict[str, PandaDriver | BarrettHandDriver] = field(
         default_factory=lambda: {PANDA_MODEL: PandaDriver(), HAND_MODEL: BarrettHandDriver()})
     """Driver per model instance name (YAML tags ``!PandaDriver``, ``!BarrettHandDriver``)."""

@@ -105,7 +105,7 @@ def evaluate_candidates(hand: PlannerHand, obj: ObjectInfo, candidates: Candidat
     low = np.minimum(
         hand_heights(hand, candidates.X_OH, candidates.q_pregrasp, X_WO, table_plane),
         hand_heights(hand, candidates.X_OH, candidates.q_pregrasp, X_WO, table_plane, backoff))
-    above = low > ranking.table_clearance
+    above = low > ranking.min_table_height
     LOGGER.info("%d of %d candidates reach below the table plane", int((~above).sum()),
                 len(above))
     return RankedCandidates(evaluation, order[above[order]], np.asarray(evaluation.q),

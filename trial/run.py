@@ -73,7 +73,7 @@ class TrialConfig:
     camera: str = "camera0"
     settle_time: float = 0.5
     """[s] simulated before the capture (the object settles on the table)."""
-    table_clearance: float = 0.005
+    source_table_margin: float = 0.005
     """[m] the grasp source keeps the hand this far above the table plane (the planner pads
     hand-table pairs by 3 mm)."""
     plan: MotionPlanConfig = field(default_factory=MotionPlanConfig)
@@ -174,7 +174,7 @@ class _Trial:
         if plane is None:  # oracle perception: the scenario's table height
             plane = Plane(np.array([0.0, 0.0, 1.0]), -self.ctx.scenario.object.table_z)
         X_WO = estimate.X_WO.GetAsMatrix4()
-        table_O = source_table_plane(X_WO, plane, config.table_clearance)
+        table_O = source_table_plane(X_WO, plane, config.source_table_margin)
 
         seg = estimate.segmentation
         view = None if seg is None or seg.crop_rgbd is None else SourceView(

@@ -13,7 +13,7 @@ from models.shape_completion.checkpoint import DEFAULT_CHECKPOINT, load_checkpoi
 from models.shape_completion.config import (
                                                CompletionConfig,
                                                CompletionNetConfig,
-                                               ViewConfig,
+                                               RayCastViewConfig,
                                                VoxelGridConfig,
 )
 from models.shape_completion.dataset import (
@@ -76,7 +76,7 @@ __all__ = [
     "TrainConfig",
     "TrainStart",
     "converged",
-    "ViewConfig",
+    "RayCastViewConfig",
     "ViewScore",
     "VoxelGridConfig",
     "chamfer_distance",

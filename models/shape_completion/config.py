@@ -44,7 +44,7 @@ class VoxelGridConfig:
 
 
 @dataclass(frozen=True)
-class ViewConfig:
+class RayCastViewConfig:
     """Synthetic partial views (ray-cast depth) used to make training data."""
 
     distance: float = 0.8
@@ -61,7 +61,8 @@ class ViewConfig:
     def __post_init__(self) -> None:
         if self.distance <= 0.0 or self.rays < 8 or self.table_margin < 0 or self.depth_noise < 0:
             raise CompletionInputError(
-                f"ViewConfig needs distance > 0 m, rays >= 8, margins/noise >= 0; got {self}")
+                f"RayCastViewConfig needs distance > 0 m, rays >= 8, margins/noise >= 0; "
+                f"got {self}")
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from models.shape_completion.config import ViewConfig, VoxelGridConfig
+from models.shape_completion.config import RayCastViewConfig, VoxelGridConfig
 from models.shape_completion.errors import CompletionInputError
 from models.shape_completion.views import random_camera, random_pose, ray_cast_view
 from models.shape_completion.voxels import (
@@ -38,7 +38,7 @@ class PartialView:
 
 
 def sample_view(mesh: trimesh.Trimesh, rng: np.random.Generator,
-                view: ViewConfig = ViewConfig(),
+                view: RayCastViewConfig = RayCastViewConfig(),
                 grid: VoxelGridConfig = VoxelGridConfig()) -> PartialView | None:
     """A random pose and camera; ``None`` when too few points are visible."""
     mesh_W = random_pose(mesh, rng)
@@ -49,14 +49,16 @@ def sample_view(mesh: trimesh.Trimesh, rng: np.random.Generator,
     return PartialView(mesh_W, points_W, X_WC, grid_frame_from_view(points_W, X_WC, grid))
 
 
-def object_samples(obj_path: str, n_views: int, seed: int, view: ViewConfig = ViewConfig(),
+def object_samples(obj_path: str, n_views: int, seed: int,
+                   view: RayCastViewConfig = RayCastViewConfig(),
                    grid: VoxelGridConfig = VoxelGridConfig()) -> tuple[np.ndarray, np.ndarray]:
     """``n_views`` packed (inputs, targets) of one mesh file, seeded by ``seed``."""
     return mesh_samples(trimesh.load(obj_path, force="mesh"), n_views, seed, view, grid,
                         obj_path)
 
 
-def mesh_samples(mesh: trimesh.Trimesh, n_views: int, seed: int, view: ViewConfig = ViewConfig(),
+def mesh_samples(mesh: trimesh.Trimesh, n_views: int, seed: int,
+                 view: RayCastViewConfig = RayCastViewConfig(),
                  grid: VoxelGridConfig = VoxelGridConfig(), label: str = "mesh"
                  ) -> tuple[np.ndarray, np.ndarray]:
     """``n_views`` packed (inputs, targets) of one mesh, seeded by ``seed``."""

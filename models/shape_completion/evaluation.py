@@ -10,7 +10,7 @@ import numpy as np
 import trimesh
 
 from models.shape_completion.baselines import convex_hull_completion, mirror_completion
-from models.shape_completion.config import ViewConfig
+from models.shape_completion.config import RayCastViewConfig
 from models.shape_completion.dataset import sample_view
 from models.shape_completion.inference import VoxelShapeCompleter
 from models.shape_completion.meshing import clip_below_plane
@@ -35,7 +35,8 @@ class ViewScore:
 
 
 def score_view(completer: VoxelShapeCompleter, name: str, mesh: trimesh.Trimesh,
-               rng: np.random.Generator, view: ViewConfig = ViewConfig()) -> ViewScore | None:
+               rng: np.random.Generator, view: RayCastViewConfig = RayCastViewConfig()
+               ) -> ViewScore | None:
     """Complete one random view of ``mesh`` with every method; ``None`` if nothing visible."""
     sample = sample_view(mesh, rng, view, completer.config.grid)
     if sample is None:

@@ -11,7 +11,7 @@ import numpy as np
 import trimesh
 from scipy.spatial.transform import Rotation
 
-from models.shape_completion.config import ViewConfig
+from models.shape_completion.config import RayCastViewConfig
 
 
 def look_at(eye: np.ndarray, target: np.ndarray) -> np.ndarray:
@@ -25,7 +25,7 @@ def look_at(eye: np.ndarray, target: np.ndarray) -> np.ndarray:
 
 
 def random_camera(target: np.ndarray, rng: np.random.Generator,
-                  config: ViewConfig = ViewConfig()) -> np.ndarray:
+                  config: RayCastViewConfig = RayCastViewConfig()) -> np.ndarray:
     """X_WC at ``config.elevation``, a uniformly random azimuth, looking at ``target``."""
     azimuth = rng.uniform(0.0, 2.0 * np.pi)
     c = np.cos(config.elevation)
@@ -44,7 +44,7 @@ def random_pose(mesh: trimesh.Trimesh, rng: np.random.Generator) -> trimesh.Trim
 
 
 def ray_cast_view(mesh_W: trimesh.Trimesh, X_WC: np.ndarray, rng: np.random.Generator,
-                  config: ViewConfig = ViewConfig()) -> np.ndarray:
+                  config: RayCastViewConfig = RayCastViewConfig()) -> np.ndarray:
     """Visible surface points (N x 3 [m], world) of ``mesh_W`` seen from ``X_WC``."""
     centre = mesh_W.bounding_sphere.primitive.center
     radius = 1.05 * mesh_W.bounding_sphere.primitive.radius

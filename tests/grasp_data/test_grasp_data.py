@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from grasp_data.config import GraspSearchConfig, ViewConfig
+from grasp_data.config import GraspSearchConfig, RenderedViewConfig
 from grasp_data.grasps import upright_table_plane
 from grasp_data.pipeline import ObjectTask, make_object, task_rng
 from grasp_data.store import complete_objects, load_object_grasps, objects_dir
@@ -24,7 +24,7 @@ from planner.sdf_grid import ObjectSdf
 from planner.taxonomy import label_grasps
 
 SEARCH = GraspSearchConfig(target=8, batch=250, max_batches=3, sa_runs=0)
-VIEWS = ViewConfig(count=2)
+VIEWS = RenderedViewConfig(count=2)
 BOX = ("primitives", "box_5x5x5", "train")
 
 
@@ -243,7 +243,7 @@ def test_ray_tasks_make_the_same_object_as_local_processes(tmp_path):
     from grasp_data.pipeline import run_tasks
 
     search = GraspSearchConfig(target=3, batch=200, max_batches=2, sa_runs=0)
-    tasks = [ObjectTask(*BOX, str(tmp_path / where), ViewConfig(count=1), search, seed=9)
+    tasks = [ObjectTask(*BOX, str(tmp_path / where), RenderedViewConfig(count=1), search, seed=9)
              for where in ("local", "ray")]
     local = run_tasks(tasks[:1], workers=1)
     remote = run_tasks(tasks[1:], workers=1, ray_address="local")

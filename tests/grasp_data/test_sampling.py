@@ -79,7 +79,7 @@ def test_a_learned_source_is_the_registrys_on_every_usable_view(recorder):
     out = sampler.sample(views, seed=3)
     assert [c[0].seed for c in recorder.calls] == [view_seed(3, 0), view_seed(3, 2)]
     assert view_seed(3, 0) != view_seed(3, 2)  # the views do not share their random draws
-    clearance = TrialConfig().table_clearance
+    clearance = TrialConfig().source_table_margin
     for (options, obj, table_O, view), i in zip(recorder.calls, (0, 2), strict=True):
         assert (options.grasps, options.mu, options.checkpoint) == (7, 0.6, "some.pt")
         assert options.hand is sampler.hand  # one hand shared by every source

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import torch
 
-from grasp_data.config import GraspSearchConfig, ViewConfig
+from grasp_data.config import GraspSearchConfig, RenderedViewConfig
 from grasp_data.pipeline import ObjectTask, make_object
 from grasp_data.store import build_index
 from grasp_data.training_set import VOLUME_FILE, load_training_set
@@ -23,8 +23,8 @@ SEARCH = GraspSearchConfig(target=8, batch=250, max_batches=3, sa_runs=0)
 @pytest.fixture(scope="module")
 def data_root(tmp_path_factory):
     out = tmp_path_factory.mktemp("grasps")
-    make_object(ObjectTask("primitives", "box_5x5x5", "train", str(out), ViewConfig(count=2),
-                           SEARCH, seed=3))
+    make_object(ObjectTask("primitives", "box_5x5x5", "train", str(out),
+                           RenderedViewConfig(count=2), SEARCH, seed=3))
     build_index(out, "train")
     return out
 
@@ -170,7 +170,7 @@ def test_an_object_without_grasps_gets_no_views_and_is_left_out(data_root, tmp_p
     shutil.copytree(data_root, out)
     nothing = GraspSearchConfig(target=8, batch=250, max_batches=0, sa_runs=0)
     summary = make_object(ObjectTask("primitives", "cylinder_r3_h15", "train", str(out),
-                                     ViewConfig(count=2), nothing, seed=3))
+                                     RenderedViewConfig(count=2), nothing, seed=3))
     assert summary["grasps"] == 0 and summary["views"] == 0  # none rendered
     build_index(out, "train")
     data = load_training_set(out, "train")

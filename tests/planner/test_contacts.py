@@ -9,7 +9,7 @@ import trimesh
 from grasp_frames import SIDE_GRASP, TOP_DOWN, pose
 
 from planner.close_hand import close_hand
-from planner.contacts import PATCH_KINDS, ContactConfig, all_grasp_contacts, link_proximity
+from planner.contacts import PATCH_KINDS, ContactDetectionConfig, all_grasp_contacts, link_proximity
 from planner.evaluate import EvaluationConfig, ObjectInfo, evaluate_grasps
 from planner.proximity import sample_distances
 from planner.quality import QualityConfig
@@ -39,7 +39,7 @@ def test_palm_flat_on_a_box_face_gives_its_corners(hand, box):
     assert spread.max() > 0.05  # corners of the face, not one point
     # The point-contact model keeps one contact per link.
     single = link_proximity(hand, box, hand.link_poses(X[None], np.zeros((1, 7))),
-                            ContactConfig(extreme_points=False))
+                            ContactDetectionConfig(extreme_points=False))
     assert np.sum(single.contact_link == palm) == 1
 
 

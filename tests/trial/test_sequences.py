@@ -115,7 +115,7 @@ def test_judge_fails_a_two_finger_pinch_that_pivots_in_the_fingers():
     stays between the fingertips above the table, which a judge looking only at the height and
     the distance to the palm at the end calls a success. The protocol's judge sees it turn in
     the hand and fails the lift."""
-    from planner.contacts import ContactConfig
+    from planner.contacts import ContactDetectionConfig
     from planner.evaluate import EvaluationConfig, ObjectInfo, evaluate_grasps
     from planner.hand import PlannerHand
     from planner.sdf_grid import ObjectSdf
@@ -132,7 +132,7 @@ def test_judge_fails_a_two_finger_pinch_that_pivots_in_the_fingers():
     info = ObjectInfo.from_sdf(ObjectSdf.from_mesh(true_object_mesh(scenario.object)))
     hand, q = PlannerHand(), np.array([closed.state.grasp_q])
     points = evaluate_grasps(hand, info, X_OH[None], q, EvaluationConfig(
-        close_hand=False, contact=ContactConfig(extreme_points=False)))
+        close_hand=False, contact=ContactDetectionConfig(extreme_points=False)))
     assert points.epsilon[0] == 0.0 and not points.force_closure[0]
     patches = evaluate_grasps(hand, info, X_OH[None], q, EvaluationConfig(close_hand=False))
     assert patches.epsilon[0] < 0.05  # a weak grasp (a wrap of a cylinder scores ~0.2)
