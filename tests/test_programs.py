@@ -46,7 +46,8 @@ NEED_OBJECTS = ["bench_completion", "bench_grasp_evaluation", "bench_multifingan
                 "bench_planning", "bench_sa", "bench_sa_closure", "bench_trial"]
 """Benchmarks of the object sets: with none built they say which command builds them."""
 TINY = {"bench_hand_kinematics": ["--grasps", "8", "--repeats", "2"],
-        "bench_motion_timing": ["--paths", "2"]}
+        "bench_motion_timing": ["--paths", "2"],
+        "bench_motion_fuzz": ["--worlds", "1", "--plans", "2", "--boxes", "1,1"]}
 """Benchmarks that build their own input: a tiny run."""
 SLOW = {"bench_panda_stream", "bench_segmentation", "bench_station"}
 """Self-contained but ~1 min even when small (renders, simulates, streams in real time):
