@@ -6,7 +6,7 @@ Each view is the twin's D435 image of the object at a random resting pose, throu
 perception and shape completion (``grasp_data.views.render_view``). On a view the source gets
 exactly what it gets in a trial (``trial.run``): the completed mesh's ``ObjectInfo``
 (``trial.evaluation.object_info``), the view's table plane in the estimated frame raised by
-``TrialConfig.table_clearance`` (``trial.evaluation.source_table_plane``) and the
+``TrialConfig.source_table_margin`` (``trial.evaluation.source_table_plane``) and the
 ``SourceView`` (crop, mask, X_WC, X_WÔ). A source that learns from images (``multifingan``)
 samples ``grasps`` grasps on every usable view, each view with its own seed
 (:func:`view_seed`: views do not share their random draws); one that does not (``sa``, in
@@ -74,7 +74,7 @@ class ViewSampler:
     view (learned sources; None: the source's default), ``sa_iterations`` (None: the full
     schedule), ``mu`` [-] the hand-object friction, ``checkpoint`` (None: the committed one),
     ``hand`` shared by the sources (None: one is made), ``clearance`` [m] the hand is kept above
-    the table (None: ``TrialConfig.table_clearance``, as in a trial)."""
+    the table (None: ``TrialConfig.source_table_margin``, as in a trial)."""
 
     def __init__(self, name: str, grasps: int | None = None, sa_iterations: int | None = None,
                  mu: float = PAD_FRICTION, checkpoint: str | None = None, hand=None,
@@ -84,7 +84,7 @@ class ViewSampler:
 
         self.name, self.grasps, self.sa_iterations = name, grasps, sa_iterations
         self.mu, self.checkpoint = mu, None if checkpoint is None else str(checkpoint)
-        self.clearance = TrialConfig().table_clearance if clearance is None else clearance
+        self.clearance = TrialConfig().source_table_margin if clearance is None else clearance
         self.hand = hand or PlannerHand()
         self._sources: OrderedDict[int, object] = OrderedDict()
 
