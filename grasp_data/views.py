@@ -111,8 +111,9 @@ def render_view(base: Scenario, choice: ObjectChoice, completer, rng: np.random.
                 raise
             _log.debug("%s: placement %d collides (%s); drawing another", choice.name,
                        attempt + 1, error)
-    sim.advance(RENDER_TIME)
-    capture = capture_frame(sim)
+    with sim:  # freed after the frame (station.lifetime)
+        sim.advance(RENDER_TIME)
+        capture = capture_frame(sim)
     estimate = estimate_object(capture, completer)
     view = View(estimate.status, capture.X_WC, X_WO.GetAsMatrix4())
     if estimate.success:

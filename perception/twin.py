@@ -55,23 +55,24 @@ def render_twin_frame(scenario, camera: str = "camera0",
     from perception.robot_boxes import robot_exclusion_boxes
     from station.runner import StationSimulation
 
-    sim = StationSimulation(scenario)
-    if hand_clearance is not None:
-        _hand_over_object(sim, scenario, hand_clearance)
-    sim.advance(RENDER_TIME)
-    config = scenario.cameras[camera]
-    K = np.asarray(config.MakeCameras()[1].core().intrinsics().intrinsic_matrix())
-    object_label = None
-    if scenario.object is not None:
-        object_label = int(sim.plant.GetBodyByName(scenario.object.name).index())
-    scene_graph = sim.station.GetSubsystemByName("scene_graph")
-    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(sim.context))
-    return TwinFrame(
-        depth=np.array(sim.read(f"{camera}.depth_image_32f").data[:, :, 0]),
-        rgb=np.array(sim.read(f"{camera}.rgb_image").data),
-        label=np.array(sim.read(f"sim.{camera}.label_image").data[:, :, 0]).astype(int),
-        K=K, X_WC=sim.read(f"{camera}.X_WC").GetAsMatrix4(), object_label=object_label,
-        robot_boxes=robot_exclusion_boxes(sim.plant, query))
+    with StationSimulation(scenario) as sim:  # freed after the frame (station.lifetime)
+        if hand_clearance is not None:
+            _hand_over_object(sim, scenario, hand_clearance)
+        sim.advance(RENDER_TIME)
+        config = scenario.cameras[camera]
+        K = np.asarray(config.MakeCameras()[1].core().intrinsics().intrinsic_matrix())
+        object_label = None
+        if scenario.object is not None:
+            object_label = int(sim.plant.GetBodyByName(scenario.object.name).index())
+        scene_graph = sim.station.GetSubsystemByName("scene_graph")
+        query = scene_graph.get_query_output_port().Eval(
+            scene_graph.GetMyContextFromRoot(sim.context))
+        return TwinFrame(
+            depth=np.array(sim.read(f"{camera}.depth_image_32f").data[:, :, 0]),
+            rgb=np.array(sim.read(f"{camera}.rgb_image").data),
+            label=np.array(sim.read(f"sim.{camera}.label_image").data[:, :, 0]).astype(int),
+            K=K, X_WC=sim.read(f"{camera}.X_WC").GetAsMatrix4(), object_label=object_label,
+            robot_boxes=robot_exclusion_boxes(sim.plant, query))
 
 
 KEEP_OUT_GAP = 0.005

@@ -14,6 +14,7 @@ from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 
 from cell.panda import PANDA_MODEL
 from station.builder import MakeStation, station_plant
+from station.lifetime import release_diagram
 from station.ports import HAND_COMMAND_SIZE, HandMode, HandState, hand_command, parse_hand_state
 from station.scenario import Scenario
 
@@ -33,7 +34,11 @@ class _VectorCommandSource(LeafSystem):
 
 
 class StationSimulation:
-    """Build ``MakeStation(scenario)``, feed its inputs from command sources, simulate."""
+    """Build ``MakeStation(scenario)``, feed its inputs from command sources, simulate.
+
+    :meth:`close` (or a ``with`` block) frees the diagram when the simulation is done
+    (``station.lifetime``: without it every station built stays in memory); a closed
+    simulation cannot be used again."""
 
     def __init__(self, scenario: Scenario | None = None, meshcat=None):
         scenario = scenario or Scenario()
@@ -55,6 +60,23 @@ class StationSimulation:
         self._station_context = self.station.GetMyContextFromRoot(self.context)
         self.hand_command = stop
         self.simulator.Initialize()
+
+    def close(self) -> None:
+        """Free the simulator, its contexts and the diagram (``station.lifetime``). Call it
+        when nothing of this simulation is used again: its ports, systems and contexts are
+        invalid afterwards. A second call does nothing."""
+        if self.diagram is None:
+            return
+        diagram = self.diagram
+        self.simulator = self.context = self._station_context = None
+        self.station = self.plant = self._arm = self._hand = self.diagram = None
+        release_diagram(diagram)  # freed when ``diagram`` goes out of scope here (measured)
+
+    def __enter__(self) -> StationSimulation:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
     # Time and commands -------------------------------------------------------------------
     @property

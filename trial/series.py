@@ -174,12 +174,15 @@ def run_series_trial(base_scenario, config: SeriesConfig, k: int, completer=None
     context = trial_context(scenario, config.scenario_name, choice, completer, hand)
     trial_config = config.trial or TrialConfig()
     trial_config = TrialConfig(**{**trial_config.__dict__, "seed": seed})
-    result = run_trial(sim, context, trial_config, stop=stop)
-    result.record.extra["series"] = {"key": config.key(), "k": k}
-    if recorder.active:
-        from trial.overlay import draw_trial_overlay
-        draw_trial_overlay(meshcat, result, context.hand)
-    html = recorder.finish()
+    try:
+        result = run_trial(sim, context, trial_config, stop=stop)
+        result.record.extra["series"] = {"key": config.key(), "k": k}
+        if recorder.active:
+            from trial.overlay import draw_trial_overlay
+            draw_trial_overlay(meshcat, result, context.hand)
+        html = recorder.finish()
+    finally:
+        sim.close()  # a long series in one process stays flat in memory (station.lifetime)
     return SeriesTrial(choice, result, context.hand, trial_config.grasp_source, html)
 
 
