@@ -13,7 +13,8 @@ SQLite log, and ``--resume`` skips the (object, pose) units already there.
 Reports (``results/bench_trial.json`` and printed): success rate with its Wilson 95 %
 interval overall and per set and family, the histogram of failing stages (the judge's by
 phase), the 2 x 2 table force closure of the executed grasp x success and the point-biserial
-correlation of its epsilon with success, per-stage median times and peak memory.
+correlation of its epsilon with success, per-stage median times and peak memory; each trial's
+line ends with the process's resident memory (a series in one process should stay flat).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import argparse
 import dataclasses
 import json
 import logging
+import os
 import resource
 import sys
 import time
@@ -118,6 +120,12 @@ def _rate(rows) -> dict:
             "wilson95": [low, high]}
 
 
+def _rss_mib() -> float:
+    """Resident memory of this process [MiB]."""
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
 def main(argv=None) -> int:
     args = _parse(argv)
     logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(name)s: %(message)s")
@@ -149,7 +157,7 @@ def main(argv=None) -> int:
                 r = outcome.result
                 print(f"[{index + 1}/{len(units)}] {set_name}/{name} pose {k}: "
                       f"{'SUCCESS' if r.success else f'FAIL {r.failed_stage}: {r.reason}'} "
-                      f"({outcome.wall_time:.0f} s)", flush=True)
+                      f"({outcome.wall_time:.0f} s, RSS {_rss_mib():.0f} MiB)", flush=True)
         rows = [r for r in log.trials() if (r.object_name, r.seed) in
                 {(u[1], args.seed + k) for u, k in units}]
     require_results("bench_trial", [float(r.success) for r in rows])
