@@ -11,8 +11,11 @@ Tables (schema version :data:`SCHEMA_VERSION`, kept in ``PRAGMA user_version``):
     ``id`` (autoincrement), ``started_at``/``logged_at`` (ISO-8601 UTC), the scalar fields of
     :class:`TrialRecord` (booleans as 0/1), and ``stage_times``, ``chosen_grasp``, ``extra`` as
     JSON text. Version 2 added ``force_closure`` (of the executed grasp) and ``mu`` (the
-    hand-object friction the grasps were evaluated with); a version-1 file is migrated in place
-    on opening (those columns NULL for its trials).
+    hand-object friction the grasps were evaluated with); version 3 ``series_key`` and
+    ``series_k`` (the series a trial belongs to, ``trial.series.SeriesConfig.key``, and its
+    index there; NULL outside a series), indexed so that a series' resume is one query. An
+    older file is migrated in place on opening (the new columns NULL for its trials, the series
+    taken from where version 2 kept it, ``extra["series"]``).
 ``trajectories``
     ``trial_id`` (-> ``trials.id``), ``codec``, ``samples``, ``dof``, ``t_start``/``t_end`` [s],
     ``t_order``/``q_order`` and the blobs ``t_data``/``q_data`` (see
@@ -45,10 +48,18 @@ __all__ = ["SCHEMA_VERSION", "TrialLog", "TrialLogError", "TrialRecord", "TrialR
 
 _log = logging.getLogger(__name__)
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
+_SERIES_INDEX = "CREATE INDEX trials_by_series ON trials (series_key, series_k)"
 _MIGRATIONS = {1: ("ALTER TABLE trials ADD COLUMN force_closure INTEGER "
                    "CHECK (force_closure IN (0, 1))",
-                   "ALTER TABLE trials ADD COLUMN mu REAL")}
+                   "ALTER TABLE trials ADD COLUMN mu REAL"),
+               2: ("ALTER TABLE trials ADD COLUMN series_key TEXT",
+                   "ALTER TABLE trials ADD COLUMN series_k INTEGER",
+                   "UPDATE trials SET series_key = json_extract(extra, '$.series.key'), "
+                   "series_k = json_extract(extra, '$.series.k'), "
+                   "extra = json_remove(extra, '$.series') "
+                   "WHERE json_extract(extra, '$.series') IS NOT NULL",
+                   _SERIES_INDEX)}
 """Statements taking a file from the key's version to the next."""
 
 _SCHEMA = (
@@ -65,7 +76,8 @@ _SCHEMA = (
         oracle_perception INTEGER NOT NULL CHECK (oracle_perception IN (0, 1)),
         hardware INTEGER NOT NULL CHECK (hardware IN (0, 1)),
         extra TEXT NOT NULL,
-        force_closure INTEGER CHECK (force_closure IN (0, 1)), mu REAL)""",
+        force_closure INTEGER CHECK (force_closure IN (0, 1)), mu REAL,
+        series_key TEXT, series_k INTEGER)""",
     """CREATE TABLE trajectories (
         trial_id INTEGER PRIMARY KEY REFERENCES trials (id) ON DELETE CASCADE,
         codec TEXT NOT NULL, samples INTEGER NOT NULL, dof INTEGER NOT NULL,
@@ -73,6 +85,7 @@ _SCHEMA = (
         t_data BLOB NOT NULL, q_data BLOB NOT NULL)""",
     "CREATE INDEX trials_by_source ON trials (grasp_source, object_name)",
     "CREATE INDEX trials_by_set ON trials (object_set, split)",
+    _SERIES_INDEX,
 )
 
 
@@ -99,6 +112,8 @@ class _TrialFields:
     hardware: bool
     force_closure: bool | None = field(default=None, kw_only=True)  # of the executed grasp
     mu: float | None = field(default=None, kw_only=True)  # hand-object friction [-] evaluated
+    series_key: str | None = field(default=None, kw_only=True)  # SeriesConfig.key(); None: none
+    series_k: int | None = field(default=None, kw_only=True)  # the trial's index in its series
 
 
 @dataclass

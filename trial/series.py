@@ -156,7 +156,7 @@ def run_series_trial(base_scenario, config: SeriesConfig, k: int, completer=None
                      meshcat=None, stop: StopRequest | None = None) -> SeriesTrial:
     """Trial ``k`` of the series ``config``: its object and pose drawn from seed
     ``config.seed + k``, the twin built, the trial run; its record carries
-    ``extra["series"]``. Nothing is logged."""
+    ``series_key`` and ``series_k``. Nothing is logged."""
     stop = stop or StopRequest()
     seed = config.seed + k
     rng = np.random.default_rng(seed)
@@ -176,7 +176,7 @@ def run_series_trial(base_scenario, config: SeriesConfig, k: int, completer=None
     trial_config = TrialConfig(**{**trial_config.__dict__, "seed": seed})
     try:
         result = run_trial(sim, context, trial_config, stop=stop)
-        result.record.extra["series"] = {"key": config.key(), "k": k}
+        result.record.series_key, result.record.series_k = config.key(), k
         if recorder.active:
             from trial.overlay import draw_trial_overlay
             draw_trial_overlay(meshcat, result, context.hand)
@@ -188,12 +188,8 @@ def run_series_trial(base_scenario, config: SeriesConfig, k: int, completer=None
 
 def finished_trials(log: TrialLog, key: str) -> dict[int, int]:
     """{k: trial id} of the trials of series ``key`` in ``log`` that reached a verdict."""
-    done = {}
-    for row in log.trials():
-        series = (row.extra or {}).get("series") or {}
-        if series.get("key") == key and row.failed_stage != ABORTED_STAGE:
-            done[int(series["k"])] = row.id
-    return done
+    return {int(row.series_k): row.id for row in log.trials(series_key=key)
+            if row.failed_stage != ABORTED_STAGE}
 
 
 def run_series(base_scenario, config: SeriesConfig, log: TrialLog, completer=None,

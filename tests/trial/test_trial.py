@@ -58,7 +58,8 @@ def test_seeded_end_to_end_trials_on_a_primitive_succeed_and_are_logged(tmp_path
         again = SeriesConfig("default", trials=3, seed=0, resume=True,
                              trial=TrialConfig(grasp_source="sa", sa_iterations=2000))
         assert list(run_series(load_scenario("default"), again, log, completer)) == []
-    assert len(rows) == 3 and [r.extra["series"]["k"] for r in rows] == [0, 1, 2]
+    assert len(rows) == 3 and [r.series_k for r in rows] == [0, 1, 2]
+    assert {r.series_key for r in rows} == {config.key()}
     assert row.success and row.object_name == "cylinder_r3_h15" and row.grasp_source == "sa"
     assert row.failed_stage is None and not row.oracle_perception
     assert row.extra["sa_iterations"] == 2000

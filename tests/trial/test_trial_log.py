@@ -387,3 +387,40 @@ def test_a_version_1_log_is_migrated_and_keeps_its_trials(tmp_path):
         assert new.force_closure is False and new.mu == 0.7
         assert [r.id for r in log.trials(force_closure=False)] == [new.id]
     assert sqlite3.connect(path).execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
+
+
+def test_a_version_2_log_gets_its_series_columns_from_extra(tmp_path):
+    from trial.series import finished_trials
+
+    path = tmp_path / "v2.sqlite"
+    conn = sqlite3.connect(path)
+    conn.execute(_V1_TRIALS)
+    conn.execute("ALTER TABLE trials ADD COLUMN force_closure INTEGER")
+    conn.execute("ALTER TABLE trials ADD COLUMN mu REAL")
+    conn.execute("""CREATE TABLE trajectories (
+        trial_id INTEGER PRIMARY KEY REFERENCES trials (id) ON DELETE CASCADE,
+        codec TEXT NOT NULL, samples INTEGER NOT NULL, dof INTEGER NOT NULL, t_start REAL,
+        t_end REAL, t_order INTEGER NOT NULL, q_order INTEGER NOT NULL, t_data BLOB NOT NULL,
+        q_data BLOB NOT NULL)""")
+    for extra, stage in (('{"series": {"key": "abc", "k": 4}, "arm_moved": true}', None),
+                         ('{"series": {"key": "abc", "k": 5}}', "aborted"),
+                         ('{"arm_moved": false}', None)):
+        conn.execute("INSERT INTO trials (started_at, logged_at, object_name, object_set, "
+                     "grasp_source, seed, scenario_name, scenario_hash, code_revision, "
+                     "success, failed_stage, stage_times, num_candidates, oracle_perception, "
+                     "hardware, extra) VALUES ('t', 't', 'box', 'primitives', 'sa', 0, 's', "
+                     "'h', 'r', 0, ?, '{}', 5, 0, 0, ?)", (stage, extra))
+    conn.execute("PRAGMA user_version = 2")
+    conn.commit()
+    conn.close()
+    with TrialLog(path) as log:
+        rows = log.trials()
+        assert [(r.series_key, r.series_k) for r in rows] == [("abc", 4), ("abc", 5),
+                                                              (None, None)]
+        assert rows[0].extra == {"arm_moved": True} and rows[2].extra == {"arm_moved": False}
+        assert finished_trials(log, "abc") == {4: rows[0].id}  # the aborted one runs again
+        log.append(_record(series_key="abc", series_k=6))
+        assert finished_trials(log, "abc") == {4: rows[0].id, 6: log.trials()[-1].id}
+    indexes = {r[0] for r in sqlite3.connect(path).execute(
+        "SELECT name FROM sqlite_master WHERE type = 'index'")}
+    assert "trials_by_series" in indexes
