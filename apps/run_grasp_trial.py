@@ -34,7 +34,6 @@ import argparse
 import dataclasses
 import logging
 import sys
-import time
 from pathlib import Path
 
 from objects.user import is_mesh_path
@@ -197,8 +196,8 @@ def _checked(args):
                  ("--camera-serial", args.camera_serial is not None),
                  ("--recording", args.recording is not None), ("--judge", args.judge is not None))
     twin_only = (("--record", args.record is not None), ("--meshcat", args.meshcat),
-                 ("--artifacts", args.artifacts is not None), ("--pose", args.pose is not None),
-                 ("--resume", args.resume), ("--objects-root", args.objects_root is not None))
+                 ("--pose", args.pose is not None),
+                 ("--objects-root", args.objects_root is not None))
     for option, given in (twin_only if args.hardware else cell_only):
         if given:
             other = "the twin (without --hardware)" if args.hardware else "--hardware"
@@ -220,6 +219,8 @@ def _checked(args):
                                     "names it in the log (a name, not a mesh file)")
         if args.recording is not None and not args.recording.is_file():
             raise inputs.InputError(f"--recording {args.recording} does not exist")
+        if args.log is not None:
+            inputs.check_output("--log", args.log)
         from station.errors import StationError
         from station.hardware import lcm_url_of
         scenario = inputs.check_scenario(args.scenario, camera="camera0")
@@ -262,38 +263,52 @@ def _checked(args):
 def _main(argv=None) -> int:
     args = _parse(argv)
     _logging(args.verbose)
-    from trial.log import TrialLog
     from trial.run import TrialConfig
-    from trial.series import SeriesConfig, finished_trials, run_series
-    from trial.stop import ABORTED_STAGE, exit_code, stop_on_signals
+    from trial.series import SeriesConfig
 
     base, own_mesh, completer = _checked(args)
-    if args.hardware:
-        return _run_hardware(args, base, completer)
+    trial = TrialConfig(grasp_source=args.grasp_source, sa_iterations=args.sa_iterations,
+                        oracle_perception=args.oracle_perception, checkpoint=args.checkpoint,
+                        grasps=args.grasps)
+    name = " + ".join(args.scenario)
+    if args.hardware:  # the object is what lies on the table, named in the log by --object
+        config = SeriesConfig(name, args.object, "hardware", None, False, args.trials,
+                              args.seed, trial, None, args.artifacts, resume=args.resume)
+        return _run_hardware(args, base, completer, config)
     random_pose = None if args.pose is None else args.pose == "random"
     if own_mesh:
         random_pose = True if random_pose is None else random_pose  # rest it on the table
         base = _with_own_mesh(base, args)
-    config = SeriesConfig(" + ".join(args.scenario), None if own_mesh else args.object,
-                          args.set, args.split, random_pose, args.trials, args.seed,
-                          TrialConfig(grasp_source=args.grasp_source,
-                                      sa_iterations=args.sa_iterations,
-                                      oracle_perception=args.oracle_perception,
-                                      checkpoint=args.checkpoint, grasps=args.grasps),
-                          args.record, args.artifacts, resume=args.resume)
-    meshcat = _meshcat(args)
+    config = SeriesConfig(name, None if own_mesh else args.object, args.set, args.split,
+                          random_pose, args.trials, args.seed, trial, args.record,
+                          args.artifacts, resume=args.resume)
+    return _series(args, base, completer, config, _meshcat(args))
+
+
+def _series(args, base, completer, config, meshcat=None, cell=None, tag: str = "") -> int:
+    """The one series loop, on the twin or with ``cell`` on the cell: each trial's line, the
+    summary with its Wilson interval, the exit code (1 when the cell stopped a trial)."""
+    from station.errors import CellFaultError
+    from trial.log import TrialLog
+    from trial.series import finished_trials, run_series
+    from trial.stop import ABORTED_STAGE, exit_code, stop_on_signals
+
     results, aborted = [], 0
     with stop_on_signals() as stop, TrialLog(args.log) as log:
         if args.resume:  # the summary covers the whole series
             done = finished_trials(log, config.key())
             results += [log.trial(i).success for k, i in sorted(done.items()) if k < args.trials]
-        for outcome in run_series(base, config, log, completer, meshcat, stop):
-            if outcome.result.failed_stage == ABORTED_STAGE:
-                aborted += 1
-            else:
-                results.append(outcome.result.success)
-            print(_line(outcome), flush=True)
-    _summary(results, aborted, stop, args.log)
+        try:
+            for outcome in run_series(base, config, log, completer, meshcat, stop, cell):
+                if outcome.result.failed_stage == ABORTED_STAGE:
+                    aborted += 1
+                else:
+                    results.append(outcome.result.success)
+                print(_line(outcome), flush=True)
+        except CellFaultError as error:
+            print(f"error: {error}", file=sys.stderr)
+            return 1
+    _summary(results, aborted, stop, args.log, tag)
     return exit_code(stop)
 
 
@@ -309,51 +324,27 @@ def _summary(results: list[bool], aborted: int, stop, log, tag: str = "") -> Non
     print(f"success {s}/{n} = {rate}{tag}{stopped}; log: {log}")
 
 
-def _run_hardware(args, scenario, completer) -> int:
+def _run_hardware(args, scenario, completer, config) -> int:
     """Trials on the cell: one connection, the object as it lies, the hand's or the operator's
-    judge; each trial logged with ``hardware`` set."""
+    judge; each trial logged with ``hardware`` set, resumable, with artifacts if asked."""
+    from station.errors import CellFaultError
     from station.hardware import connect_hardware, realsense_of
     from trial.judge import HandJudge, OperatorJudge
-    from trial.log import TrialLog
-    from trial.run import TrialConfig, run_trial
-    from trial.series import TrialOutcome
-    from trial.setup import ObjectChoice, trial_context
-    from trial.stop import ABORTED_STAGE, exit_code, stop_on_signals
+    from trial.series import CellStation
+    from trial.setup import ObjectChoice
 
     camera = realsense_of(scenario, "camera0", args.camera_serial, args.recording)
-    runner = connect_hardware(scenario, args.lcm_url, hand=True, camera=camera)
-    choice = ObjectChoice("hardware", args.object or "unknown", None)
-    name = " + ".join(args.scenario)
-    results, aborted, hand = [], 0, None
     try:
-        with stop_on_signals() as stop, TrialLog(args.log) as log:
-            for k in range(args.trials):
-                if stop.requested:
-                    break
-                start = time.perf_counter()
-                context = trial_context(scenario, name, choice, completer, hand)
-                judge = OperatorJudge() if args.judge == "operator" else HandJudge(runner)
-                config = TrialConfig(grasp_source=args.grasp_source,
-                                     sa_iterations=args.sa_iterations,
-                                     checkpoint=args.checkpoint, grasps=args.grasps,
-                                     seed=args.seed + k)
-                result = run_trial(runner, context, config, judge=judge, stop=stop)
-                hand = context.hand
-                trial_id = log.append(result.record)
-                if result.failed_stage == ABORTED_STAGE:
-                    aborted += 1
-                else:
-                    results.append(result.success)
-                print(_line(TrialOutcome(trial_id, choice, result,
-                                         time.perf_counter() - start)), flush=True)
-                if result.record.extra.get("cell_fault") or runner.arm.fault is not None:
-                    print(f"error: trial {trial_id} stopped by the cell ({result.reason}); the "
-                          "arm holds; fix the cause before the next series", file=sys.stderr)
-                    return 1
+        runner = connect_hardware(scenario, args.lcm_url, hand=True, camera=camera)
+    except CellFaultError as error:  # at the start: the set-up (power, bus), exit 2
+        raise inputs.InputError(str(error)) from error
+    cell = CellStation(runner, ObjectChoice("hardware", args.object or "unknown", None),
+                       lambda: OperatorJudge() if args.judge == "operator" else HandJudge(runner))
+    try:
+        return _series(args, scenario, completer, config, cell=cell,
+                       tag=f" [hardware, judge {args.judge or 'hand'}]")
     finally:
         runner.close()
-    _summary(results, aborted, stop, args.log, f" [hardware, judge {args.judge or 'hand'}]")
-    return exit_code(stop)
 
 
 def main(argv=None) -> int:

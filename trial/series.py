@@ -1,6 +1,9 @@
-"""A series of trials as ``apps/run_grasp_trial.py`` and ``benchmarks/bench_trial.py`` run them:
-per trial k (seed + k) choose the object, place it, build a fresh twin, run the trial, record
-it in Meshcat if asked, append it to the log and keep its artifacts."""
+"""A series of trials as ``apps/run_grasp_trial.py``, ``benchmarks/bench_trial.py`` and the
+benchmark's units run them, on the twin or on the cell: per trial k (seed + k) on the twin
+choose the object, place it, build a fresh twin (freed after the trial), record it in Meshcat
+if asked; on the cell (:class:`CellStation`) the one connected runner, the object as it lies and
+a fresh judge per trial; then run the trial, append it to the log and keep its artifacts. A
+series on the cell ends at the first trial the cell stopped (``CellFaultError``)."""
 
 from __future__ import annotations
 
@@ -8,7 +11,7 @@ import hashlib
 import json
 import logging
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -29,8 +32,8 @@ from trial.stop import ABORTED_STAGE, StopRequest
 if TYPE_CHECKING:
     from station.runner import StationSimulation
 
-__all__ = ["SeriesConfig", "SeriesTrial", "TrialOutcome", "finished_trials", "run_series",
-           "run_series_trial"]
+__all__ = ["CellStation", "SeriesConfig", "SeriesTrial", "TrialOutcome", "finished_trials",
+           "run_series", "run_series_trial"]
 
 LOGGER = logging.getLogger(__name__)
 
@@ -68,6 +71,17 @@ class SeriesConfig:
                   "grasps": trial.grasps, "oracle": trial.oracle_perception}
         text = json.dumps(fields, sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+@dataclass
+class CellStation:
+    """A series on the cell: the connected ``runner`` (``station.protocols.StationRunner``),
+    the object as the log names it (``choice``) and ``judge()``, a new judge for each trial
+    (``trial.judge``)."""
+
+    runner: object
+    choice: ObjectChoice
+    judge: Callable[[], object]
 
 
 @dataclass
@@ -153,12 +167,22 @@ class SeriesTrial:
 
 
 def run_series_trial(base_scenario, config: SeriesConfig, k: int, completer=None, hand=None,
-                     meshcat=None, stop: StopRequest | None = None) -> SeriesTrial:
-    """Trial ``k`` of the series ``config``: its object and pose drawn from seed
-    ``config.seed + k``, the twin built, the trial run; its record carries
+                     meshcat=None, stop: StopRequest | None = None,
+                     cell: CellStation | None = None) -> SeriesTrial:
+    """Trial ``k`` of the series ``config``: on the twin its object and pose drawn from seed
+    ``config.seed + k`` and the twin built (and freed after), on the ``cell`` its runner and
+    a new judge; the trial run with seed ``config.seed + k``; its record carries
     ``series_key`` and ``series_k``. Nothing is logged."""
     stop = stop or StopRequest()
     seed = config.seed + k
+    trial_config = config.trial or TrialConfig()
+    trial_config = TrialConfig(**{**trial_config.__dict__, "seed": seed})
+    if cell is not None:
+        context = trial_context(base_scenario, config.scenario_name, cell.choice, completer,
+                                hand)
+        result = run_trial(cell.runner, context, trial_config, judge=cell.judge(), stop=stop)
+        result.record.series_key, result.record.series_k = config.key(), k
+        return SeriesTrial(cell.choice, result, context.hand, trial_config.grasp_source, None)
     rng = np.random.default_rng(seed)
     choice = _choice(config, base_scenario, rng)
     check_object(choice, base_scenario)
@@ -172,8 +196,6 @@ def run_series_trial(base_scenario, config: SeriesConfig, k: int, completer=None
     recorder = _Recorder(sim, meshcat, _record_path(config.record, k),
                          keep=config.artifacts is not None)
     context = trial_context(scenario, config.scenario_name, choice, completer, hand)
-    trial_config = config.trial or TrialConfig()
-    trial_config = TrialConfig(**{**trial_config.__dict__, "seed": seed})
     try:
         result = run_trial(sim, context, trial_config, stop=stop)
         result.record.series_key, result.record.series_k = config.key(), k
@@ -193,11 +215,14 @@ def finished_trials(log: TrialLog, key: str) -> dict[int, int]:
 
 
 def run_series(base_scenario, config: SeriesConfig, log: TrialLog, completer=None,
-               meshcat=None, stop: StopRequest | None = None) -> Iterator[TrialOutcome]:
-    """Run ``config.trials`` trials, yielding each as it is logged. With ``config.resume`` the
-    trials the log already holds (``finished_trials``) are skipped. ``stop`` (``trial.stop``):
-    a requested stop ends the current trial as aborted (it is logged) and the series after
-    it."""
+               meshcat=None, stop: StopRequest | None = None,
+               cell: CellStation | None = None) -> Iterator[TrialOutcome]:
+    """Run ``config.trials`` trials on the twin, or with ``cell`` on the cell, yielding each
+    as it is logged. With ``config.resume`` the trials the log already holds
+    (``finished_trials``) are skipped. ``stop`` (``trial.stop``): a requested stop ends the
+    current trial as aborted (it is logged) and the series after it. On the cell, a trial the
+    cell stopped (its record's ``extra["cell_fault"]``) is yielded, then the series raises
+    ``station.errors.CellFaultError``."""
     from trial.artifacts import write_artifacts
 
     stop = stop or StopRequest()
@@ -213,10 +238,16 @@ def run_series(base_scenario, config: SeriesConfig, log: TrialLog, completer=Non
         if stop.requested:
             break
         start = time.perf_counter()
-        trial = run_series_trial(base_scenario, config, k, completer, hand, meshcat, stop)
+        trial = run_series_trial(base_scenario, config, k, completer, hand, meshcat, stop, cell)
         hand = trial.hand
         trial_id = log.append(trial.result.record)
         if config.artifacts is not None:
             write_artifacts(config.artifacts / f"trial_{trial_id:05d}", trial.result,
                             trial.choice.name, trial.grasp_source, trial.html)
         yield TrialOutcome(trial_id, trial.choice, trial.result, time.perf_counter() - start)
+        if cell is not None and trial.result.record.extra.get("cell_fault"):
+            from station.errors import CellFaultError
+
+            raise CellFaultError(f"trial {trial_id} was stopped by the cell "
+                                 f"({trial.result.reason}); the arm holds: fix the cause "
+                                 "before the next series")

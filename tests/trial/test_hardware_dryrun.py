@@ -66,18 +66,22 @@ def test_a_dry_run_trial_through_lcm_and_can_reaches_a_verdict(tmp_path, buses):
     panda = _Process("panda_lcm_sim.py", "--lcm-url", url, "--record",
                      str(tmp_path / "commands.npz"))
     pucks = _Process("barrett_can_sim.py", "--channel", group, "--object-at", "1.3")
-    log = tmp_path / "trials.sqlite"
+    log, artifacts = tmp_path / "trials.sqlite", tmp_path / "artifacts"
+    args = ["--hardware", "--scenario", "hardware_dryrun", str(fragment), "--lcm-url", url,
+            "--sa-iterations", "2000", "--log", str(log), "--artifacts", str(artifacts)]
     try:
-        code = _app("run_grasp_trial").main([
-            "--hardware", "--scenario", "hardware_dryrun", str(fragment), "--lcm-url", url,
-            "--sa-iterations", "2000", "--log", str(log)])
+        code = _app("run_grasp_trial").main(args)
+        # The series loop of the twin runs the cell too: its resume finds the trial done.
+        again = _app("run_grasp_trial").main([*args, "--resume"])
     finally:
         panda.stop()
         pucks.stop()
-    assert code == 0
+    assert code == 0 and again == 0
     with TrialLog(log) as trials:
         (row,) = trials.trials()
     assert row.hardware and not row.oracle_perception and row.object_set == "hardware"
+    assert row.series_k == 0 and row.series_key
+    assert (artifacts / f"trial_{row.id:05d}" / "rgb.png").is_file()
     # A verdict of the protocol, not a crash: perception and grasping worked on the recording.
     assert row.failed_stage in (None, "planning", "execution", "judge"), row.reason
     assert row.extra["judge_kind"] == "hand"
