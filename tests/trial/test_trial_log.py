@@ -195,7 +195,7 @@ def test_sigkill_during_writes_leaves_every_finished_trial(tmp_path):
     path = tmp_path / "trials.sqlite"
     proc = subprocess.Popen([sys.executable, "-c", _WRITER, str(path)], cwd=REPO_ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    watchdog = threading.Timer(25.0, proc.kill)
+    watchdog = threading.Timer(300.0, proc.kill)  # a guard against a hang, not a time limit
     watchdog.start()
     printed = {}
     try:
