@@ -3,8 +3,8 @@
 Each object is one task, seeded by (seed, object name) so its data do not depend on which
 worker runs it or in which order; a worker process builds the hand model and the shape completer
 once. Tasks run on local processes (spawned: the children start clean of the parent's rendering
-and threads; one process per object, since the views' stations leak memory that only a process
-exit returns), or as Ray tasks on a cluster (``ray_address``; every node
+and threads; each makes ``TASKS_PER_WORKER`` objects before a fresh one takes over, since the
+views free their stations, ``station.lifetime``), or as Ray tasks on a cluster (``ray_address``; every node
 needs this project installed and the output folder shared). A finished object is written atomically
 (``grasp_data.store``), so a killed run is resumed by skipping the complete objects.
 """
@@ -34,6 +34,13 @@ from grasp_data.views import render_view
 from planner.taxonomy import class_vector
 
 _log = logging.getLogger(__name__)
+
+TASKS_PER_WORKER = 16
+"""Objects a worker process makes before it is replaced. One per process cost about 5 s of
+start-up per object (imports, the hand model, the completer; measured), needed while each view's
+station stayed in memory (about 30 MB); with the stations freed, memory stayed flat over four
+objects in one process (855-892 MB, measured), and the recycling bounds what else may build up.
+"""
 
 
 @dataclass(frozen=True)
@@ -166,18 +173,16 @@ def run_tasks(tasks: list[ObjectTask], workers: int = 1,
     if ray_address is not None:
         return _run_on_ray(tasks, workers, on_done, ray_address)
     results = []
-    if workers == 1:  # in this process (tests, a few objects: the leak below accumulates here)
+    if workers == 1:  # in this process (tests, a few objects)
         for t in tasks:
             results.append(_run_one(t))
             if on_done:
                 on_done(results[-1])
         return results
-    # A fresh process per object: building a station per view leaks about 30 MB (measured) that
-    # only the process's exit returns. A worker that dies (e.g. out of memory) fails its
-    # object instead of hanging the run.
+    # A worker that dies (e.g. out of memory) fails its object instead of hanging the run.
     context = multiprocessing.get_context("spawn")
     threads = max(1, (os.cpu_count() or 1) // workers)
-    with ProcessPoolExecutor(workers, mp_context=context, max_tasks_per_child=1,
+    with ProcessPoolExecutor(workers, mp_context=context, max_tasks_per_child=TASKS_PER_WORKER,
                              initializer=_worker_init, initargs=(threads,)) as pool:
         futures = {pool.submit(_run_one, t): t for t in tasks}
         for future in as_completed(futures):
