@@ -71,7 +71,15 @@ def test_a_dry_run_trial_through_lcm_and_can_reaches_a_verdict(tmp_path, buses):
             "--sa-iterations", "2000", "--log", str(log), "--artifacts", str(artifacts)]
     try:
         code = _app("run_grasp_trial").main(args)
-        # The series loop of the twin runs the cell too: its resume finds the trial done.
+    finally:
+        panda.stop()
+        pucks.stop()
+    # The series loop of the twin runs the cell too: its resume finds the trial done (on
+    # stand-ins of its own, so the first run's command record ends with that run).
+    panda = _Process("panda_lcm_sim.py", "--lcm-url", url, "--record",
+                     str(tmp_path / "commands_resume.npz"))
+    pucks = _Process("barrett_can_sim.py", "--channel", group, "--object-at", "1.3")
+    try:
         again = _app("run_grasp_trial").main([*args, "--resume"])
     finally:
         panda.stop()
