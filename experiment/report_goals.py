@@ -96,19 +96,21 @@ def _variant_goals(variants: dict, alpha: float) -> dict:
     for variant, entry in variants.items():
         cell = entry["all"]
         if cell["pairs"]:
-            p = cell["p_mcnemar_full_greater"]
-            goals[f"physics success above {variant} (McNemar p < {alpha})"] = {
-                "met": p is not None and p < alpha, "p": p,
-                "figure": f"{cell['full_successes']}/{cell['pairs']} vs "
-                          f"{cell['variant_successes']}/{cell['pairs']} (paired units)"}
+            goals[f"physics success above {variant} (McNemar p < {alpha})"] = _significant(
+                cell["p_mcnemar_full_greater"], alpha,
+                f"{cell['full_successes']}/{cell['pairs']} vs "
+                f"{cell['variant_successes']}/{cell['pairs']} (paired units)")
         eps = cell["eps10_paper"]
         if eps["pairs"]:
-            p = eps["p_full_greater"]
-            goals[f"top-10 epsilon above {variant} (p < {alpha})"] = {
-                "met": p is not None and p < alpha, "p": p,
-                "figure": f"mean {_fmt(eps['full'])} vs {_fmt(eps['variant'])} "
-                          f"({eps['pairs']} pairs)"}
+            goals[f"top-10 epsilon above {variant} (p < {alpha})"] = _significant(
+                eps["p_full_greater"], alpha,
+                f"mean {_fmt(eps['full'])} vs {_fmt(eps['variant'])} ({eps['pairs']} pairs)")
     return goals
+
+
+def _significant(p: float | None, alpha: float, figure: str) -> dict:
+    """A goal met only with a one-sided p below ``alpha`` (None: no test could be made)."""
+    return {"met": p is not None and p < alpha, "p": p, "figure": figure}
 
 
 def goals(table_one: dict, table_three: dict, variants: dict | None = None) -> dict:
