@@ -72,6 +72,9 @@ def _parse_args(argv):
                         "(default: half of --epochs)")
     p.add_argument("--batch-size", type=int, default=TrainingConfig.batch_size)
     p.add_argument("--lr", type=float, default=TrainingConfig.learning_rate)
+    p.add_argument("--generator-every", type=int, default=TrainingConfig.generator_every,
+                   help="the generator steps every N-th batch (the critic and the classifier "
+                        "every batch)")
     p.add_argument("--minutes", type=float, default=None, help="wall-time budget of this run")
     p.add_argument("--encoder", choices=("small", "resnet50"), default="small")
     p.add_argument("--val-objects", type=int, default=TrainingConfig.val_objects)
@@ -94,7 +97,8 @@ def _config(args) -> MultiFinGanConfig:
     constant = args.epochs // 2 if args.constant_epochs is None else args.constant_epochs
     training = TrainingConfig(
         epochs=args.epochs, constant_epochs=constant, batch_size=args.batch_size,
-        learning_rate=args.lr, val_objects=args.val_objects, val_grasps=args.val_grasps,
+        learning_rate=args.lr, generator_every=args.generator_every,
+        val_objects=args.val_objects, val_grasps=args.val_grasps,
         seed=args.seed, threads=args.threads,
         time_limit_s=None if args.minutes is None else 60.0 * args.minutes)
     return MultiFinGanConfig(network=NetworkConfig(encoder=args.encoder), losses=weights,

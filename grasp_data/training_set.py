@@ -16,7 +16,7 @@ import trimesh
 
 from grasp_data.errors import GraspDataError
 from grasp_data.store import complete_objects, load_meshes, load_object_grasps, objects_dir
-from models.multifingan.data import TrainingSet, prepare_image, view_context
+from models.multifingan.data import TrainingSet, prepare_image, resting_table_plane, view_context
 from models.multifingan.volumes import SdfVolumes
 
 __all__ = ["load_training_set"]
@@ -57,7 +57,7 @@ def load_training_set(root: str | Path, split: str, objects: int | None = None,
                              f"with apps/make_grasp_data.py --split {split} --out {root}")
     if objects is not None:
         names = names[:objects]
-    kept, images, view_object, X_OV, centres, extents = [], [], [], [], [], []
+    kept, images, view_object, X_OV, centres, extents, tables = [], [], [], [], [], [], []
     X_OH, q, classes, start, class_vectors, volumes, meshes, sets = [], [], [], [0], [], [], \
         [], []
     skipped_objects = skipped_views = 0
@@ -79,6 +79,8 @@ def load_training_set(root: str | Path, split: str, objects: int | None = None,
             continue
         k = len(kept)
         kept.append(name)
+        with np.load(folder / "true_mesh.npz") as m:
+            mesh = trimesh.Trimesh(m["vertices"], m["faces"], process=False)
         for i in usable:
             images.append(prepare_image(crop[i].astype(np.float32), crop_mask[i], depth_scale)
                           .astype(np.float16))
@@ -87,14 +89,13 @@ def load_training_set(root: str | Path, split: str, objects: int | None = None,
             X_OV.append(np.linalg.inv(X_WO[i]) @ X_WV)
             centres.append(centre_C)
             extents.append(extent)
+            tables.append(resting_table_plane(X_WO[i], mesh.vertices))
             view_object.append(k)
         X_OH.append(grasps["X_OH"])
         q.append(grasps["q"])
         classes.append(grasps["grasp_class"])
         start.append(start[-1] + len(grasps["epsilon"]))
         class_vectors.append(summary["class_vector"])
-        with np.load(folder / "true_mesh.npz") as m:
-            mesh = trimesh.Trimesh(m["vertices"], m["faces"], process=False)
         meshes.append(mesh)
         volumes.append(_volume(folder, mesh, resolution, padding))
         sets.append(summary.get("set", ""))
@@ -112,4 +113,4 @@ def load_training_set(root: str | Path, split: str, objects: int | None = None,
         volumes=SdfVolumes(torch.from_numpy(np.stack([v["values"] for v in volumes]))[:, None],
                            _t(np.stack([v["lo"] for v in volumes])),
                            _t(np.stack([v["side"] for v in volumes]))),
-        meshes=meshes, families=sets)
+        meshes=meshes, families=sets, table_O=_t(np.stack(tables)))

@@ -95,7 +95,9 @@ class NetworkConfig:
 
 @dataclass(frozen=True)
 class LossWeights:
-    """Weight of each loss; 0 switches it off (the ablation)."""
+    """Weight of each loss; 0 switches it off (the ablation). ``table`` is this project's: the
+    hand below the table of the view, weighed as interpenetration is (not one of the paper's
+    losses; its table-free data had no table)."""
 
     classification: float = 1.0
     adversarial: float = 1.0
@@ -103,6 +105,7 @@ class LossWeights:
     contact: float = 100.0
     interpenetration: float = 100.0
     orientation: float = 1.0
+    table: float = 100.0
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
@@ -118,7 +121,9 @@ class TrainingConfig:
     ``contact_distance`` [m] / ``contact_fraction``: a hand vertex is a contact vertex when it
     is that close to the object in at least that fraction of the training grasps;
     ``contact_dead_zone`` [m]: the contact loss counts a contact vertex this close as touching
-    (``losses.contact_loss``; the refinement leaves the fingers 0.5 cm off); validation on
+    (``losses.contact_loss``; the refinement leaves the fingers 0.5 cm off); ``table_margin``
+    [m]: the table loss counts hand samples below the table plane raised by this (the data's
+    grasps keep at least this clear of it); validation on
     ``val_objects`` objects (one view each) with ``val_grasps`` grasps, scored by the mean
     epsilon and interpenetration of the ``top_k`` best."""
 
@@ -131,6 +136,7 @@ class TrainingConfig:
     contact_distance: float = 0.005
     contact_fraction: float = 0.08
     contact_dead_zone: float = 0.01
+    table_margin: float = 0.002
     val_objects: int = 12
     val_grasps: int = 110
     top_k: int = 10
@@ -163,12 +169,14 @@ class MultiFinGanConfig:
         # What checkpoints made before a setting existed were trained with.
         network = {**_LEGACY["network"], **data["network"]}
         training = {**_LEGACY["training"], **data["training"]}
+        losses = {**_LEGACY["losses"], **data["losses"]}
         return cls(NetworkConfig(**tup(network)), RefinementConfig(**tup(refinement)),
-                   LossWeights(**tup(data["losses"])), TrainingConfig(**tup(training)))
+                   LossWeights(**tup(losses)), TrainingConfig(**tup(training)))
 
 
 _RETIRED = ("pregrasp_open", "pregrasp_backoff")
 """Refinement settings of older checkpoints that now belong to ``SamplingConfig``."""
 _LEGACY = {"network": {"critic_translation_scale": 1.0},
-           "training": {"contact_dead_zone": 0.0}}
+           "training": {"contact_dead_zone": 0.0},
+           "losses": {"table": 0.0}}
 """The values of later settings that older checkpoints (which do not name them) trained with."""

@@ -14,7 +14,8 @@ import torch
 
 from models.multifingan.volumes import SdfVolumes
 
-__all__ = ["IMAGE_MEAN", "IMAGE_STD", "TrainingSet", "prepare_image", "view_context"]
+__all__ = ["IMAGE_MEAN", "IMAGE_STD", "TrainingSet", "prepare_image", "resting_table_plane",
+           "view_context"]
 
 IMAGE_MEAN = (0.485, 0.456, 0.406)
 IMAGE_STD = (0.229, 0.224, 0.225)
@@ -50,11 +51,19 @@ def view_context(X_WC: np.ndarray, X_WOhat: np.ndarray, extent: np.ndarray
     return X_WV, centre_C, np.asarray(extent, dtype=float)
 
 
+def resting_table_plane(X_WO: np.ndarray, vertices_O: np.ndarray) -> np.ndarray:
+    """(nx, ny, nz, offset) in O of the table an object rests on at pose X_WO: normal the
+    world's up seen in O, through the object's lowest vertex (n . p + offset >= 0 above it)."""
+    normal = np.asarray(X_WO, float)[:3, :3].T @ np.array([0.0, 0.0, 1.0])
+    return np.array([*normal, -float(np.min(np.asarray(vertices_O, float) @ normal))])
+
+
 @dataclass
 class TrainingSet:
-    """Views (images 5 x S x S, their object, X_OV, centre in C, extent of the completed mesh),
-    the objects' grasps (X_OH in O, closed q, class, object) with per-object ranges, each
-    object's multi-label class vector and SDF volume (true mesh, in O)."""
+    """Views (images 5 x S x S, their object, X_OV, centre in C, extent of the completed mesh,
+    and the table the object stands on in the view, in O), the objects' grasps (X_OH in O,
+    closed q, class, object) with per-object ranges, each object's multi-label class vector and
+    SDF volume (true mesh, in O)."""
 
     names: list[str]
     images: torch.Tensor          # V x 5 x S x S (float16)
@@ -70,11 +79,15 @@ class TrainingSet:
     volumes: SdfVolumes
     meshes: list = field(default_factory=list)  # true meshes in O (trimesh), for validation
     families: list[str] = field(default_factory=list)
+    table_O: torch.Tensor | None = None  # V x 4: the view's table plane in O (n . p + off >= 0)
 
     def __post_init__(self) -> None:
         counts = self.grasp_start[1:] - self.grasp_start[:-1]
         if len(self.images) == 0 or len(counts) == 0 or int(counts.min()) < 1:
             raise ValueError("a training set needs views and >= 1 grasp for every object")
+        if self.table_O is not None and tuple(self.table_O.shape) != (self.num_views, 4):
+            raise ValueError(f"table_O must be one plane (4) per view ({self.num_views}), got "
+                             f"{tuple(self.table_O.shape)}")
 
     @property
     def num_views(self) -> int:

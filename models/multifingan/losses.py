@@ -8,6 +8,9 @@
 - interpenetration: the volume the hand's surface samples enclose inside the object, each
   sample's area times its depth, in units of 1 cm^2 x 1 m (so 1 cm^3 inside weighs as much as a
   1 cm contact gap);
+- table: the same volume measure for the hand's surface samples below the table plane raised by
+  a margin (the table the object stands on in the view; the data's grasps all clear it, and
+  without this term nothing kept the generated palm and knuckles out of the table);
 - orientation: 1 - cos(angle between the approach axis and the direction from the palm to the
   object centre);
 - classification: binary cross-entropy of the 7 class logits against the object's class vector
@@ -21,7 +24,7 @@ import torch
 import torch.nn.functional as F
 
 __all__ = ["contact_loss", "contact_vertices", "gradient_penalty", "interpenetration_loss",
-           "orientation_loss"]
+           "orientation_loss", "table_loss"]
 
 CM2 = 1e-4  # [m^2]
 
@@ -43,6 +46,15 @@ def contact_loss(d: torch.Tensor, vertices: torch.Tensor, dead_zone: float = 0.0
 def interpenetration_loss(d: torch.Tensor, area: torch.Tensor) -> torch.Tensor:
     """Per grasp (B): sum of area x depth inside [cm^2 m]; d: B x P, area: P [m^2]."""
     return (torch.relu(-d) * (area / CM2)).sum(1)
+
+
+def table_loss(points: torch.Tensor, area: torch.Tensor, plane: torch.Tensor,
+               margin: float = 0.0) -> torch.Tensor:
+    """Per grasp (B): sum of area x depth below the plane raised by ``margin`` [cm^2 m];
+    points: B x P x 3, area: P [m^2], plane: B x 4 (n . p + offset >= 0 above it), all in the
+    same frame."""
+    height = (points * plane[:, None, :3]).sum(-1) + plane[:, 3:] - margin
+    return (torch.relu(-height) * (area / CM2)).sum(1)
 
 
 def orientation_loss(R: torch.Tensor, T: torch.Tensor, centre: torch.Tensor) -> torch.Tensor:

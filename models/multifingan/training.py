@@ -21,6 +21,7 @@ from models.multifingan.losses import (
     gradient_penalty,
     interpenetration_loss,
     orientation_loss,
+    table_loss,
 )
 from models.multifingan.model import MultiFinGan
 from models.multifingan.network import Discriminator
@@ -31,7 +32,7 @@ __all__ = ["CSV_FIELDS", "Validator", "compute_contact_vertices", "generator_ter
 _log = logging.getLogger(__name__)
 
 CSV_FIELDS = ("epoch", "lr", "classification", "adversarial_g", "critic", "gradient_penalty",
-              "contact", "interpenetration", "orientation", "val_top_epsilon",
+              "contact", "interpenetration", "orientation", "table", "val_top_epsilon",
               "val_top_interpenetration_cm3", "val_force_closure", "val_class_f1",
               "val_table_feasible", "seconds")
 
@@ -87,24 +88,30 @@ def generator_terms(model: MultiFinGan, data: TrainingSet, views: torch.Tensor,
                     centre: torch.Tensor, extent: torch.Tensor, area: torch.Tensor
                     ) -> dict[str, torch.Tensor]:
     """The generator's loss terms on a batch of views (unweighted means): generate, refine the
-    fingers onto each view's object, pose the refined hand and score it."""
+    fingers onto each view's object (and, where the set has the views' tables, stop them on the
+    table as the trial's refinement does), pose the refined hand and score it; ``table`` is 0
+    without tables."""
     net = model.net
     obj = data.view_object[views]
     R, T, spread = net.generator(feature, grasp_class, R0, centre, extent)
     X_OV = data.X_OV[views].float()
+    table_O = None if data.table_O is None else data.table_O[views].float()
     q0 = torch.zeros(len(views), 7)
     q0[:, 0] = spread
-    q = model.refinement(q0, R, T, data.volumes, obj, X_OV)
+    q = model.refinement(q0, R, T, data.volumes, obj, X_OV, table_O)
     hand = model.kinematics(q, T, R)
     points = hand.points @ X_OV[:, :3, :3].transpose(1, 2) + X_OV[:, None, :3, 3]
     d = data.volumes.distance(points, obj)
     scale = model.config.network.critic_translation_scale
+    below = torch.zeros((), dtype=points.dtype) if table_O is None else \
+        table_loss(points, area, table_O, model.config.training.table_margin).mean()
     return {"adversarial_g": -net.discriminator(
                 Discriminator.features(R, T, spread, scale)).mean(),
             "contact": contact_loss(d, model.contact_index,
                                     model.config.training.contact_dead_zone).mean(),
             "interpenetration": interpenetration_loss(d, area).mean(),
-            "orientation": orientation_loss(R, T, torch.zeros_like(T)).mean()}
+            "orientation": orientation_loss(R, T, torch.zeros_like(T)).mean(),
+            "table": below}
 
 
 def train(model: MultiFinGan, data: TrainingSet, validator: Validator | None, state_path: Path,
@@ -202,7 +209,7 @@ def train(model: MultiFinGan, data: TrainingSet, validator: Validator | None, st
                                         extent, area)
                 weights = {"adversarial_g": w.adversarial, "contact": w.contact,
                            "interpenetration": w.interpenetration,
-                           "orientation": w.orientation}
+                           "orientation": w.orientation, "table": w.table}
                 for name, value in terms.items():
                     add(name, value.item())
                     if weights[name] > 0:

@@ -377,7 +377,7 @@ def _tiny_set(volume, mesh):
 
 
 @pytest.mark.parametrize("term", ["classification", "contact", "interpenetration",
-                                  "orientation"])
+                                  "orientation", "table"])
 def test_a_training_step_lowers_each_loss_on_a_tiny_batch(sphere, term):
     from models.kinematics import axis_angle_to_matrix
     from models.multifingan.training import generator_terms
@@ -390,6 +390,8 @@ def test_a_training_step_lowers_each_loss_on_a_tiny_batch(sphere, term):
         net.generator.head.bias.data[3:6] = torch.tensor([0.03, -0.02, 0.0])
     if term == "interpenetration":  # start inside the sphere
         net.generator.head.bias.data[3:6] = torch.tensor([0.0, 0.0, 0.05])
+    if term == "table":  # a table (here a wall at x = -2 cm) that part of the hand reaches into
+        data.table_O = torch.tensor([[1.0, 0.0, 0.0, 0.02]] * 4, dtype=torch.float64)
     views = torch.arange(4)
     R0 = axis_angle_to_matrix(torch.tensor([[0.3, 0.2, 0.1]] * 4)) @ DOWN
     area = model.kinematics.point_area.float()
@@ -411,6 +413,47 @@ def test_a_training_step_lowers_each_loss_on_a_tiny_batch(sphere, term):
         loss.backward()
         optimiser.step()
     assert value().item() < 0.9 * first.item(), (term, first.item(), value().item())
+
+
+def test_the_table_loss_counts_the_hand_below_the_table_and_lifts_it(kinematics):
+    from models.multifingan.losses import table_loss
+    area = kinematics.point_area.float()
+    q = torch.zeros(1, 7)
+    R = DOWN[None]
+    plane = torch.tensor([[0.0, 0.0, 1.0, 0.0]])  # the table z = 0
+
+    def loss(z, margin=0.0):
+        hand = kinematics(q, torch.tensor([[0.0, 0.0, z]]), R)
+        return table_loss(hand.points, area, plane, margin)[0]
+
+    assert loss(0.30).item() == 0.0  # the whole hand above the table
+    low = kinematics(q, torch.tensor([[0.0, 0.0, 0.30]]), R).points[0, :, 2].min().item()
+    clear = 0.30 - low  # the height at which the lowest sample touches the table
+    assert loss(clear + 1e-4).item() == 0.0
+    assert loss(clear - 0.005).item() > 0.0
+    assert loss(clear + 0.001, margin=0.002).item() > 0.0  # inside the margin counts
+    # The volume below: each sample's area times its depth, in cm^2 m.
+    z = clear - 0.01
+    points = kinematics(q, torch.tensor([[0.0, 0.0, z]]), R).points[0]
+    expected = (torch.relu(-points[:, 2]) * area / 1e-4).sum()
+    assert loss(z).item() == pytest.approx(expected.item(), rel=1e-6)
+    # Its gradient lifts the hand.
+    T = torch.tensor([[0.0, 0.0, z]], requires_grad=True)
+    table_loss(kinematics(q, T, R).points, area, plane)[0].backward()
+    assert T.grad[0, 2].item() < 0.0 and abs(T.grad[0, 0].item()) < abs(T.grad[0, 2].item())
+
+
+def test_the_training_set_carries_each_views_table():
+    from models.multifingan.data import resting_table_plane
+    box = trimesh.creation.box((0.1, 0.2, 0.3))
+    X_WO = np.eye(4)
+    X_WO[:3, :3] = trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0])[:3, :3]
+    X_WO[:3, 3] = [0.5, 0.0, 0.1]
+    plane = resting_table_plane(X_WO, box.vertices)
+    # Lying on its side (O's y up in W): the table is the plane y = -0.1 of O.
+    np.testing.assert_allclose(plane, [0.0, 1.0, 0.0, 0.1], atol=1e-12)
+    heights = box.vertices @ plane[:3] + plane[3]
+    assert heights.min() == pytest.approx(0.0, abs=1e-12)
 
 
 def test_training_grasps_are_drawn_class_balanced(sphere):
