@@ -95,9 +95,9 @@ class NetworkConfig:
 
 @dataclass(frozen=True)
 class LossWeights:
-    """Weight of each loss; 0 switches it off (the ablation). ``table`` is this project's: the
-    hand below the table of the view, weighed as interpenetration is (not one of the paper's
-    losses; its table-free data had no table)."""
+    """Weight of each loss; 0 switches it off (the ablation). ``table`` is this project's (not
+    one of the paper's losses; its table-free data had no table): the hand below the view's
+    table, in metres like the contact loss and weighed as it is."""
 
     classification: float = 1.0
     adversarial: float = 1.0

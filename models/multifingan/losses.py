@@ -8,9 +8,10 @@
 - interpenetration: the volume the hand's surface samples enclose inside the object, each
   sample's area times its depth, in units of 1 cm^2 x 1 m (so 1 cm^3 inside weighs as much as a
   1 cm contact gap);
-- table: the same volume measure for the hand's surface samples below the table plane raised by
-  a margin (the table the object stands on in the view; the data's grasps all clear it, and
-  without this term nothing kept the generated palm and knuckles out of the table);
+- table: how far [m] the hand's lowest sample lies below the table plane raised by a margin (the
+  table the object stands on in the view; the data's grasps all clear it, and without this term
+  nothing kept the generated palm and knuckles out of the table): 1 cm into the table weighs as
+  much as a 1 cm contact gap;
 - orientation: 1 - cos(angle between the approach axis and the direction from the palm to the
   object centre);
 - classification: binary cross-entropy of the 7 class logits against the object's class vector
@@ -48,13 +49,13 @@ def interpenetration_loss(d: torch.Tensor, area: torch.Tensor) -> torch.Tensor:
     return (torch.relu(-d) * (area / CM2)).sum(1)
 
 
-def table_loss(points: torch.Tensor, area: torch.Tensor, plane: torch.Tensor,
-               margin: float = 0.0) -> torch.Tensor:
-    """Per grasp (B): sum of area x depth below the plane raised by ``margin`` [cm^2 m];
-    points: B x P x 3, area: P [m^2], plane: B x 4 (n . p + offset >= 0 above it), all in the
-    same frame."""
-    height = (points * plane[:, None, :3]).sum(-1) + plane[:, 3:] - margin
-    return (torch.relu(-height) * (area / CM2)).sum(1)
+def table_loss(points: torch.Tensor, plane: torch.Tensor, margin: float = 0.0
+               ) -> torch.Tensor:
+    """Per grasp (B): how far [m] the hand's lowest sample lies below the plane raised by
+    ``margin`` (0 when every sample clears it: the trial's table check, as a hinge); points:
+    B x P x 3, plane: B x 4 (n . p + offset >= 0 above it), in the same frame."""
+    height = (points * plane[:, None, :3]).sum(-1) + plane[:, 3:]
+    return torch.relu(margin - height.amin(1))
 
 
 def orientation_loss(R: torch.Tensor, T: torch.Tensor, centre: torch.Tensor) -> torch.Tensor:

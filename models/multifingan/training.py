@@ -104,7 +104,7 @@ def generator_terms(model: MultiFinGan, data: TrainingSet, views: torch.Tensor,
     d = data.volumes.distance(points, obj)
     scale = model.config.network.critic_translation_scale
     below = torch.zeros((), dtype=points.dtype) if table_O is None else \
-        table_loss(points, area, table_O, model.config.training.table_margin).mean()
+        table_loss(points, table_O, model.config.training.table_margin).mean()
     return {"adversarial_g": -net.discriminator(
                 Discriminator.features(R, T, spread, scale)).mean(),
             "contact": contact_loss(d, model.contact_index,

@@ -415,32 +415,33 @@ def test_a_training_step_lowers_each_loss_on_a_tiny_batch(sphere, term):
     assert value().item() < 0.9 * first.item(), (term, first.item(), value().item())
 
 
-def test_the_table_loss_counts_the_hand_below_the_table_and_lifts_it(kinematics):
+def test_the_table_loss_is_how_deep_the_hand_reaches_into_the_table(kinematics):
     from models.multifingan.losses import table_loss
-    area = kinematics.point_area.float()
     q = torch.zeros(1, 7)
     R = DOWN[None]
     plane = torch.tensor([[0.0, 0.0, 1.0, 0.0]])  # the table z = 0
 
     def loss(z, margin=0.0):
         hand = kinematics(q, torch.tensor([[0.0, 0.0, z]]), R)
-        return table_loss(hand.points, area, plane, margin)[0]
+        return table_loss(hand.points, plane, margin)[0]
 
     assert loss(0.30).item() == 0.0  # the whole hand above the table
     low = kinematics(q, torch.tensor([[0.0, 0.0, 0.30]]), R).points[0, :, 2].min().item()
     clear = 0.30 - low  # the height at which the lowest sample touches the table
     assert loss(clear + 1e-4).item() == 0.0
-    assert loss(clear - 0.005).item() > 0.0
-    assert loss(clear + 0.001, margin=0.002).item() > 0.0  # inside the margin counts
-    # The volume below: each sample's area times its depth, in cm^2 m.
-    z = clear - 0.01
-    points = kinematics(q, torch.tensor([[0.0, 0.0, z]]), R).points[0]
-    expected = (torch.relu(-points[:, 2]) * area / 1e-4).sum()
-    assert loss(z).item() == pytest.approx(expected.item(), rel=1e-6)
+    assert loss(clear - 0.005).item() == pytest.approx(0.005, abs=1e-6)
+    assert loss(clear + 0.001, margin=0.002).item() == pytest.approx(0.001, abs=1e-6)
+    # A tilted table: the depth is measured along its normal.
+    n = torch.tensor([0.6, 0.0, 0.8])
+    points = kinematics(q, torch.tensor([[0.0, 0.0, 0.1]]), R).points
+    depth = -(points[0] @ n).min().item()
+    assert table_loss(points, torch.cat([n, torch.zeros(1)])[None])[0].item() == \
+        pytest.approx(max(depth, 0.0), abs=1e-7)
     # Its gradient lifts the hand.
-    T = torch.tensor([[0.0, 0.0, z]], requires_grad=True)
-    table_loss(kinematics(q, T, R).points, area, plane)[0].backward()
-    assert T.grad[0, 2].item() < 0.0 and abs(T.grad[0, 0].item()) < abs(T.grad[0, 2].item())
+    T = torch.tensor([[0.0, 0.0, clear - 0.01]], requires_grad=True)
+    table_loss(kinematics(q, T, R).points, plane)[0].backward()
+    assert T.grad[0, 2].item() == pytest.approx(-1.0, abs=1e-6)
+    assert abs(T.grad[0, 0].item()) < 1e-9 and abs(T.grad[0, 1].item()) < 1e-9
 
 
 def test_the_training_set_carries_each_views_table():
