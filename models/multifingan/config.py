@@ -50,12 +50,16 @@ class SamplingConfig:
     executes, the hand arrives with its fingers a small gap short of the object and closes from
     there. 0.1 rad moves a fingertip about 1.2 cm, beside the refinement's 0.5 cm offset.
     ``approach_cone_deg`` [deg]: the initial approach directions are spread evenly over the cap
-    of directions within this angle of the table's up direction, seen from the object (90: the
-    hand comes from above the table's plane through the object's centre or level with it, never
-    from below); used when the caller gives the table's up direction."""
+    of directions within this angle of the table's up direction, seen from the object; used
+    when the caller gives the table's up direction. 60 makes the share of approaches within 45
+    deg of straight down that of the training data (56 % of the train split's grasps; even
+    spreading over a cap of 60 deg gives (1 - cos 45) / (1 - cos 60) = 59 %, over the whole
+    half-sphere of 90 deg only 29 %, most of it nearly level with the table, where the hand of
+    a small object reaches into it). 90: level with the object's centre at most, never from
+    below."""
 
     pregrasp_gap: float = 0.1
-    approach_cone_deg: float = 90.0
+    approach_cone_deg: float = 60.0
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.pregrasp_gap <= PROXIMAL_MAX:
