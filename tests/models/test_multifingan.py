@@ -222,9 +222,13 @@ def test_sampling_with_the_table_up_never_approaches_from_below(sphere):
     up_V = X_OV[:3, :3].T @ up_O
     out = model.sample(image[None], np.array([[0.0, 0.0, 0.8]]), np.array([[0.08] * 3]),
                        X_OV[None], volume, 60, np.random.default_rng(0), up_V[None])
-    # Untrained, the approach axis is R0's: never pointing up (from below the table).
-    assert np.all(out.X_OH[:, :3, 2] @ up_O <= 1e-6)
-    assert np.any(out.X_OH[:, :3, 2] @ up_O < -0.9) and np.any(out.X_OH[:, :3, 2] @ up_O > -0.1)
+    # Untrained, the approach axis is R0's: never pointing up (from below the table), within
+    # the default cap about straight down, and the whole cap used.
+    from models.multifingan import SamplingConfig
+    edge = -np.cos(np.radians(SamplingConfig().approach_cone_deg))
+    along_up = out.X_OH[:, :3, 2] @ up_O
+    assert np.all(along_up <= 1e-6) and np.all(along_up <= edge + 1e-6)
+    assert np.any(along_up < -0.99) and np.any(along_up > edge - 0.05)
 
 
 def test_checkpoint_round_trip_and_errors(tmp_path):
