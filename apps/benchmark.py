@@ -29,6 +29,15 @@ from pathlib import Path
 
 from trial import inputs
 from trial.cli import require_results, run_app, summary
+from trial.grasp_sources import MultiFinGanOptions, SourceSpec, grasp_source_names
+from trial.grasp_sources.arguments import (
+    add_source_options,
+    check_source_options,
+    source_spec_from_args,
+)
+
+OWN_OPTIONS = ("--grasps",)
+"""Source options this program sets itself: Table I's grasps per view."""
 
 
 def _parse(argv):
@@ -40,10 +49,11 @@ def _parse(argv):
     p.add_argument("--objects", type=int, default=None, help="at most N objects per set")
     p.add_argument("--names", default=None, help="comma-separated: only these objects")
     p.add_argument("--views", type=int, default=5)
-    p.add_argument("--grasps", type=int, default=110, help="Multi-FinGAN grasps per view")
-    p.add_argument("--sa-iterations", type=int, default=None,
-                   help="SA's iterations (default: GraspIt!'s full schedule)")
-    p.add_argument("--checkpoint", type=Path, default=None, help="Multi-FinGAN's checkpoint")
+    p.add_argument("--grasps", type=int, default=110,
+                   help="grasps per view on Table I's views, for a source that samples a "
+                        "number per view (multifingan; its physics trial samples its own "
+                        "default on its one view)")
+    add_source_options(p, skip=OWN_OPTIONS)  # every registered source's, e.g. SA's, MF's
     p.add_argument("--ablation", action="append", default=[], metavar="NAME=CHECKPOINT",
                    help="a Table II variant, run on EGAD as source multifingan:NAME")
     p.add_argument("--variant", action="append", default=[], metavar="NAME=CHECKPOINT",
@@ -77,20 +87,21 @@ def _choice(option: str, text: str, valid) -> tuple[str, ...]:
 
 
 def _named_checkpoints(option: str, texts) -> list[tuple[str, str]]:
+    """(NAME, absolute path) of each NAME=CHECKPOINT, a Multi-FinGAN checkpoint loaded."""
     out = []
     for text in texts:
         name, _, path = text.partition("=")
         if not name or not path or not name.replace("_", "").replace("-", "").isalnum():
             raise inputs.InputError(f"{option} {text}: give NAME=CHECKPOINT (NAME of letters, "
                                     "digits, - and _)")
-        inputs.check_checkpoint("multifingan", Path(path))
+        spec = SourceSpec("multifingan", MultiFinGanOptions(checkpoint=str(Path(path))))
+        check_source_options(spec)  # an InputError naming --checkpoint
         out.append((name, str(Path(path).resolve())))
     return out
 
 
 def _config(args):
     from experiment import BenchmarkConfig
-    from trial.grasp_sources import grasp_source_names
 
     sources = _choice("--sources", args.sources, grasp_source_names())  # the trial's registry
     sets = _choice("--sets", args.sets, SETS)
@@ -100,20 +111,21 @@ def _config(args):
         inputs.check_number(name, value, low, None, integer=True)
     if args.objects is not None:
         inputs.check_number("--objects", args.objects, 1, None, integer=True)
-    if args.sa_iterations is not None:
-        inputs.check_number("--sa-iterations", args.sa_iterations, 1, None, integer=True)
+    specs = tuple(source_spec_from_args(name, args, others="ignore", resolve_paths=True,
+                                        skip=OWN_OPTIONS)
+                  for name in grasp_source_names())  # each source's options, in range
     ablations = _named_checkpoints("--ablation", args.ablation)
     variants = _named_checkpoints("--variant", args.variant)
     names = [name for name, _ in ablations + variants]
     if len(set(names)) < len(names):
         raise inputs.InputError(f"--ablation/--variant names {', '.join(names)}: each NAME is "
                                 "the source multifingan:NAME and must be given once")
-    if args.checkpoint is not None:
-        inputs.check_checkpoint("multifingan", args.checkpoint)
+    for spec in specs:  # the sources that run, and any other given an option
+        if spec.name in sources or spec != SourceSpec(spec.name):
+            check_source_options(spec)  # e.g. --checkpoint loaded
     return BenchmarkConfig(
         sources=sources, sets=sets, split=args.split, poses=args.poses, views=args.views,
-        grasps=args.grasps, sa_iterations=args.sa_iterations,
-        checkpoint=None if args.checkpoint is None else str(args.checkpoint.resolve()),
+        grasps=args.grasps, options=specs,
         ablations=tuple(ablations), variants=tuple(variants), seed=args.seed,
         scenario=args.scenario,
         objects_root=str(args.objects_root), objects=args.objects,

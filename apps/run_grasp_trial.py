@@ -39,6 +39,12 @@ from pathlib import Path
 from objects.user import is_mesh_path
 from trial import inputs
 from trial.cli import run_app, summary
+from trial.grasp_sources import grasp_source_names, grasp_source_type
+from trial.grasp_sources.arguments import (
+    add_source_options,
+    check_source_options,
+    source_spec_from_args,
+)
 
 _log = logging.getLogger("run_grasp_trial")
 DEFAULT_LOG = Path("results/trials.sqlite")
@@ -83,15 +89,9 @@ def _parse(argv):
                    help="object pose: the scenario's, or a seeded random upright pose "
                         "(default: random when --object is given)")
     p.add_argument("--grasp-source", default="sa",
-                   help="a registered grasp source: sa (the annealing baseline) or multifingan")
-    p.add_argument("--checkpoint", default=None,
-                   help="Multi-FinGAN checkpoint of the multifingan source (default: "
-                        "models/checkpoints/multifingan.pt)")
-    p.add_argument("--grasps", type=int, default=None,
-                   help="grasps the multifingan source samples per trial (default 550)")
-    p.add_argument("--sa-iterations", type=int, default=None,
-                   help="annealing iterations of the sa source (default: GraspIt!'s full "
-                        "schedule, 40000, its step counter running from 30000 to 70000)")
+                   help=f"a registered grasp source: {', '.join(grasp_source_names())} "
+                        "(default: sa, the annealing baseline); each source's options follow")
+    add_source_options(p)
     p.add_argument("--completion-checkpoint", default=None,
                    help="checkpoint of the network shape completion (default: the committed "
                         "models/checkpoints/shape_completion.pt)")
@@ -176,19 +176,18 @@ def _with_own_mesh(scenario, args):
 
 
 def _checked(args):
-    """Every input checked, nothing loaded but what the checks must read; InputError else."""
-    from trial.grasp_sources import grasp_source_names
-
+    """Every input checked, nothing loaded but what the checks must read; InputError else.
+    Returns the scenario, whether the object is a mesh file of the user's, the completer and
+    the grasp source's spec."""
     check = inputs.check_number
     check("--trials", args.trials, 1, integer=True)
-    check("--grasps", args.grasps, 1, integer=True)
-    check("--sa-iterations", args.sa_iterations, 1, integer=True)
+    spec = source_spec_from_args(args.grasp_source, args)  # its options only, in range
     check("--scale", args.scale, 0, exclusive_minimum=True)
     check("--density", args.density, 0, exclusive_minimum=True)
-    mesh_file = args.object is not None and is_mesh_path(args.object)
+    own_mesh = args.object is not None and is_mesh_path(args.object)
     for option, given in (("--scale", args.scale is not None),
                           ("--density", args.density is not None), ("--repair", args.repair)):
-        if given and not mesh_file:
+        if given and not own_mesh:
             raise inputs.InputError(f"{option} is for a mesh file of your own given with "
                                     "--object FILE; this run grasps a known object")
     # Options of the other mode: an error, not ignored.
@@ -202,19 +201,11 @@ def _checked(args):
         if given:
             other = "the twin (without --hardware)" if args.hardware else "--hardware"
             raise inputs.InputError(f"{option} is for {other}; it does not apply to this run")
-    if args.grasp_source not in grasp_source_names():
-        raise inputs.InputError(f"unknown grasp source {args.grasp_source!r}; valid: "
-                                f"{', '.join(grasp_source_names())}")
-    if args.sa_iterations is not None and args.grasp_source != "sa":
-        raise inputs.InputError("--sa-iterations is for the sa source")
-    if args.grasps is not None and args.grasp_source == "sa":
-        raise inputs.InputError("--grasps is for a learned source (multifingan); the sa source "
-                                "keeps its best grasps")
     if args.hardware:
         if args.oracle_perception:
             raise inputs.InputError("--oracle-perception reads the twin's ground truth, which "
                                     "the cell has not")
-        if args.object is not None and is_mesh_path(args.object):
+        if own_mesh:
             raise inputs.InputError("--hardware grasps what lies on the table; --object only "
                                     "names it in the log (a name, not a mesh file)")
         if args.recording is not None and not args.recording.is_file():
@@ -228,12 +219,13 @@ def _checked(args):
             lcm_url_of(scenario, args.lcm_url)
         except StationError as error:
             raise inputs.InputError(str(error)) from error
-        inputs.check_checkpoint(args.grasp_source, args.checkpoint)
+        check_source_options(spec)
         completer = inputs.check_completion(args.completion, args.completion_checkpoint)
-        return scenario, False, completer
-    if args.oracle_perception and args.grasp_source == "multifingan":
-        raise inputs.InputError("--oracle-perception gives no camera view, which the "
-                                "multifingan source needs; use --grasp-source sa")
+        return scenario, False, completer, spec
+    if args.oracle_perception and spec.kind.needs_view:
+        blind = " or ".join(n for n in grasp_source_names() if not grasp_source_type(n).needs_view)
+        raise inputs.InputError(f"--oracle-perception gives no camera view, which the "
+                                f"{spec.name} source needs; use --grasp-source {blind}")
     for option, path in (("--log", args.log), ("--record", args.record)):
         if path is not None:
             inputs.check_output(option, path)
@@ -246,7 +238,6 @@ def _checked(args):
             raise inputs.InputError(f"--objects-root {args.objects_root} is not a directory")
         scenario = dataclasses.replace(scenario, object=dataclasses.replace(
             scenario.object, root=str(args.objects_root.resolve())))
-    own_mesh = args.object is not None and is_mesh_path(args.object)
     if own_mesh:
         inputs.check_user_mesh(args.object, args.scale or 1.0, args.repair)
     elif args.object is not None:
@@ -254,10 +245,10 @@ def _checked(args):
     elif scenario.object.set not in ("primitives", "user"):
         inputs.check_object(scenario.object.name, scenario.object.set, None,
                             scenario.object.resolved_root())
-    inputs.check_checkpoint(args.grasp_source, args.checkpoint)
+    check_source_options(spec)
     completer = None if args.oracle_perception else \
         inputs.check_completion(args.completion, args.completion_checkpoint)
-    return scenario, own_mesh, completer
+    return scenario, own_mesh, completer, spec
 
 
 def _main(argv=None) -> int:
@@ -266,10 +257,8 @@ def _main(argv=None) -> int:
     from trial.run import TrialConfig
     from trial.series import SeriesConfig
 
-    base, own_mesh, completer = _checked(args)
-    trial = TrialConfig(grasp_source=args.grasp_source, sa_iterations=args.sa_iterations,
-                        oracle_perception=args.oracle_perception, checkpoint=args.checkpoint,
-                        grasps=args.grasps)
+    base, own_mesh, completer, spec = _checked(args)
+    trial = TrialConfig(spec, oracle_perception=args.oracle_perception)
     name = " + ".join(args.scenario)
     if args.hardware:  # the object is what lies on the table, named in the log by --object
         config = SeriesConfig(name, args.object, "hardware", None, False, args.trials,

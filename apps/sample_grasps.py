@@ -6,9 +6,10 @@
 
 The object is placed at random resting poses on the twin's table and seen by its D435 from
 random viewpoints; each view goes through the trial's segmentation and shape completion. The
-trial's own grasp source (``grasp_data.sampling``: the registry, given the view's crop, its table
-plane and the completed mesh as in a trial) then samples: ``multifingan`` ``--grasps`` per view
-(its checkpoint: ``--checkpoint``), ``sa`` the annealing baseline on the first view
+trial's own grasp source (``grasp_data.sampling``: the registry, given the view's crop, its
+table plane and the completed mesh as in a trial) then samples with its options
+(``trial.grasp_sources.arguments``): ``multifingan`` ``--grasps`` per view (default 110 here;
+its checkpoint: ``--checkpoint``), ``sa`` the annealing baseline once, on the first view
 (``--sa-iterations``, default its full schedule). The grasps are written in the project's grasp
 JSON, in the object's true frame, with per-stage timings in the file's metadata;
 ``apps/evaluate_grasps.py`` scores them.
@@ -31,8 +32,16 @@ from grasp_data.views import render_view
 from trial import inputs
 from trial.cli import run_app, summary
 from trial.grasp_sources import grasp_source_names
+from trial.grasp_sources.arguments import (
+    add_source_options,
+    check_source_options,
+    source_spec_from_args,
+)
 
 _log = logging.getLogger("sample_grasps")
+
+SOURCE_DEFAULTS = {"--grasps": 110}
+"""This program's defaults of source options: the paper's 110 grasps per view."""
 
 
 def _parse(argv):
@@ -42,11 +51,7 @@ def _parse(argv):
     p.add_argument("--set", default="primitives", choices=("primitives", "ycb", "egad"))
     p.add_argument("--objects-root", type=Path, default=Path("data/objects"))
     p.add_argument("--views", type=int, default=5)
-    p.add_argument("--grasps", type=int, default=110, help="multifingan: grasps per view")
-    p.add_argument("--sa-iterations", type=int, default=None,
-                   help="sa: annealing iterations (default: the full schedule, 40000)")
-    p.add_argument("--checkpoint", type=Path, default=None,
-                   help="multifingan checkpoint (default: models/checkpoints/multifingan.pt)")
+    add_source_options(p, defaults=SOURCE_DEFAULTS)
     p.add_argument("--completion-checkpoint", type=Path, default=None,
                    help="shape-completion checkpoint (default: the committed one)")
     p.add_argument("--seed", type=int, default=0)
@@ -58,11 +63,10 @@ def _main(argv=None) -> int:
     args = _parse(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     inputs.check_number("--views", args.views, 1, integer=True)
-    inputs.check_number("--grasps", args.grasps, 1, integer=True)
-    inputs.check_number("--sa-iterations", args.sa_iterations, 1, integer=True)
+    spec = source_spec_from_args(args.source, args, defaults=SOURCE_DEFAULTS)
     inputs.check_output("--out", args.out)
     inputs.check_object(args.object, args.set, None, args.objects_root)
-    inputs.check_checkpoint(args.source, args.checkpoint)  # loads it: a bad one stops here
+    check_source_options(spec)  # loads a checkpoint: a bad one stops here
     completer = inputs.check_completion(None, args.completion_checkpoint)
     from station.scenario import ObjectConfig, Scenario
     from trial.perception_stage import true_object_mesh
@@ -76,9 +80,7 @@ def _main(argv=None) -> int:
     views = [render_view(base, choice, completer, rng, RenderedViewConfig(count=args.views))
              for _ in range(args.views)]
     t_views = time.perf_counter() - start
-    sampler = ViewSampler(args.source, args.grasps, args.sa_iterations, base.contact.mu_grasp,
-                          None if args.checkpoint is None else str(args.checkpoint))
-    result = sampler.sample(views, args.seed)
+    result = ViewSampler(spec, base.contact.mu_grasp).sample(views, args.seed)
     from planner.grasp_io import Grasp, GraspSet, save_grasps
     grasps = [Grasp(result.X_OH[i], result.q_pregrasp[i], None, {},
                     [], {"view": int(result.view[i])}) for i in range(len(result))]

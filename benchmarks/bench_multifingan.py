@@ -24,6 +24,7 @@ import json
 import statistics
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +39,12 @@ from planner.hand import PlannerHand
 from planner.sdf_grid import ObjectSdf
 from station.scenario import ObjectConfig, Scenario
 from trial.cli import require_results, run_app, summary
+from trial.grasp_sources import SourceSpec
+from trial.grasp_sources.arguments import (
+    add_source_options,
+    check_source_options,
+    source_spec_from_args,
+)
 from trial.inputs import InputError
 from trial.perception_stage import true_object_mesh
 from trial.setup import choose_object, object_names
@@ -49,31 +56,36 @@ def _top(ev, k: int = 10) -> tuple[float, float, float]:
             float(np.mean(ev.force_closure)))
 
 
+SOURCE_DEFAULTS = {"--grasps": 110}
+"""The paper's 110 Multi-FinGAN grasps per view."""
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=summary(__doc__))
     p.add_argument("--objects", type=int, default=3)
     p.add_argument("--sets", default="ycb,egad", help="comma-separated: ycb, egad, primitives")
     p.add_argument("--split", default="test")
     p.add_argument("--views", type=int, default=5)
-    p.add_argument("--grasps", type=int, default=110)
-    p.add_argument("--checkpoint", type=Path, default=DEFAULT_CHECKPOINT)
+    add_source_options(p, sources=("multifingan", "sa"), defaults=SOURCE_DEFAULTS)
     p.add_argument("--baseline-checkpoint", type=Path, default=None,
                    help="also score this Multi-FinGAN checkpoint on the same views (e.g. an "
                         "untrained one: what training adds to the prior and the refinement)")
-    p.add_argument("--sa-iterations", type=int, default=None)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, default=Path("results/bench_multifingan.json"))
     p.add_argument("--objects-root", type=Path, default=Path("data/objects"),
                    help="the object sets (made by `make objects`)")
     args = p.parse_args(argv)
-    record = MultiFinGan.load(args.checkpoint).record  # a bad checkpoint stops here
+    mf, sa = (source_spec_from_args(name, args, defaults=SOURCE_DEFAULTS, others="ignore")
+              for name in ("multifingan", "sa"))
+    check_source_options(mf)  # a bad checkpoint stops here
+    record = MultiFinGan.load(mf.options.checkpoint or DEFAULT_CHECKPOINT).record
     hand = PlannerHand()
     mu = Scenario().contact.mu_grasp
-    mf_sampler = ViewSampler("multifingan", args.grasps, checkpoint=str(args.checkpoint),
-                             hand=hand, mu=mu)
-    sa_sampler = ViewSampler("sa", sa_iterations=args.sa_iterations, hand=hand, mu=mu)
+    mf_sampler = ViewSampler(mf, mu, hand)
+    sa_sampler = ViewSampler(sa, mu, hand)
     baseline = None if args.baseline_checkpoint is None else ViewSampler(
-        "multifingan", args.grasps, checkpoint=str(args.baseline_checkpoint), hand=hand, mu=mu)
+        SourceSpec("multifingan", replace(mf.options, checkpoint=str(args.baseline_checkpoint))),
+        mu, hand)
     completer = make_completer()
     evaluation = EvaluationConfig(close_hand=True, workers=1)
     names = [(set_name, n) for set_name in args.sets.split(",")

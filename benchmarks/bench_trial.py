@@ -37,10 +37,14 @@ from objects import load_manifest, object_family
 from objects.user import DEFAULT_USER_ROOT, UserMeshConfig, is_mesh_path, user_object
 from station.scenario import load_scenario
 from trial.cli import require_results, run_app, summary
+from trial.grasp_sources.arguments import add_source_options, source_spec_from_args
 from trial.log import TrialLog
 from trial.run import STAGES, TrialConfig
 from trial.series import SeriesConfig, run_series
 from trial.stats import wilson_interval
+
+SOURCE_DEFAULTS = {"--sa-iterations": 40_000}
+"""The SA source's options here: GraspIt!'s full schedule, given as a number."""
 
 
 def _parse(argv):
@@ -52,7 +56,7 @@ def _parse(argv):
     p.add_argument("--scale", type=float, default=1.0, help="of the mesh files, to metres")
     p.add_argument("--limit", type=int, default=None, help="at most N objects (listed order)")
     p.add_argument("--poses", type=int, default=1, help="random poses per object")
-    p.add_argument("--sa-iterations", type=int, default=40_000)
+    add_source_options(p, sources=("sa",), defaults=SOURCE_DEFAULTS)
     p.add_argument("--seed", type=int, default=0, help="pose k of an object uses seed + k")
     p.add_argument("--scenario", default="default")
     p.add_argument("--objects-root", type=Path, default=Path("data/objects"))
@@ -128,6 +132,7 @@ def _rss_mib() -> float:
 
 def main(argv=None) -> int:
     args = _parse(argv)
+    spec = source_spec_from_args("sa", args, defaults=SOURCE_DEFAULTS)  # --sa-iterations >= 1
     logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(name)s: %(message)s")
     logging.getLogger("trial.run").setLevel(logging.INFO)
     log_path = args.out.with_suffix(".sqlite")
@@ -149,10 +154,9 @@ def main(argv=None) -> int:
             if root is not None:
                 obj = dataclasses.replace(base.object, set=set_name, name=name, root=root)
                 scenario = dataclasses.replace(base, object=obj)
+            trial = TrialConfig(spec, oracle_perception=args.oracle_perception)
             config = SeriesConfig(args.scenario, None if root else name, set_name, None, True,
-                                  1, seed, TrialConfig(grasp_source="sa",
-                                                       sa_iterations=args.sa_iterations,
-                                                       oracle_perception=args.oracle_perception))
+                                  1, seed, trial)
             for outcome in run_series(scenario, config, log, completer):
                 r = outcome.result
                 print(f"[{index + 1}/{len(units)}] {set_name}/{name} pose {k}: "
@@ -169,7 +173,7 @@ def main(argv=None) -> int:
                                            if stage in r.stage_times])
                    for stage in STAGES},
                "wall_s_this_run": time.perf_counter() - start, "peak_memory_mib": _peak_mib(),
-               "sa_iterations": args.sa_iterations, "sets": args.sets, "split": args.split,
+               "sa_iterations": spec.options.iterations, "sets": args.sets, "split": args.split,
                "completion": DEFAULT_COMPLETION, "oracle_perception": args.oracle_perception,
                "seed": args.seed, "poses": args.poses, "log": str(log_path)}
     for key, group in (("per_set", lambda r: r.object_set),

@@ -2,7 +2,10 @@
 (:class:`Unit`: one object at one pose with one grasp source).
 
 A unit's seed is ``seed + pose``: every source of an (object, pose) sees the same rendered views
-and the same placement in its physics trial, so the sources are compared pair by pair.
+and the same placement in its physics trial, so the sources are compared pair by pair. A unit's
+source runs as the trial's registry makes it (``trial.grasp_sources``) from
+:meth:`BenchmarkConfig.spec_of`: the source's options given in ``options`` (else its defaults),
+on Table I's views with ``grasps`` per view (``SourceOptions.per_view``).
 """
 
 from __future__ import annotations
@@ -10,10 +13,11 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
 from trial.errors import TrialError
+from trial.grasp_sources import SourceSpec
 
 __all__ = ["BenchmarkConfig", "BenchmarkError", "Unit", "list_units", "source_label"]
 
@@ -37,11 +41,12 @@ class BenchmarkConfig:
     views: int = 5
     """Rendered views per unit for the Table I metrics."""
     grasps: int = 110
-    """Multi-FinGAN grasps per view (SA runs its schedule once, on the first view)."""
-    sa_iterations: int | None = None
-    """None: GraspIt!'s full schedule (``planner.annealing.FULL_ITERATIONS``)."""
-    checkpoint: str | None = None
-    """Multi-FinGAN's checkpoint (None: the committed one)."""
+    """Grasps per view on Table I's views for a source that samples a number of them per view
+    (Multi-FinGAN: ``SourceOptions.per_view``; SA runs its schedule once, on the first view).
+    The physics trial's one view gets the source's own setting (550 for Multi-FinGAN)."""
+    options: tuple[SourceSpec, ...] = ()
+    """The sources' options (``trial.grasp_sources.SourceSpec``, one per source name, e.g.
+    SA's iterations, Multi-FinGAN's checkpoint); a source not given runs with its defaults."""
     ablations: tuple[tuple[str, str], ...] = ()
     """(name, checkpoint path) of Table II's variants; each is the source
     ``multifingan:<name>``, run on the EGAD set only (as the paper's Table II)."""
@@ -62,12 +67,17 @@ class BenchmarkConfig:
     def key_fields(self) -> dict:
         """The settings that decide a unit's result (not which units run: ``poses``,
         ``objects``, ``names`` and the sources may grow between a run and its ``--resume``),
-        as JSON values."""
-        fields = asdict(self)
-        for name in ("poses", "objects", "names", "sources", "sets", "ablations", "variants"):
-            fields.pop(name)
-        fields["objects_root"] = str(Path(self.objects_root).resolve())
-        return json.loads(json.dumps(fields, sort_keys=True, default=str))
+        as JSON values; of the sources' options those that are set (``SourceSpec.key_fields``)
+        over :data:`KEY_SOURCE_FIELDS`."""
+        values = asdict(self)
+        for name in ("poses", "objects", "names", "sources", "sets", "ablations", "variants",
+                     "options"):
+            values.pop(name)
+        values["objects_root"] = str(Path(self.objects_root).resolve())
+        values.update(KEY_SOURCE_FIELDS)
+        for spec in self.options:
+            values.update(spec.options.key_fields())
+        return json.loads(json.dumps(values, sort_keys=True, default=str))
 
     def key(self) -> str:
         """The hash of ``key_fields``: units of one run share it."""
@@ -95,6 +105,16 @@ class BenchmarkConfig:
             raise BenchmarkError(f"checkpoint name {', '.join(twice)} given more than once "
                                  "(--ablation and --variant names are the sources "
                                  "multifingan:NAME and must differ)")
+        given = [spec.name for spec in self.options]
+        if len(set(given)) < len(given):
+            raise BenchmarkError(f"options given twice for a source: {', '.join(given)}")
+        own = {f.name for f in fields(self)} - {"options"}
+        for spec in self.options:
+            clash = sorted(own & set(spec.options.key_fields()))
+            if clash:
+                raise BenchmarkError(f"source {spec.name}: its option {', '.join(clash)} is "
+                                     "the benchmark's own setting here (e.g. grasps per view); "
+                                     "leave it unset in the source's options")
 
     def role_of(self, source: str) -> str:
         """``"variant"`` or ``"ablation"`` for a source ``multifingan:<name>`` (which list
@@ -104,16 +124,32 @@ class BenchmarkConfig:
         return ("variant" if source[len(ABLATION_PREFIX):] in dict(self.variants)
                 else "ablation")
 
-    def checkpoint_of(self, source: str) -> str | None:
+    def spec_of(self, source: str) -> SourceSpec:
+        """The spec a unit's ``source`` runs in its physics trial: the registered source's
+        options of ``options`` (else its defaults); ``multifingan:<name>`` is Multi-FinGAN's
+        with the checkpoint ``<name>`` of ``ablations`` or ``variants``."""
+        name = source_label(source)
+        spec = next((s for s in self.options if s.name == name), None) or SourceSpec(name)
         if source.startswith(ABLATION_PREFIX):
-            name = source[len(ABLATION_PREFIX):]
-            found = dict(self.ablations + self.variants).get(name)
+            variant = source[len(ABLATION_PREFIX):]
+            found = dict(self.ablations + self.variants).get(variant)
             if found is None:
                 given = ", ".join(dict(self.ablations + self.variants)) or "none"
                 raise BenchmarkError(f"source {source}: no ablation or variant checkpoint "
-                                     f"named {name!r} (given: {given})")
-            return found
-        return self.checkpoint if source == "multifingan" else None
+                                     f"named {variant!r} (given: {given})")
+            spec = SourceSpec(name, replace(spec.options, checkpoint=found))
+        return spec
+
+    def table_one_spec(self, source: str) -> SourceSpec:
+        """The spec a unit's ``source`` samples Table I's views with: :meth:`spec_of` with
+        ``grasps`` per view."""
+        return self.spec_of(source).per_view(self.grasps)
+
+
+KEY_SOURCE_FIELDS = {"sa_iterations": None, "checkpoint": None}
+"""Every benchmark key holds these, None unless a source's options set them: the keys were made
+so when the benchmark's settings held SA's iterations and Multi-FinGAN's checkpoint, and a run
+logged then must keep its key (``--resume``)."""
 
 
 def source_label(source: str) -> str:

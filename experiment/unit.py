@@ -3,14 +3,16 @@
 1. **Table I metrics.** ``views`` rendered views of the object through the twin's camera
    perception (segmentation, completion). The trial's own grasp source (the registry, through
    ``grasp_data.sampling.ViewSampler``: the view's crop, its table plane, the completed mesh)
-   samples on them: Multi-FinGAN ``grasps`` per view, SA its schedule on the first usable view
-   (each source warmed up once per process, so that first-call costs are not timed). The
+   samples on them with the unit's ``BenchmarkConfig.table_one_spec``: Multi-FinGAN ``grasps``
+   per view, SA its schedule on the first usable view (each source warmed up once per process
+   with ``SourceOptions.warm_up``, so that first-call costs are not timed). The
    grasps are scored on the object's true mesh (``experiment.table_one``): the paper's Table I
    (close-hand, no table: mean of the 10 best by epsilon, force-closure share), Table I as the
    trial filters (the grasps whose hand stays above the true table, closed with the table
    stopping the fingers) and the grasps' shapes (``experiment.grasp_shapes``). The unit keeps
    them with the times and the source's settings (``extra["benchmark"]["settings"]``).
-2. **Physics trial.** The stack's own trial in the twin with that source: camera perception,
+2. **Physics trial.** The stack's own trial in the twin with that source
+   (``BenchmarkConfig.spec_of``): camera perception,
    shape completion, sampling, evaluation, ranking, planning, execution (approach, close, lift,
    return, rotate +-90 deg) and the strict simulated judge. The object is at the unit's pose
    (seed ``seed + pose``, the same for every source).
@@ -28,7 +30,7 @@ from dataclasses import asdict
 
 import numpy as np
 
-from experiment.config import BenchmarkConfig, Unit, source_label
+from experiment.config import BenchmarkConfig, Unit
 
 __all__ = ["run_unit"]
 
@@ -61,11 +63,10 @@ def _sampler(config: BenchmarkConfig, unit: Unit, base, hand, warm_up: bool = Fa
     registry), kept per process: its sources (a checkpoint loaded once) serve every unit."""
     from grasp_data.sampling import ViewSampler
 
-    source, checkpoint = source_label(unit.source), config.checkpoint_of(unit.source)
-    grasps, iterations = (2, 50) if warm_up else (config.grasps, config.sa_iterations)
+    spec = config.table_one_spec(unit.source)
+    spec = spec.warm_up() if warm_up else spec
     mu = base.contact.mu_grasp
-    return _cached(("sampler", source, checkpoint, grasps, iterations, mu),
-                   lambda: ViewSampler(source, grasps, iterations, mu, checkpoint, hand))
+    return _cached(("sampler", spec, mu), lambda: ViewSampler(spec, mu, hand))
 
 
 def _quality(config: BenchmarkConfig, unit: Unit, base, completer, hand) -> dict:
@@ -87,7 +88,7 @@ def _quality(config: BenchmarkConfig, unit: Unit, base, completer, hand) -> dict
     out = {"views": config.views, "views_ok": sum(v.ok for v in views),
            "render_s": time.perf_counter() - t}
     try:
-        key = ("warm", source_label(unit.source), config.checkpoint_of(unit.source))
+        key = ("warm", config.table_one_spec(unit.source).warm_up())
         if key not in _CACHE:  # first-call costs (torch, numba's JIT) are not timed
             first = [v for v in views if v.ok][:1]
             _sampler(config, unit, base, hand, warm_up=True).sample(first, seed)
@@ -107,22 +108,15 @@ def _quality(config: BenchmarkConfig, unit: Unit, base, completer, hand) -> dict
 
 
 def _settings(config: BenchmarkConfig, unit: Unit) -> dict:
-    """The source's settings of the unit, for the report (``report.md``'s settings); the
-    checkpoint's recorded epochs from its record (``MultiFinGan.load(path).record``)."""
-    from planner.annealing import FULL_ITERATIONS
-
-    source = source_label(unit.source)
-    out = {"source": unit.source, "views": config.views, "role": config.role_of(unit.source)}
-    if source == "sa":
-        out["sa_iterations"] = config.sa_iterations or FULL_ITERATIONS
-        out["sa_full_schedule"] = config.sa_iterations is None
-    elif source == "multifingan":
-        from models.multifingan import DEFAULT_CHECKPOINT, MultiFinGan
-
-        path = str(config.checkpoint_of(unit.source) or DEFAULT_CHECKPOINT)
-        record = _cached(("record", path), lambda: MultiFinGan.load(path).record)
-        out.update(grasps_per_view=config.grasps, checkpoint=path,
-                   checkpoint_epochs=record.get("epochs_run"))
+    """The source's settings of the unit, for the report (``report.md``'s settings): what its
+    options show (``SourceOptions.describe``: SA's iterations, Multi-FinGAN's checkpoint and
+    its recorded epochs) and, for a source that samples a number of grasps per view, that
+    number on Table I's views."""
+    spec = config.spec_of(unit.source)
+    out = {"source": unit.source, "views": config.views, "role": config.role_of(unit.source),
+           **_cached(("settings", spec), spec.options.describe)}
+    if config.table_one_spec(unit.source) != spec:
+        out["grasps_per_view"] = config.grasps
     return out
 
 
@@ -140,9 +134,7 @@ def run_unit(unit: Unit, config: BenchmarkConfig):
     hand = _cached("hand", PlannerHand)
     base = _base_scenario(config, unit)
     quality = _quality(config, unit, base, completer, hand)
-    source = source_label(unit.source)
-    trial_config = TrialConfig(grasp_source=source, sa_iterations=config.sa_iterations,
-                               checkpoint=config.checkpoint_of(unit.source))
+    trial_config = TrialConfig(config.spec_of(unit.source))
     series = SeriesConfig(config.scenario, unit.object_name, unit.object_set, unit.split, True,
                           1, unit.seed(config), trial_config)
     if config.physics_trial:
@@ -172,7 +164,7 @@ def _not_run(base, series, unit: Unit):
                             ObjectChoice(unit.object_set, unit.object_name, unit.split))
     return TrialRecord(
         object_name=unit.object_name, object_set=unit.object_set, split=unit.split,
-        grasp_source=series.trial.grasp_source, seed=series.seed,
+        grasp_source=series.trial.source.name, seed=series.seed,
         scenario_name=series.scenario_name, scenario_hash=context.scenario_hash,
         code_revision=context.code_revision, success=False, failed_stage=NOT_RUN,
         reason="physics trial not asked for", stage_times={}, chosen_grasp=None,

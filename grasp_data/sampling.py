@@ -7,14 +7,15 @@ perception and shape completion (``grasp_data.views.render_view``). On a view th
 exactly what it gets in a trial (``trial.run``): the completed mesh's ``ObjectInfo``
 (``trial.evaluation.object_info``), the view's table plane in the estimated frame raised by
 ``TrialConfig.source_table_margin`` (``trial.evaluation.source_table_plane``) and the
-``SourceView`` (crop, mask, X_WC, X_WÔ). A source that learns from images (``multifingan``)
-samples ``grasps`` grasps on every usable view, each view with its own seed
-(:func:`view_seed`: views do not share their random draws); one that does not (``sa``, in
-:data:`FIRST_VIEW_ONLY`) runs once, on the first usable view, with the seed itself. Every grasp
-is then expressed in the object's true frame O (``inv(X_WO) X_WÔ X_ÔH``), so grasps from
-different views and sources compare on one mesh. The sources are made once per seed by the
-registry (``make_grasp_source``: a checkpoint is loaded then) and kept by the
-:class:`ViewSampler`, which a process may reuse across objects and units."""
+``SourceView`` (crop, mask, X_WC, X_WÔ). A source that samples from the view (registered with
+``needs_view``: ``multifingan``) runs on every usable view with the options of its
+``SourceSpec`` (for Multi-FinGAN its grasps per view), each view with its own seed
+(:func:`view_seed`: views do not share their random draws); one that does not (``sa``) runs
+once, on the first usable view, with the seed itself. Every grasp is then expressed in the
+object's true frame O (``inv(X_WO) X_WÔ X_ÔH``), so grasps from different views and sources
+compare on one mesh. The sources are made once per seed by the registry
+(``make_grasp_source``: a checkpoint is loaded then) and kept by the :class:`ViewSampler`,
+which a process may reuse across objects and units."""
 
 from __future__ import annotations
 
@@ -29,13 +30,10 @@ from cell.barrett import PAD_FRICTION
 from grasp_data.errors import GraspDataError
 from grasp_data.views import View
 
-__all__ = ["FIRST_VIEW_ONLY", "ViewGrasps", "ViewSampler", "view_seed"]
+__all__ = ["ViewGrasps", "ViewSampler", "view_seed"]
 
 _log = logging.getLogger(__name__)
 
-FIRST_VIEW_ONLY = ("sa",)
-"""Sources that do not look at the image: run once, on the first usable view (the paper's SA
-runs its schedule once per object)."""
 MAX_CACHED_SOURCES = 16
 """Sources (one per seed) a :class:`ViewSampler` keeps; the oldest goes first."""
 
@@ -47,7 +45,8 @@ class ViewGrasps:
     (``sdf``: the completed meshes' signed-distance grids, ``generate``: the source's calls,
     ``sample_and_refine``: those less the source's own ``volume`` time, i.e. the network and its
     refinement or the annealing; then the source's own timings, summed over views) and
-    metadata (``source``, ``seed``, ``views_used``, ``per_view``, ``source_metadata``: the
+    metadata (``source``, ``seed``, ``views_used``, ``options``: the source's settings as a
+    trial records them, ``source_metadata``: the
     source's metadata per view used, ``failed``: the views where it found nothing)."""
 
     X_OH: np.ndarray
@@ -70,32 +69,30 @@ def _to_true(view: View, X_OhatH: np.ndarray) -> np.ndarray:
 
 
 class ViewSampler:
-    """The registered source ``name`` on rendered views (module docstring). ``grasps``: per
-    view (learned sources; None: the source's default), ``sa_iterations`` (None: the full
-    schedule), ``mu`` [-] the hand-object friction, ``checkpoint`` (None: the committed one),
-    ``hand`` shared by the sources (None: one is made), ``clearance`` [m] the hand is kept above
-    the table (None: ``TrialConfig.source_table_margin``, as in a trial)."""
+    """The registered source of ``spec`` (``trial.grasp_sources.SourceSpec``, or a source's
+    name: its defaults) on rendered views (module docstring). ``mu`` [-] the hand-object
+    friction, ``hand`` shared by the sources (None: one is made), ``clearance`` [m] the hand is
+    kept above the table (None: ``TrialConfig.source_table_margin``, as in a trial)."""
 
-    def __init__(self, name: str, grasps: int | None = None, sa_iterations: int | None = None,
-                 mu: float = PAD_FRICTION, checkpoint: str | None = None, hand=None,
+    def __init__(self, spec, mu: float = PAD_FRICTION, hand=None,
                  clearance: float | None = None) -> None:
         from planner.hand import PlannerHand
+        from trial.grasp_sources import SourceSpec
         from trial.run import TrialConfig
 
-        self.name, self.grasps, self.sa_iterations = name, grasps, sa_iterations
-        self.mu, self.checkpoint = mu, None if checkpoint is None else str(checkpoint)
+        self.spec = SourceSpec(spec) if isinstance(spec, str) else spec
+        self.name, self.mu = self.spec.name, mu
         self.clearance = TrialConfig().source_table_margin if clearance is None else clearance
         self.hand = hand or PlannerHand()
         self._sources: OrderedDict[int, object] = OrderedDict()
 
     def source(self, seed: int):
         """The source seeded ``seed``, made by the registry once and kept."""
-        from trial.grasp_sources import make_grasp_source
+        from trial.grasp_sources import SourceContext, make_grasp_source
 
         if seed not in self._sources:
-            self._sources[seed] = make_grasp_source(self.name, seed, self.sa_iterations,
-                                                    self.hand, self.mu, self.checkpoint,
-                                                    self.grasps)
+            self._sources[seed] = make_grasp_source(
+                self.spec, SourceContext(seed, self.hand, self.mu))
             while len(self._sources) > MAX_CACHED_SOURCES:
                 self._sources.popitem(last=False)
         self._sources.move_to_end(seed)
@@ -107,7 +104,7 @@ class ViewSampler:
         if not usable:
             raise GraspDataError("no view of the object was segmented and completed; nothing "
                                  "to sample on (see the views' status)")
-        first_only = self.name in FIRST_VIEW_ONLY
+        first_only = not self.spec.kind.needs_view  # the paper's SA: once per object
         chosen = usable[:1] if first_only else usable
         X, q, which, metas, failed = [], [], [], [], []
         timings: dict[str, float] = {"sdf": 0.0, "generate": 0.0}
@@ -125,7 +122,8 @@ class ViewSampler:
             which.append(np.full(len(X[-1]), i))
         timings["sample_and_refine"] = timings["generate"] - timings.get("volume", 0.0)
         meta = {"source": self.name, "seed": seed, "views_used": chosen,
-                "per_view": self.grasps, "source_metadata": metas, "failed": failed}
+                "options": self.spec.options.record(), "source_metadata": metas,
+                "failed": failed}
         if not X:
             return ViewGrasps(np.zeros((0, 4, 4)), np.zeros((0, 7)), np.zeros(0, dtype=int),
                               timings, meta)

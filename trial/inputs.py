@@ -4,7 +4,8 @@ simulation starts, and a bad input is an :class:`InputError` whose message says 
 
 The checks delegate to the layer that owns each fact: mesh units and watertightness to
 ``objects.user``, scenario files and names to ``station.scenario``, the object sets to the
-manifest, checkpoints to their loaders, grasp files to ``planner.grasp_io``.
+manifest, grasp files to ``planner.grasp_io``; a grasp source's options are checked by the
+source (``trial.grasp_sources.arguments``).
 """
 
 from __future__ import annotations
@@ -28,7 +29,6 @@ __all__ = [
     "EXIT_BAD_INPUT",
     "InputError",
     "check_camera",
-    "check_checkpoint",
     "check_completion",
     "check_grasp_file",
     "check_grasps_match",
@@ -124,20 +124,6 @@ def check_object(name: str, object_set: str, split: str | None, root: str | Path
         shown = ", ".join(names[:12]) + (", ..." if len(names) > 12 else "")
         raise InputError(f"unknown object {name!r}: not a {object_set} object"
                          f"{f' of split {split}' if split else ''}{where}; valid: {shown}")
-
-
-def check_checkpoint(source: str, path: str | Path | None):
-    """The grasp network of ``source`` loaded from ``path`` (None: the committed one), or
-    None for a source without one; a missing or unreadable file is an InputError."""
-    if source != "multifingan":
-        if path is not None:
-            raise InputError(f"--checkpoint is for the multifingan source, not {source!r}")
-        return None
-    from models.multifingan import DEFAULT_CHECKPOINT, MultiFinGan, MultiFinGanCheckpointError
-    try:
-        return MultiFinGan.load(path or DEFAULT_CHECKPOINT)
-    except MultiFinGanCheckpointError as error:
-        raise InputError(f"--checkpoint: {error}") from error
 
 
 def check_completion(method: str | None, checkpoint: str | Path | None = None):

@@ -19,7 +19,6 @@ import numpy as np
 
 from models.shape_completion.inference import ShapeCompleter
 from perception import Plane
-from planner.annealing import FULL_ITERATIONS
 from planner.evaluate import EvaluationConfig
 from planner.hand import PlannerHand
 from planner.motion.model import PlanningModel
@@ -39,7 +38,14 @@ from trial.evaluation import (
     source_table_plane,
 )
 from trial.execute import ExecutionConfig, ExecutionResult, execute_plan
-from trial.grasp_sources import CandidateSet, SourceView, make_grasp_source
+from trial.grasp_sources import (
+    CandidateSet,
+    GraspSource,
+    SourceContext,
+    SourceSpec,
+    SourceView,
+    make_grasp_source,
+)
 from trial.judge import Judge, JudgeConfig, JudgeResult, SimJudge
 from trial.log import TrialRecord
 from trial.perception_stage import (
@@ -60,14 +66,9 @@ STAGES = ("perception", "completion", "grasp_source", "evaluation", "planning", 
 
 @dataclass
 class TrialConfig:
-    grasp_source: str = "sa"
-    sa_iterations: int | None = None
-    """Annealing iterations of the ``sa`` source (None: GraspIt!'s full schedule,
-    ``planner.annealing.FULL_ITERATIONS``)."""
-    checkpoint: str | None = None
-    """Checkpoint of a learned grasp source (``multifingan``; None: the committed one)."""
-    grasps: int | None = None
-    """Grasps a learned source samples (None: its default, 550 for ``multifingan``)."""
+    source: SourceSpec = field(default_factory=SourceSpec)
+    """The grasp source and its options (``trial.grasp_sources``; default ``sa`` with
+    GraspIt!'s full schedule)."""
     seed: int = 0
     oracle_perception: bool = False
     camera: str = "camera0"
@@ -125,9 +126,10 @@ class _Failed(Exception):
 
 class _Trial:
     def __init__(self, sim: StationRunner, context: TrialContext, config: TrialConfig,
-                 stop: StopRequest | None = None):
+                 stop: StopRequest | None = None, source: GraspSource | None = None):
         self.sim, self.ctx, self.config = sim, context, config
         self.stop = stop or StopRequest()
+        self.source = source
         self.times: dict[str, float] = {}
         self.out = TrialResult(False, None, None, None)
         self.extra: dict = {}
@@ -165,9 +167,9 @@ class _Trial:
     def grasps(self, estimate):
         config = self.config
         mu = self.ctx.scenario.contact.mu_grasp
-        source = make_grasp_source(config.grasp_source, config.seed, config.sa_iterations,
-                                   self.ctx.hand, mu, config.checkpoint, config.grasps,
-                                   should_stop=lambda: self.stop.requested)
+        source = self.source if self.source is not None else make_grasp_source(
+            config.source, SourceContext(config.seed, self.ctx.hand, mu,
+                                         should_stop=lambda: self.stop.requested))
         self.ctx.hand = source.hand
 
         plane = None if estimate.segmentation is None else estimate.segmentation.plane
@@ -263,13 +265,16 @@ class _Trial:
 
 
 def run_trial(sim: StationRunner, context: TrialContext, config: TrialConfig = TrialConfig(),
-              judge: Judge | None = None, stop: StopRequest | None = None) -> TrialResult:
+              judge: Judge | None = None, stop: StopRequest | None = None,
+              source: GraspSource | None = None) -> TrialResult:
     """Run one trial on ``sim`` (a fresh station runner). ``judge``: created before anything
     moves; default the twin's :class:`SimJudge` (``sim`` must then be a simulation). ``stop``
     (``trial.stop``) is checked between stages and execution phases: a requested stop ends the
-    trial there with ``failed_stage`` ``aborted`` (not a verdict; the arm holds)."""
+    trial there with ``failed_stage`` ``aborted`` (not a verdict; the arm holds). ``source``:
+    a grasp source made elsewhere, used instead of the one ``config.source`` names (the record
+    names it by its ``name``, else by ``config.source``'s)."""
     started = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
-    trial = _Trial(sim, context, config, stop)
+    trial = _Trial(sim, context, config, stop, source)
     stream = CommandStream(sim, config.execution.period)
     if judge is None:
         if not isinstance(sim, SimulatedStationRunner):
@@ -302,13 +307,16 @@ def run_trial(sim: StationRunner, context: TrialContext, config: TrialConfig = T
     return trial.out
 
 
-def _source_settings(config: TrialConfig) -> dict:
-    """The grasp source's own settings for the record: SA's iterations, or a learned source's
-    checkpoint and grasp count (None: its defaults)."""
-    if config.grasp_source == "sa":
-        return {"sa_iterations": FULL_ITERATIONS if config.sa_iterations is None
-                else config.sa_iterations}
-    return {"checkpoint": config.checkpoint, "grasps": config.grasps}
+def _source_name(trial: _Trial) -> str:
+    return getattr(trial.source, "name", None) or trial.config.source.name
+
+
+def _source_settings(trial: _Trial) -> dict:
+    """The grasp source's own settings for the record (``SourceOptions.record``: SA's
+    iterations, Multi-FinGAN's checkpoint and grasp count); none for a source given to
+    :func:`run_trial` under another name than ``config.source``'s."""
+    spec = trial.config.source
+    return spec.options.record() if _source_name(trial) == spec.name else {}
 
 
 def _record(trial: _Trial, stream: CommandStream, started: str) -> TrialRecord:
@@ -331,7 +339,7 @@ def _record(trial: _Trial, stream: CommandStream, started: str) -> TrialRecord:
     moved = bool(np.any(np.abs(Q - Q[0]) > 0.0))
     return TrialRecord(
         object_name=ctx.object_name, object_set=ctx.object_set, split=ctx.split,
-        grasp_source=config.grasp_source, seed=config.seed, scenario_name=ctx.scenario_name,
+        grasp_source=_source_name(trial), seed=config.seed, scenario_name=ctx.scenario_name,
         scenario_hash=ctx.scenario_hash, code_revision=ctx.code_revision, success=out.success,
         failed_stage=out.failed_stage, reason=out.reason, stage_times=dict(trial.times),
         chosen_grasp=chosen, chosen_index=index, epsilon=epsilon, interpenetration=volume,
@@ -340,7 +348,7 @@ def _record(trial: _Trial, stream: CommandStream, started: str) -> TrialRecord:
         oracle_perception=config.oracle_perception,
         hardware=not isinstance(trial.sim, SimulatedStationRunner),
         trajectory_t=t, trajectory_q=Q, extra={**trial.extra, "arm_moved": moved,
-                                               **_source_settings(config),
+                                               **_source_settings(trial),
                                                "completion": None if config.oracle_perception
                                                or ctx.completer is None
                                                else ctx.completer.name,

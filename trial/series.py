@@ -62,15 +62,21 @@ class SeriesConfig:
 
     def key(self) -> str:
         """What identifies the series in the log: everything that decides its trials but their
-        number (so a series can be extended) and the outputs."""
+        number (so a series can be extended) and the outputs; of the grasp source its name and
+        the options that are set (``SourceSpec.key_fields``) over :data:`KEY_SOURCE_FIELDS`."""
         trial = self.trial or TrialConfig()
         fields = {"scenario": self.scenario_name, "object": self.object,
                   "set": self.object_set, "split": self.split, "random_pose": self.random_pose,
-                  "seed": self.seed, "source": trial.grasp_source,
-                  "sa_iterations": trial.sa_iterations, "checkpoint": trial.checkpoint,
-                  "grasps": trial.grasps, "oracle": trial.oracle_perception}
+                  "seed": self.seed, **KEY_SOURCE_FIELDS, **trial.source.key_fields(),
+                  "oracle": trial.oracle_perception}
         text = json.dumps(fields, sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+KEY_SOURCE_FIELDS = {"sa_iterations": None, "checkpoint": None, "grasps": None}
+"""Every series key holds these, None unless the source's options set them: the keys were made
+so when the trial's settings held them for every source, and a series logged then must keep
+its key (``--resume``)."""
 
 
 @dataclass
@@ -168,11 +174,12 @@ class SeriesTrial:
 
 def run_series_trial(base_scenario, config: SeriesConfig, k: int, completer=None, hand=None,
                      meshcat=None, stop: StopRequest | None = None,
-                     cell: CellStation | None = None) -> SeriesTrial:
+                     cell: CellStation | None = None, source=None) -> SeriesTrial:
     """Trial ``k`` of the series ``config``: on the twin its object and pose drawn from seed
     ``config.seed + k`` and the twin built (and freed after), on the ``cell`` its runner and
     a new judge; the trial run with seed ``config.seed + k``; its record carries
-    ``series_key`` and ``series_k``. Nothing is logged."""
+    ``series_key`` and ``series_k``; ``source``: a grasp source made elsewhere
+    (``run_trial``). Nothing is logged."""
     stop = stop or StopRequest()
     seed = config.seed + k
     trial_config = config.trial or TrialConfig()
@@ -180,9 +187,10 @@ def run_series_trial(base_scenario, config: SeriesConfig, k: int, completer=None
     if cell is not None:
         context = trial_context(base_scenario, config.scenario_name, cell.choice, completer,
                                 hand)
-        result = run_trial(cell.runner, context, trial_config, judge=cell.judge(), stop=stop)
+        result = run_trial(cell.runner, context, trial_config, judge=cell.judge(), stop=stop,
+                           source=source)
         result.record.series_key, result.record.series_k = config.key(), k
-        return SeriesTrial(cell.choice, result, context.hand, trial_config.grasp_source, None)
+        return SeriesTrial(cell.choice, result, context.hand, result.record.grasp_source, None)
     rng = np.random.default_rng(seed)
     choice = _choice(config, base_scenario, rng)
     check_object(choice, base_scenario)
@@ -197,7 +205,7 @@ def run_series_trial(base_scenario, config: SeriesConfig, k: int, completer=None
                          keep=config.artifacts is not None)
     context = trial_context(scenario, config.scenario_name, choice, completer, hand)
     try:
-        result = run_trial(sim, context, trial_config, stop=stop)
+        result = run_trial(sim, context, trial_config, stop=stop, source=source)
         result.record.series_key, result.record.series_k = config.key(), k
         if recorder.active:
             from trial.overlay import draw_trial_overlay
@@ -205,7 +213,7 @@ def run_series_trial(base_scenario, config: SeriesConfig, k: int, completer=None
         html = recorder.finish()
     finally:
         sim.close()  # a long series in one process stays flat in memory (station.lifetime)
-    return SeriesTrial(choice, result, context.hand, trial_config.grasp_source, html)
+    return SeriesTrial(choice, result, context.hand, result.record.grasp_source, html)
 
 
 def finished_trials(log: TrialLog, key: str) -> dict[int, int]:
@@ -216,13 +224,14 @@ def finished_trials(log: TrialLog, key: str) -> dict[int, int]:
 
 def run_series(base_scenario, config: SeriesConfig, log: TrialLog, completer=None,
                meshcat=None, stop: StopRequest | None = None,
-               cell: CellStation | None = None) -> Iterator[TrialOutcome]:
+               cell: CellStation | None = None, source=None) -> Iterator[TrialOutcome]:
     """Run ``config.trials`` trials on the twin, or with ``cell`` on the cell, yielding each
     as it is logged. With ``config.resume`` the trials the log already holds
     (``finished_trials``) are skipped. ``stop`` (``trial.stop``): a requested stop ends the
     current trial as aborted (it is logged) and the series after it. On the cell, a trial the
     cell stopped (its record's ``extra["cell_fault"]``) is yielded, then the series raises
-    ``station.errors.CellFaultError``."""
+    ``station.errors.CellFaultError``. ``source``: one grasp source made elsewhere, used by
+    every trial (``run_trial``)."""
     from trial.artifacts import write_artifacts
 
     stop = stop or StopRequest()
@@ -238,7 +247,8 @@ def run_series(base_scenario, config: SeriesConfig, log: TrialLog, completer=Non
         if stop.requested:
             break
         start = time.perf_counter()
-        trial = run_series_trial(base_scenario, config, k, completer, hand, meshcat, stop, cell)
+        trial = run_series_trial(base_scenario, config, k, completer, hand, meshcat, stop, cell,
+                                 source)
         hand = trial.hand
         trial_id = log.append(trial.result.record)
         if config.artifacts is not None:

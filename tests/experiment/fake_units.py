@@ -34,8 +34,8 @@ def fake_record(unit: Unit, config: BenchmarkConfig, success: bool | None = None
     settings = {"source": unit.source, "views": config.views,
                 "role": config.role_of(unit.source)}
     if unit.source == "sa":
-        settings.update(sa_iterations=config.sa_iterations or 40_000,
-                        sa_full_schedule=config.sa_iterations is None)
+        iterations = config.spec_of("sa").options.iterations
+        settings.update(sa_iterations=iterations or 40_000, sa_full_schedule=iterations is None)
     else:
         settings.update(grasps_per_view=config.grasps, checkpoint="models/checkpoints/x.pt",
                         checkpoint_epochs=200)

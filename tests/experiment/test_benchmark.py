@@ -25,6 +25,7 @@ from experiment import (
     list_units,
     run_benchmark,
 )
+from trial.grasp_sources import MultiFinGanOptions, SaOptions, SourceSpec
 from trial.log import TrialLog
 
 sys.path.insert(0, str(REPO_ROOT / "tests" / "experiment"))
@@ -49,9 +50,10 @@ def test_units_pair_the_sources_and_ablations_run_on_egad_only():
     config = BenchmarkConfig(sets=("primitives",), poses=1, names=("box_5x5x5",),
                              ablations=(("no_contact", "x.pt"),))
     assert {u.source for u in list_units(config)} == {"multifingan", "sa"}
-    assert config.checkpoint_of("multifingan:no_contact") == "x.pt"
+    assert config.spec_of("multifingan:no_contact") == SourceSpec(
+        "multifingan", MultiFinGanOptions(checkpoint="x.pt"))
     with pytest.raises(BenchmarkError, match="no ablation or variant checkpoint named 'other'"):
-        config.checkpoint_of("multifingan:other")
+        config.spec_of("multifingan:other")
 
 
 def test_variants_run_on_every_set_beside_the_full_model():
@@ -60,7 +62,7 @@ def test_variants_run_on_every_set_beside_the_full_model():
                              ablations=(("no_contact", "x.pt"),))
     assert [u.source for u in list_units(config)] == ["multifingan", "sa",
                                                       "multifingan:untrained"]
-    assert config.checkpoint_of("multifingan:untrained") == "u.pt"
+    assert config.spec_of("multifingan:untrained").options.checkpoint == "u.pt"
     assert config.key() == BenchmarkConfig(sets=("primitives",)).key()  # adds units only
     with pytest.raises(BenchmarkError, match="untrained given more than once"):
         BenchmarkConfig(variants=(("untrained", "u.pt"),), ablations=(("untrained", "v.pt"),))
@@ -70,7 +72,37 @@ def test_the_settings_key_ignores_what_only_adds_units():
     base = BenchmarkConfig()
     assert BenchmarkConfig(poses=5, objects=3, names=("a",)).key() == base.key()
     assert BenchmarkConfig(views=3).key() != base.key()
-    assert BenchmarkConfig(sa_iterations=100).key() != base.key()
+    assert BenchmarkConfig(options=(SourceSpec("sa", SaOptions(100)),)).key() != base.key()
+
+
+def test_a_units_source_runs_with_the_options_given_for_it():
+    mf = SourceSpec("multifingan", MultiFinGanOptions(checkpoint="m.pt"))
+    config = BenchmarkConfig(grasps=20, options=(SourceSpec("sa", SaOptions(300)), mf),
+                             variants=(("untrained", "u.pt"),))
+    assert config.spec_of("sa") == SourceSpec("sa", SaOptions(300))
+    assert config.spec_of("multifingan") == mf  # the trial's own grasp count (its one view)
+    assert config.table_one_spec("multifingan").options == MultiFinGanOptions("m.pt", 20)
+    assert config.table_one_spec("sa") == config.spec_of("sa")  # SA: no count per view
+    assert config.table_one_spec("multifingan:untrained").options == MultiFinGanOptions("u.pt",
+                                                                                         20)
+    assert BenchmarkConfig().spec_of("sa") == SourceSpec("sa")  # not given: the defaults
+    with pytest.raises(BenchmarkError, match="options given twice"):
+        BenchmarkConfig(options=(SourceSpec("sa"), SourceSpec("sa", SaOptions(5))))
+    with pytest.raises(BenchmarkError, match="grasps is the benchmark's own setting"):
+        BenchmarkConfig(options=(SourceSpec("multifingan", MultiFinGanOptions(grasps=5)),))
+
+
+def test_the_settings_key_of_runs_logged_before_sources_had_their_own_options():
+    """The keys (values computed before the sources' options moved into their modules) stay
+    the same, so a run logged then resumes."""
+    assert BenchmarkConfig(objects_root="/abs/objects").key_fields() == {
+        "checkpoint": None, "grasps": 110, "objects_root": "/abs/objects", "physics_trial": True,
+        "sa_iterations": None, "scenario": "default", "seed": 0, "split": "test", "views": 5}
+    assert BenchmarkConfig(objects_root="/abs/objects").key() == "00b86161a13516ed"
+    options = (SourceSpec("sa", SaOptions(100)),
+               SourceSpec("multifingan", MultiFinGanOptions(checkpoint="/abs/m.pt")))
+    assert BenchmarkConfig(objects_root="/abs/objects", options=options,
+                           grasps=7).key() == "408c1557a8ee6e4c"
 
 
 def _keys(path):

@@ -4,6 +4,8 @@ grasp whose hand reaches below the table, and the grasps' shapes are counted."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import trimesh
@@ -15,7 +17,7 @@ from grasp_data.views import View
 from perception.plane import Plane
 from planner.hand import PlannerHand
 from trial.evaluation import object_info
-from trial.grasp_sources import CandidateSet
+from trial.grasp_sources import CandidateSet, MultiFinGanOptions, SaOptions, SourceSpec
 from trial.grasp_sources import base as registry
 
 TABLE_Z = 0.0
@@ -118,8 +120,8 @@ class _Stand_in:
 
     calls: list = []
 
-    def __init__(self, options):
-        self.options, self.hand = options, options.hand
+    def __init__(self, options, context):
+        self.options, self.hand = options, context.hand
 
     def generate(self, obj, table_plane_O=None, view=None) -> CandidateSet:
         _Stand_in.calls.append((self.options, table_plane_O, view))
@@ -135,12 +137,13 @@ def test_a_units_table_one_samples_with_the_registered_source(monkeypatch, hand,
     from experiment import unit as unit_module
 
     monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
-    registry._REGISTRY[source] = _Stand_in
+    registry._REGISTRY[source] = replace(registry._REGISTRY[source], factory=_Stand_in)
     monkeypatch.setattr(_Stand_in, "calls", [])
     monkeypatch.setattr(unit_module, "_CACHE", {})
     views = iter(_made_views([_resting(0.3), None, _resting(-1.2, 0.65)]))
     monkeypatch.setattr(grasp_data.views, "render_view", lambda *args, **kwargs: next(views))
-    config = BenchmarkConfig(sets=("primitives",), views=3, grasps=2, sa_iterations=5)
+    config = BenchmarkConfig(sets=("primitives",), views=3, grasps=2,
+                             options=(SourceSpec("sa", SaOptions(5)),))
     unit = Unit("primitives", "box_6x6x12", None, 0, source)
     base = unit_module._base_scenario(config, unit)
     quality = unit_module._quality(config, unit, base, None, hand)
@@ -152,3 +155,9 @@ def test_a_units_table_one_samples_with_the_registered_source(monkeypatch, hand,
     assert quality["shape"]["approach"] == [per_unit, per_unit, 0]
     assert quality["source_metadata"][0] == {"stand_in": True}
     assert all(table is not None and view is not None for _, table, view in _Stand_in.calls)
+    # With the unit's options: warmed up with the cheap ones, then SA's 5 iterations or
+    # Multi-FinGAN's 2 grasps per view.
+    spec = config.table_one_spec(source)
+    assert _Stand_in.calls[0][0] == spec.warm_up().options
+    assert [options for options, _, _ in _Stand_in.calls[1:]] == [spec.options] * per_unit
+    assert spec.options == (SaOptions(5) if source == "sa" else MultiFinGanOptions(grasps=2))

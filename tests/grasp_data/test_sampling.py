@@ -4,6 +4,8 @@ the trial's clearance, the SourceView), per view or on the first view only, in t
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import trimesh
@@ -13,7 +15,7 @@ from grasp_data.sampling import ViewSampler, view_seed
 from grasp_data.views import View
 from perception.plane import Plane
 from trial.evaluation import table_plane_in_object
-from trial.grasp_sources import CandidateSet
+from trial.grasp_sources import CandidateSet, MultiFinGanOptions, SaOptions, SourceSpec
 from trial.grasp_sources import base as registry
 from trial.run import TrialConfig
 
@@ -51,23 +53,25 @@ class Recorder:
     made: list = []
     calls: list = []
 
-    def __init__(self, options):
-        self.options, self.hand = options, options.hand
-        Recorder.made.append(options)
+    def __init__(self, options, context):
+        self.options, self.context, self.hand = options, context, context.hand
+        Recorder.made.append((options, context))
 
     def generate(self, obj, table_plane_O=None, view=None) -> CandidateSet:
-        Recorder.calls.append((self.options, obj, table_plane_O, view))
+        Recorder.calls.append((self.options, self.context, obj, table_plane_O, view))
         X = np.eye(4)[None].copy()
         X[0, :3, 3] = [0.0, 0.0, 0.2]
         return CandidateSet(True, "ok", X, np.full((1, 7), 0.1), {"volume": 0.25},
-                            {"seed": self.options.seed})
+                            {"seed": self.context.seed})
 
 
 @pytest.fixture
 def recorder(monkeypatch):
-    """The registry's ``multifingan`` and ``sa`` replaced by :class:`Recorder`."""
+    """The factories of the registry's ``multifingan`` and ``sa`` replaced by
+    :class:`Recorder` (their options and whether they need the view kept)."""
     monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
-    registry._REGISTRY["multifingan"] = registry._REGISTRY["sa"] = Recorder
+    for name in ("multifingan", "sa"):
+        registry._REGISTRY[name] = replace(registry._REGISTRY[name], factory=Recorder)
     monkeypatch.setattr(Recorder, "made", [])
     monkeypatch.setattr(Recorder, "calls", [])
     return Recorder
@@ -75,14 +79,15 @@ def recorder(monkeypatch):
 
 def test_a_learned_source_is_the_registrys_on_every_usable_view(recorder):
     views = fake_views()
-    sampler = ViewSampler("multifingan", grasps=7, mu=0.6, checkpoint="some.pt")
+    spec = SourceSpec("multifingan", MultiFinGanOptions(checkpoint="some.pt", grasps=7))
+    sampler = ViewSampler(spec, mu=0.6)
     out = sampler.sample(views, seed=3)
-    assert [c[0].seed for c in recorder.calls] == [view_seed(3, 0), view_seed(3, 2)]
+    assert [c[1].seed for c in recorder.calls] == [view_seed(3, 0), view_seed(3, 2)]
     assert view_seed(3, 0) != view_seed(3, 2)  # the views do not share their random draws
     clearance = TrialConfig().source_table_margin
-    for (options, obj, table_O, view), i in zip(recorder.calls, (0, 2), strict=True):
-        assert (options.grasps, options.mu, options.checkpoint) == (7, 0.6, "some.pt")
-        assert options.hand is sampler.hand  # one hand shared by every source
+    for (options, context, obj, table_O, view), i in zip(recorder.calls, (0, 2), strict=True):
+        assert options == spec.options and context.mu == 0.6
+        assert context.hand is sampler.hand  # one hand shared by every source
         np.testing.assert_allclose(obj.sdf.mesh.extents, [0.06, 0.06, 0.12], atol=1e-9)
         expected = table_plane_in_object(views[i].X_WOhat, views[i].table_plane)
         expected[3] -= clearance  # what trial.run gives its source
@@ -107,9 +112,10 @@ def test_a_learned_source_is_the_registrys_on_every_usable_view(recorder):
 def test_sa_runs_once_on_the_first_usable_view_with_the_units_seed(recorder):
     views = fake_views()
     views[0].status = "completion: failed"
-    out = ViewSampler("sa", sa_iterations=12).sample(views, seed=5)
-    ((options, _, _, view),) = recorder.calls
-    assert options.seed == 5 and options.sa_iterations == 12
+    out = ViewSampler(SourceSpec("sa", SaOptions(12))).sample(views, seed=5)
+    ((options, context, _, _, view),) = recorder.calls
+    assert context.seed == 5 and options.iterations == 12
+    assert out.metadata["options"] == {"sa_iterations": 12}
     assert view.crop_rgbd is views[2].crop and out.view.tolist() == [2]
 
 
@@ -132,9 +138,10 @@ def test_the_registrys_sources_run_on_views_for_real(tmp_path):
 
     views = fake_views()
     checkpoint = MultiFinGan().save(tmp_path / "untrained.pt", {"epochs_run": 0})
-    mf = ViewSampler("multifingan", grasps=4, checkpoint=str(checkpoint)).sample(views, 1)
+    mf = ViewSampler(SourceSpec("multifingan", MultiFinGanOptions(str(checkpoint), 4))
+                     ).sample(views, 1)
     assert mf.X_OH.shape == (8, 4, 4) and mf.view.tolist() == [0] * 4 + [2] * 4
     assert mf.metadata["source_metadata"][0]["checkpoint_epochs"] == 0
-    sa = ViewSampler("sa", sa_iterations=200).sample(views, 1)
+    sa = ViewSampler(SourceSpec("sa", SaOptions(200))).sample(views, 1)
     assert sa.metadata["source_metadata"][0]["iterations"] == 200
     assert set(sa.view.tolist()) <= {0}

@@ -1,7 +1,10 @@
 """The typed seams: today's implementations satisfy their protocols, and a grasp source is
-added by registering it (one module plus its registration)."""
+added by registering it (its name, options and factory; a whole new source module is in
+``test_source_registry.py``)."""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -15,7 +18,12 @@ from trial.errors import GraspSourceError
 from trial.grasp_sources import (
     CandidateSet,
     GraspSource,
+    MultiFinGanOptions,
     SaGraspSource,
+    SaOptions,
+    SourceContext,
+    SourceOptions,
+    SourceSpec,
     grasp_source_names,
     make_grasp_source,
     register_grasp_source,
@@ -44,29 +52,61 @@ class _Fixed:
 
     name = "fixed"
 
-    def __init__(self, options):
-        self.hand, self.seed = options.hand, options.seed
+    def __init__(self, options, context):
+        self.hand, self.seed = context.hand, context.seed
 
     def generate(self, obj, table_plane_O=None, view=None) -> CandidateSet:
         return CandidateSet(True, "ok", np.eye(4)[None], np.zeros((1, 7)))
 
 
+@dataclass(frozen=True)
+class _NoOptions(SourceOptions):
+    pass
+
+
+class _Undecorated(SourceOptions):
+    count: int | None = None
+
+
 def test_a_registered_source_is_made_by_name(monkeypatch):
     monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
-    assert isinstance(make_grasp_source("sa", seed=1), SaGraspSource)
-    register_grasp_source("fixed", _Fixed)
+    assert isinstance(make_grasp_source(SourceSpec("sa"), SourceContext(seed=1)), SaGraspSource)
+    no_options = _NoOptions
+    register_grasp_source("fixed", no_options, _Fixed)
     assert grasp_source_names() == ("fixed", "multifingan", "sa")
-    source = make_grasp_source("fixed", seed=7)
+    source = make_grasp_source(SourceSpec("fixed"), SourceContext(seed=7))
     assert isinstance(source, GraspSource) and source.seed == 7
     assert source.generate(None).success
+    register_grasp_source("fixed", no_options, _Fixed)  # the same registration again: a no-op
     with pytest.raises(GraspSourceError, match="registered twice"):
-        register_grasp_source("fixed", lambda options: None)
+        register_grasp_source("fixed", no_options, lambda options, context: None)
     with pytest.raises(GraspSourceError, match="valid: fixed, multifingan, sa"):
-        make_grasp_source("graspit")
+        SourceSpec("graspit")
+    for not_options in (SourceOptions, _Undecorated, dict):  # no frozen dataclass of its own
+        with pytest.raises(GraspSourceError, match="frozen dataclass"):
+            register_grasp_source("loose", not_options, _Fixed)
+    assert "loose" not in grasp_source_names()
+    with pytest.raises(GraspSourceError, match="takes SaOptions, not MultiFinGanOptions"):
+        SourceSpec("sa", MultiFinGanOptions())
+
+
+def test_a_spec_is_a_name_and_that_sources_options_hashable_and_filled_in():
+    assert SourceSpec() == SourceSpec("sa") == SourceSpec("sa", SaOptions())
+    assert SourceSpec("sa", SaOptions(10)) != SourceSpec("sa")
+    cache = {SourceSpec("multifingan", MultiFinGanOptions("m.pt", 16)): 1}
+    assert cache[SourceSpec("multifingan", MultiFinGanOptions(checkpoint="m.pt", grasps=16))]
+    assert SourceSpec("sa", SaOptions(10)).key_fields() == {"source": "sa", "sa_iterations": 10}
+    assert SourceSpec("multifingan").key_fields() == {"source": "multifingan"}
+    assert SaOptions().record() == {"sa_iterations": 40_000}
+    assert MultiFinGanOptions(grasps=7).record() == {"checkpoint": None, "grasps": 7}
+    assert SourceSpec("multifingan").per_view(110).options.grasps == 110
+    assert SourceSpec("sa", SaOptions(10)).per_view(110) == SourceSpec("sa", SaOptions(10))
+    assert SourceSpec("sa").warm_up().options.iterations < 100
+    assert SourceSpec("multifingan").warm_up().options.grasps < 5
 
 
 def test_the_scenario_friction_reaches_annealing_and_evaluation():
-    source = make_grasp_source("sa", seed=0, sa_iterations=10, mu=0.7)
+    source = make_grasp_source(SourceSpec("sa", SaOptions(10)), SourceContext(mu=0.7))
     assert source.config.energy.quality.mu == 0.7
     assert source.config.evaluation.quality.mu == 0.7
     from cell.barrett import PAD_FRICTION
@@ -84,7 +124,8 @@ def test_multifingan_source_returns_grasps_the_evaluation_accepts(tmp_path):
     from trial.grasp_sources import SourceView
 
     checkpoint = MultiFinGan().save(tmp_path / "m.pt")
-    source = make_grasp_source("multifingan", seed=2, checkpoint=str(checkpoint), grasps=16)
+    source = make_grasp_source(SourceSpec("multifingan", MultiFinGanOptions(str(checkpoint), 16)),
+                               SourceContext(seed=2))
     info = ObjectInfo.from_sdf(ObjectSdf.from_mesh(trimesh.creation.box((0.05, 0.05, 0.1))))
     assert not source.generate(info).success  # no view: says why
     crop = np.zeros((256, 256, 4), np.float32)

@@ -42,7 +42,7 @@ def test_signal_handler_sets_the_request_then_a_second_one_interrupts():
     assert signal.getsignal(signal.SIGINT) is before  # restored
 
 
-def test_a_stop_during_a_stage_aborts_the_trial_and_ends_the_series(monkeypatch, tmp_path):
+def test_a_stop_during_a_stage_aborts_the_trial_and_ends_the_series(tmp_path):
     """Ctrl-C while the grasp source runs: the stage finishes, the trial ends right after it
     as aborted (its result unused), nothing moved, and the series runs no further trial."""
     import trial.run as run_module
@@ -56,10 +56,10 @@ def test_a_stop_during_a_stage_aborts_the_trial_and_ends_the_series(monkeypatch,
             stop.request(signal.SIGINT)  # as the handler would, while the stage runs
             return run_module.CandidateSet(False, "not used")
 
-    monkeypatch.setattr(run_module, "make_grasp_source", lambda *a, **k: _Source())
     config = SeriesConfig("no_camera", trials=3, trial=TrialConfig(oracle_perception=True))
     with TrialLog(tmp_path / "trials.sqlite") as log:
-        outcomes = list(run_series(load_scenario("no_camera"), config, log, stop=stop))
+        outcomes = list(run_series(load_scenario("no_camera"), config, log, stop=stop,
+                                   source=_Source()))
         rows = log.trials()
     assert len(outcomes) == 1 and len(rows) == 1
     row = rows[0]

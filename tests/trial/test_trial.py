@@ -15,7 +15,13 @@ from planner.motion import check_command_stream
 from station.scenario import load_scenario
 from station.streaming import CommandStream
 from trial.errors import GraspSourceError
-from trial.grasp_sources import make_grasp_source
+from trial.grasp_sources import (
+    MultiFinGanOptions,
+    SaOptions,
+    SourceContext,
+    SourceSpec,
+    make_grasp_source,
+)
 from trial.judge import JUDGED_PHASES, SimJudge
 from trial.log import TrialLog
 from trial.run import TrialConfig
@@ -38,7 +44,7 @@ def test_seeded_end_to_end_trials_on_a_primitive_succeed_and_are_logged(tmp_path
     knife-edge (seed 0 passed with the dependencies of 2026-12-15 and tips the cylinder over
     while closing with those of 2026-12-20, same code), so the test states a rate."""
     config = SeriesConfig("default", trials=3, seed=0,
-                          trial=TrialConfig(grasp_source="sa", sa_iterations=2000))
+                          trial=TrialConfig(SourceSpec("sa", SaOptions(2000))))
     with TrialLog(tmp_path / "trials.sqlite") as log:
         outcomes = list(run_series(load_scenario("default"), config, log, completer))
     results = [o.result for o in outcomes]
@@ -56,7 +62,7 @@ def test_seeded_end_to_end_trials_on_a_primitive_succeed_and_are_logged(tmp_path
         t, Q = log.trajectory(row.id)
         # --resume: the series is complete, nothing runs again.
         again = SeriesConfig("default", trials=3, seed=0, resume=True,
-                             trial=TrialConfig(grasp_source="sa", sa_iterations=2000))
+                             trial=TrialConfig(SourceSpec("sa", SaOptions(2000))))
         assert list(run_series(load_scenario("default"), again, log, completer)) == []
     assert len(rows) == 3 and [r.series_k for r in rows] == [0, 1, 2]
     assert {r.series_key for r in rows} == {config.key()}
@@ -91,8 +97,8 @@ def test_unreachable_object_fails_in_planning_and_commands_no_motion(tmp_path):
     scenario = load_scenario(data="""
 cameras: {}
 object: {name: box_5x5x5, X_WO: {translation: [1.0, 0.42, 0.025]}}""")
-    config = SeriesConfig("inline", trials=1, seed=1,
-                          trial=TrialConfig(sa_iterations=300, oracle_perception=True))
+    config = SeriesConfig("inline", trials=1, seed=1, trial=TrialConfig(
+        SourceSpec("sa", SaOptions(300)), oracle_perception=True))
     with TrialLog(tmp_path / "trials.sqlite") as log:
         (outcome,) = list(run_series(scenario, config, log))
         (row,) = log.trials()
@@ -218,9 +224,13 @@ def test_judge_fails_the_first_phase_that_does_not_hold(change, message):
 
 
 def test_grasp_sources(tmp_path):
-    assert make_grasp_source("sa", seed=3, sa_iterations=100).config.seed == 3
+    sa = make_grasp_source(SourceSpec("sa", SaOptions(100)), SourceContext(seed=3))
+    assert sa.config.seed == 3 and sa.config.iterations == 100
+    missing = SourceSpec("multifingan", MultiFinGanOptions(str(tmp_path / "missing.pt")))
     with pytest.raises(GraspSourceError, match="train_multifingan"):
-        make_grasp_source("multifingan", checkpoint=str(tmp_path / "missing.pt"))
+        make_grasp_source(missing)
+    with pytest.raises(GraspSourceError, match="train_multifingan"):
+        missing.options.check()  # what the apps check before any work
     with pytest.raises(GraspSourceError, match="valid: multifingan, sa"):
         make_grasp_source("graspit")
 
@@ -255,9 +265,8 @@ def test_replay_rebuilds_the_scenario_and_records_the_arm():
         replay_html("", t, Q)
 
 
-def test_a_stage_that_raises_ends_the_trial_as_an_error(monkeypatch, tmp_path):
+def test_a_stage_that_raises_ends_the_trial_as_an_error(tmp_path):
     """'The computation failed' is a logged failure of its stage, distinct from 'no grasp'."""
-    import trial.run as run_module
 
     class _Broken:
         hand = None
@@ -265,11 +274,10 @@ def test_a_stage_that_raises_ends_the_trial_as_an_error(monkeypatch, tmp_path):
         def generate(self, obj, table_plane_O=None, view=None):
             raise RuntimeError("solver crashed")
 
-    monkeypatch.setattr(run_module, "make_grasp_source", lambda *args, **kwargs: _Broken())
     scenario = load_scenario("no_camera")
     config = SeriesConfig("no_camera", trials=1, trial=TrialConfig(oracle_perception=True))
     with TrialLog(tmp_path / "trials.sqlite") as log:
-        (outcome,) = list(run_series(scenario, config, log))
+        (outcome,) = list(run_series(scenario, config, log, source=_Broken()))
         (row,) = log.trials()
     assert not outcome.result.success
     assert row.failed_stage == "grasp_source"
@@ -297,7 +305,7 @@ def test_multifingan_source_runs_a_trial_end_to_end(tmp_path, completer):
     from models.multifingan import MultiFinGan
     checkpoint = MultiFinGan().save(tmp_path / "untrained.pt", {"epochs_run": 0})
     config = SeriesConfig("default", trials=1, seed=0, trial=TrialConfig(
-        grasp_source="multifingan", checkpoint=str(checkpoint), grasps=60))
+        SourceSpec("multifingan", MultiFinGanOptions(str(checkpoint), 60))))
     with TrialLog(tmp_path / "trials.sqlite") as log:
         (outcome,) = list(run_series(load_scenario("default"), config, log, completer))
     result = outcome.result

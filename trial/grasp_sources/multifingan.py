@@ -9,12 +9,15 @@ table (``SamplingConfig.approach_cone_deg``). The pre-grasp posture of each gras
 posture opened by the small gap ``SamplingConfig.pregrasp_gap``, the refinement stopping the
 fingers on the table as on the object: the evaluation's close-hand closes from there, and so
 does the robot (it approaches in that posture, or a wider one where that approach would
-collide, ``PRESHAPE_OPENINGS``, then moves its fingers to it before closing)."""
+collide, ``PRESHAPE_OPENINGS``, then moves its fingers to it before closing). Its options: the
+checkpoint (``--checkpoint``; None: the committed one, loaded and checked before any work) and the
+grasps per view (``--grasps``); it needs the camera view (none with oracle perception)."""
 
 from __future__ import annotations
 
 import logging
 import time
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -33,12 +36,15 @@ from planner.hand import PlannerHand
 from trial.errors import GraspSourceError
 from trial.grasp_sources.base import (
     CandidateSet,
-    GraspSourceOptions,
+    SourceContext,
+    SourceOptionError,
+    SourceOptions,
     SourceView,
+    option,
     register_grasp_source,
 )
 
-__all__ = ["DEFAULT_GRASPS", "PRESHAPE_OPENINGS", "MultiFinGanGraspSource"]
+__all__ = ["DEFAULT_GRASPS", "PRESHAPE_OPENINGS", "MultiFinGanGraspSource", "MultiFinGanOptions"]
 
 LOGGER = logging.getLogger(__name__)
 
@@ -49,6 +55,39 @@ PRESHAPE_OPENINGS = (0.0, 0.25, 0.5, 1.0, PROXIMAL_MAX)
 pre-grasp itself (the refined posture opened by the gap), wider only where its straight
 approach would collide (fingers wrapped round the object cannot come straight at it); at the
 grasp pose the fingers then move to the pre-grasp and close from there."""
+WARM_UP_GRASPS = 2
+"""Grasps of the warm-up run (``MultiFinGanOptions.warm_up``)."""
+
+
+def _load(path: str | None) -> MultiFinGan:
+    """The network of ``path`` (None: the committed checkpoint); GraspSourceError else."""
+    try:
+        return MultiFinGan.load(path or DEFAULT_CHECKPOINT)
+    except MultiFinGanCheckpointError as exc:
+        raise SourceOptionError("multifingan", "checkpoint", str(exc)) from exc
+
+
+@dataclass(frozen=True)
+class MultiFinGanOptions(SourceOptions):
+    checkpoint: str | None = option(
+        "--checkpoint", "Multi-FinGAN checkpoint of the multifingan source",
+        "models/checkpoints/multifingan.pt", value_type=str, path=True)
+    grasps: int | None = option(
+        "--grasps", "grasps the multifingan source samples on a view (a trial has one view)",
+        str(DEFAULT_GRASPS), minimum=1)
+
+    def describe(self) -> dict:
+        path = str(self.checkpoint or DEFAULT_CHECKPOINT)
+        return {"checkpoint": path, "checkpoint_epochs": _load(path).record.get("epochs_run")}
+
+    def per_view(self, grasps: int) -> MultiFinGanOptions:
+        return replace(self, grasps=grasps)
+
+    def warm_up(self) -> MultiFinGanOptions:
+        return replace(self, grasps=WARM_UP_GRASPS)
+
+    def check(self) -> None:
+        _load(self.checkpoint)
 
 
 class MultiFinGanGraspSource:
@@ -64,13 +103,10 @@ class MultiFinGanGraspSource:
         self.sampling = sampling
 
     @classmethod
-    def from_options(cls, options: GraspSourceOptions) -> MultiFinGanGraspSource:
-        path = options.checkpoint or DEFAULT_CHECKPOINT
-        try:
-            model = MultiFinGan.load(path)
-        except MultiFinGanCheckpointError as exc:
-            raise GraspSourceError(f"multifingan: {exc}") from exc
-        return cls(model, options.grasps or DEFAULT_GRASPS, options.seed, options.hand)
+    def from_options(cls, options: MultiFinGanOptions, context: SourceContext
+                     ) -> MultiFinGanGraspSource:
+        return cls(_load(options.checkpoint), options.grasps or DEFAULT_GRASPS, context.seed,
+                   context.hand)
 
     def generate(self, obj: ObjectInfo, table_plane_O=None,
                  view: SourceView | None = None) -> CandidateSet:
@@ -106,4 +142,5 @@ class MultiFinGanGraspSource:
                             PRESHAPE_OPENINGS, close_from_pregrasp=True)
 
 
-register_grasp_source(MultiFinGanGraspSource.name, MultiFinGanGraspSource.from_options)
+register_grasp_source(MultiFinGanGraspSource.name, MultiFinGanOptions,
+                      MultiFinGanGraspSource.from_options, needs_view=True)

@@ -1,21 +1,29 @@
 """The ``sa`` grasp source: the GraspIt!-style simulated-annealing baseline
-(``planner.annealing``) on the estimated object."""
+(``planner.annealing``) on the estimated object. Its one option is the number of annealing
+iterations (``--sa-iterations``; None: GraspIt!'s full schedule); it does not look at the camera
+view, so on rendered views it runs once per object (``grasp_data.sampling``)."""
 
 from __future__ import annotations
 
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from planner.annealing import AnnealingConfig, plan_grasps_sa
+from planner.annealing import FULL_ITERATIONS, AnnealingConfig, plan_grasps_sa
 from planner.evaluate import ObjectInfo
 from planner.hand import PlannerHand
-from trial.grasp_sources.base import CandidateSet, GraspSourceOptions, register_grasp_source
+from trial.grasp_sources.base import (
+    CandidateSet,
+    SourceContext,
+    SourceOptions,
+    option,
+    register_grasp_source,
+)
 
-__all__ = ["SaGraspSource"]
+__all__ = ["SaGraspSource", "SaOptions"]
 
 LOGGER = logging.getLogger(__name__)
 
@@ -23,6 +31,27 @@ LOGGER = logging.getLogger(__name__)
 BLOCKS = 50
 """The schedule runs in this many blocks, ``should_stop`` read after each: GraspIt!'s full
 schedule took 25-27 s here, so a stop waits about half a second."""
+WARM_UP_ITERATIONS = 50
+"""Iterations of the warm-up run that compiles the annealing kernel (``SaOptions.warm_up``)."""
+
+
+@dataclass(frozen=True)
+class SaOptions(SourceOptions):
+    iterations: int | None = option(
+        "--sa-iterations", "annealing iterations of the sa source",
+        f"GraspIt!'s full schedule, {FULL_ITERATIONS}, its step counter running from 30000 to "
+        "70000", minimum=1, logged="sa_iterations")
+    """None: GraspIt!'s full schedule (``planner.annealing.FULL_ITERATIONS``)."""
+
+    def record(self) -> dict:
+        return {"sa_iterations": FULL_ITERATIONS if self.iterations is None
+                else self.iterations}
+
+    def describe(self) -> dict:
+        return {**self.record(), "sa_full_schedule": self.iterations is None}
+
+    def warm_up(self) -> SaOptions:
+        return SaOptions(WARM_UP_ITERATIONS)
 
 
 class SaGraspSource:
@@ -38,11 +67,11 @@ class SaGraspSource:
         self.should_stop = should_stop
 
     @classmethod
-    def from_options(cls, options: GraspSourceOptions) -> SaGraspSource:
-        config = AnnealingConfig(seed=options.seed).with_friction(options.mu)
-        if options.sa_iterations is not None:
-            config = config.with_iterations(options.sa_iterations)
-        return cls(config, options.hand, options.should_stop)
+    def from_options(cls, options: SaOptions, context: SourceContext) -> SaGraspSource:
+        config = AnnealingConfig(seed=context.seed).with_friction(context.mu)
+        if options.iterations is not None:
+            config = config.with_iterations(options.iterations)
+        return cls(config, context.hand, context.should_stop)
 
     def generate(self, obj: ObjectInfo, table_plane_O=None, view=None) -> CandidateSet:
         """Candidates on ``obj``; ``table_plane_O``: ``(nx, ny, nz, offset)`` of the table in O
@@ -72,4 +101,4 @@ class SaGraspSource:
                             timings, meta)
 
 
-register_grasp_source(SaGraspSource.name, SaGraspSource.from_options)
+register_grasp_source(SaGraspSource.name, SaOptions, SaGraspSource.from_options)
