@@ -36,7 +36,6 @@ import logging
 import sys
 from pathlib import Path
 
-from objects.user import is_mesh_path
 from trial import inputs
 from trial.cli import run_app, summary
 from trial.grasp_sources import grasp_source_names, grasp_source_type
@@ -159,37 +158,13 @@ def _line(outcome) -> str:
             f"(mu {record.mu:.2f}, {record.num_candidates} candidates, {wall:.0f} s)")
 
 
-def _with_own_mesh(scenario, args):
-    """The scenario holding the user's mesh (built and cached as an object of set ``user``)."""
-    from objects import DEFAULT_DENSITY
-    from objects.user import DEFAULT_USER_ROOT, UserMeshConfig, user_object
-
-    density = DEFAULT_DENSITY if args.density is None else args.density
-    record = user_object(args.object, DEFAULT_USER_ROOT,
-                         UserMeshConfig(scale=args.scale or 1.0, density=density,
-                                        repair=args.repair))
-    _log.info("own object %s: %.3f kg, extents %s m", record.name, record.mass,
-              record.extents.round(3).tolist())
-    obj = dataclasses.replace(scenario.object, set="user", name=record.name,
-                              root=str(DEFAULT_USER_ROOT.resolve()), density=density)
-    return dataclasses.replace(scenario, object=obj)
-
-
 def _checked(args):
     """Every input checked, nothing loaded but what the checks must read; InputError else.
     Returns the scenario, whether the object is a mesh file of the user's, the completer and
     the grasp source's spec."""
-    check = inputs.check_number
-    check("--trials", args.trials, 1, integer=True)
+    inputs.check_number("--trials", args.trials, 1, integer=True)
     spec = source_spec_from_args(args.grasp_source, args)  # its options only, in range
-    check("--scale", args.scale, 0, exclusive_minimum=True)
-    check("--density", args.density, 0, exclusive_minimum=True)
-    own_mesh = args.object is not None and is_mesh_path(args.object)
-    for option, given in (("--scale", args.scale is not None),
-                          ("--density", args.density is not None), ("--repair", args.repair)):
-        if given and not own_mesh:
-            raise inputs.InputError(f"{option} is for a mesh file of your own given with "
-                                    "--object FILE; this run grasps a known object")
+    own_mesh = inputs.check_mesh_options(args.object, args.scale, args.density, args.repair)
     # Options of the other mode: an error, not ignored.
     cell_only = (("--lcm-url", args.lcm_url is not None),
                  ("--camera-serial", args.camera_serial is not None),
@@ -256,6 +231,7 @@ def _main(argv=None) -> int:
     _logging(args.verbose)
     from trial.run import TrialConfig
     from trial.series import SeriesConfig
+    from trial.setup import with_user_mesh
 
     base, own_mesh, completer, spec = _checked(args)
     trial = TrialConfig(spec, oracle_perception=args.oracle_perception)
@@ -267,7 +243,7 @@ def _main(argv=None) -> int:
     random_pose = None if args.pose is None else args.pose == "random"
     if own_mesh:
         random_pose = True if random_pose is None else random_pose  # rest it on the table
-        base = _with_own_mesh(base, args)
+        base = with_user_mesh(base, args.object, args.scale, args.density, args.repair)
     config = SeriesConfig(name, None if own_mesh else args.object, args.set, args.split,
                           random_pose, args.trials, args.seed, trial, args.record,
                           args.artifacts, resume=args.resume)

@@ -32,6 +32,7 @@ __all__ = [
     "check_completion",
     "check_grasp_file",
     "check_grasps_match",
+    "check_mesh_options",
     "check_number",
     "check_object",
     "check_output",
@@ -98,6 +99,23 @@ def check_user_mesh(path: str | Path, scale: float = 1.0, repair: bool = False
         return read_user_mesh(path, scale, repair)[0]
     except ObjectsError as error:
         raise InputError(str(error)) from error
+
+
+def check_mesh_options(obj: str | None, scale: float | None = None,
+                       density: float | None = None, repair: bool = False) -> bool:
+    """Whether ``obj`` (an app's ``--object``) names a mesh file of the user's rather than an
+    object; ``--scale`` and ``--density`` must then be > 0, and they and ``--repair`` are only
+    for such a file (the mesh itself: :func:`check_user_mesh`)."""
+    from objects.user import is_mesh_path
+    check_number("--scale", scale, 0, exclusive_minimum=True)
+    check_number("--density", density, 0, exclusive_minimum=True)
+    mesh_file = obj is not None and is_mesh_path(obj)
+    for option, given in (("--scale", scale is not None), ("--density", density is not None),
+                          ("--repair", repair)):
+        if given and not mesh_file:
+            raise InputError(f"{option} is for a mesh file of your own given with --object "
+                             "FILE; this run grasps a known object")
+    return mesh_file
 
 
 def check_object(name: str, object_set: str, split: str | None, root: str | Path) -> None:

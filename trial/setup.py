@@ -1,6 +1,6 @@
-"""Setting up trials: which object (a name, or drawn from a set and split), where it rests on the
-table (the scenario's pose, or a seeded random upright pose), and the identifiers the log keeps
-(scenario hash, code revision)."""
+"""Setting up trials: which object (a name, or drawn from a set and split, or a mesh file of the
+user's: :func:`with_user_mesh`), where it rests on the table (the scenario's pose, or a seeded
+random upright pose), and the identifiers the log keeps (scenario hash, code revision)."""
 
 from __future__ import annotations
 
@@ -20,7 +20,8 @@ from trial.log_io import code_revision, scenario_hash
 from trial.perception_stage import true_object_mesh
 from trial.run import TrialContext
 
-__all__ = ["ObjectChoice", "PlacementConfig", "choose_object", "place_object", "trial_context"]
+__all__ = ["ObjectChoice", "PlacementConfig", "choose_object", "place_object", "trial_context",
+           "with_user_mesh"]
 
 LOGGER = logging.getLogger(__name__)
 OBJECT_SETS = ("primitives", "ycb", "egad")
@@ -106,6 +107,25 @@ def place_object(scenario: Scenario, choice: ObjectChoice, rng: np.random.Genera
                             keep_out=board_footprint(scenario))
         obj = dataclasses.replace(obj, X_WO=Transform(X_WO), random_on_table=None)
     return dataclasses.replace(scenario, object=obj).validate()
+
+
+def with_user_mesh(scenario: Scenario, path, scale: float | None = None,
+                   density: float | None = None, repair: bool = False) -> Scenario:
+    """A copy of ``scenario`` holding the user's mesh file ``path`` (``scale`` to metres,
+    default 1; ``density`` [kg/m^3], default ``objects.DEFAULT_DENSITY``; ``repair`` when it is
+    not watertight) as an object of set ``user``, built on first use and cached under
+    ``objects.user.DEFAULT_USER_ROOT``."""
+    from objects import DEFAULT_DENSITY
+    from objects.user import DEFAULT_USER_ROOT, UserMeshConfig, user_object
+
+    density = DEFAULT_DENSITY if density is None else density
+    record = user_object(path, DEFAULT_USER_ROOT,
+                         UserMeshConfig(scale=scale or 1.0, density=density, repair=repair))
+    LOGGER.info("own object %s: %.3f kg, extents %s m", record.name, record.mass,
+                record.extents.round(3).tolist())
+    obj = dataclasses.replace(scenario.object or ObjectConfig(), set="user", name=record.name,
+                              root=str(DEFAULT_USER_ROOT.resolve()), density=density)
+    return dataclasses.replace(scenario, object=obj)
 
 
 def trial_context(scenario: Scenario, scenario_name: str, choice: ObjectChoice,

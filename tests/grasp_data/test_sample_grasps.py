@@ -44,3 +44,33 @@ def test_bad_input_exits_2(tmp_path, capsys):
     assert app.main(["--source", "sa", "--object", "no_such_box",
                      "--out", str(tmp_path / "g.json")]) == 2
     assert not (tmp_path / "g.json").exists()
+
+
+def test_a_mesh_file_of_ones_own_is_sampled_as_the_trial_takes_it(tmp_path, monkeypatch,
+                                                                  capsys):
+    """``--object FILE --scale``: the mesh read and checked as ``run_grasp_trial`` does, built
+    once as an object of set ``user`` (under ``data/user_objects`` of the working directory)
+    and sampled on views of the twin like a named object."""
+    import trimesh
+
+    monkeypatch.chdir(tmp_path)
+    trimesh.creation.box((60.0, 60.0, 120.0)).export(tmp_path / "box_mm.stl")
+    out = tmp_path / "own.json"
+    assert app.main(["--source", "sa", "--sa-iterations", "300", "--object",
+                     str(tmp_path / "box_mm.stl"), "--scale", "0.001", "--views", "1",
+                     "--out", str(out)]) == 0
+    grasps = load_grasps(out)
+    assert grasps.object["set"] == "user" and len(grasps.grasps) > 0
+    np.testing.assert_allclose(grasps.metadata["object_extents_m"], [0.06, 0.06, 0.12],
+                               atol=1e-4)
+    assert grasps.metadata["views_ok"] == 1
+    assert (tmp_path / "data" / "user_objects").is_dir()
+    capsys.readouterr()
+    # In millimetres without --scale: refused before any work, as by run_grasp_trial.
+    assert app.main(["--source", "sa", "--object", str(tmp_path / "box_mm.stl"),
+                     "--out", str(tmp_path / "g.json")]) == 2
+    assert "--scale 0.001" in capsys.readouterr().err
+    assert app.main(["--source", "sa", "--object", "box_6x6x12", "--scale", "0.001",
+                     "--out", str(tmp_path / "g.json")]) == 2
+    assert "--scale is for a mesh file" in capsys.readouterr().err
+    assert not (tmp_path / "g.json").exists()
