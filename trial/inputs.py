@@ -4,7 +4,8 @@ simulation starts, and a bad input is an :class:`InputError` whose message says 
 
 The checks delegate to the layer that owns each fact: mesh units and watertightness to
 ``objects.user``, scenario files and names to ``station.scenario``, the object sets to the
-manifest, checkpoints to their loaders, grasp files to ``planner.grasp_io``.
+manifest, grasp files to ``planner.grasp_io``; a grasp source's options are checked by the
+source (``trial.grasp_sources.arguments``).
 """
 
 from __future__ import annotations
@@ -28,10 +29,10 @@ __all__ = [
     "EXIT_BAD_INPUT",
     "InputError",
     "check_camera",
-    "check_checkpoint",
     "check_completion",
     "check_grasp_file",
     "check_grasps_match",
+    "check_mesh_options",
     "check_number",
     "check_object",
     "check_output",
@@ -100,6 +101,23 @@ def check_user_mesh(path: str | Path, scale: float = 1.0, repair: bool = False
         raise InputError(str(error)) from error
 
 
+def check_mesh_options(obj: str | None, scale: float | None = None,
+                       density: float | None = None, repair: bool = False) -> bool:
+    """Whether ``obj`` (an app's ``--object``) names a mesh file of the user's rather than an
+    object; ``--scale`` and ``--density`` must then be > 0, and they and ``--repair`` are only
+    for such a file (the mesh itself: :func:`check_user_mesh`)."""
+    from objects.user import is_mesh_path
+    check_number("--scale", scale, 0, exclusive_minimum=True)
+    check_number("--density", density, 0, exclusive_minimum=True)
+    mesh_file = obj is not None and is_mesh_path(obj)
+    for option, given in (("--scale", scale is not None), ("--density", density is not None),
+                          ("--repair", repair)):
+        if given and not mesh_file:
+            raise InputError(f"{option} is for a mesh file of your own given with --object "
+                             "FILE; this run grasps a known object")
+    return mesh_file
+
+
 def check_object(name: str, object_set: str, split: str | None, root: str | Path) -> None:
     """``name`` (or ``random``) is an object of ``object_set``/``split`` under ``root``; the
     message lists what there is, or the command that makes the sets."""
@@ -124,20 +142,6 @@ def check_object(name: str, object_set: str, split: str | None, root: str | Path
         shown = ", ".join(names[:12]) + (", ..." if len(names) > 12 else "")
         raise InputError(f"unknown object {name!r}: not a {object_set} object"
                          f"{f' of split {split}' if split else ''}{where}; valid: {shown}")
-
-
-def check_checkpoint(source: str, path: str | Path | None):
-    """The grasp network of ``source`` loaded from ``path`` (None: the committed one), or
-    None for a source without one; a missing or unreadable file is an InputError."""
-    if source != "multifingan":
-        if path is not None:
-            raise InputError(f"--checkpoint is for the multifingan source, not {source!r}")
-        return None
-    from models.multifingan import DEFAULT_CHECKPOINT, MultiFinGan, MultiFinGanCheckpointError
-    try:
-        return MultiFinGan.load(path or DEFAULT_CHECKPOINT)
-    except MultiFinGanCheckpointError as error:
-        raise InputError(f"--checkpoint: {error}") from error
 
 
 def check_completion(method: str | None, checkpoint: str | Path | None = None):
