@@ -150,8 +150,11 @@ def test_multifingan_source_returns_grasps_the_evaluation_accepts(tmp_path):
     from trial.grasp_sources.multifingan import PRESHAPE_OPENINGS
     table_O = np.array([0.0, 0.0, 1.0, 0.05])  # the box's bottom face on the table
     on_table = source.generate(info, table_O, view=SourceView(crop, mask, X_WC, X_WO))
-    assert np.all(on_table.X_OH[:, :3, 2] @ table_O[:3] <= 1e-6)
-    assert np.any(on_table.X_OH[:, :3, 2] @ table_O[:3] > -0.3)  # side approaches too
+    from models.multifingan import SamplingConfig
+    edge = -np.cos(np.radians(SamplingConfig().approach_cone_deg))  # the cap's rim
+    along_up = on_table.X_OH[:, :3, 2] @ table_O[:3]
+    assert np.all(along_up <= 1e-6) and np.all(along_up <= edge + 1e-6)
+    assert np.any(along_up > edge - 0.1)  # out to the rim of the cap, not only from above
     assert np.any(on_table.q_pregrasp[:, 1:4] > 0.2)
     assert on_table.preshape_openings == PRESHAPE_OPENINGS and PRESHAPE_OPENINGS[0] == 0.0
     assert on_table.close_from_pregrasp and not source.generate(info).close_from_pregrasp
