@@ -64,6 +64,10 @@ def _parse(argv):
     p.add_argument("--seed", type=int, default=0, help="pose k of an object uses seed + k")
     p.add_argument("--scenario", default="default")
     p.add_argument("--objects-root", type=Path, default=Path("data/objects"))
+    p.add_argument("--data", type=Path, default=Path("data/grasps"),
+                   help="Multi-FinGAN's training data (apps/make_grasp_data.py --out): the "
+                        "report compares the generated grasps' shapes with its train split's, "
+                        "where it is there")
     p.add_argument("--out", type=Path, default=Path("results/benchmark"))
     p.add_argument("--workers", type=int, default=2, help="local processes")
     p.add_argument("--ray-address", default=None,
@@ -159,7 +163,8 @@ def _main(argv=None) -> int:
     measured = [r.extra["benchmark"]["quality"].get("eps10") for r in rows]
     measured += [float(r.success) for r in rows if r.failed_stage not in EXCLUDED_STAGES]
     require_results("benchmark", measured)
-    report, files = write_report(rows, args.out, config)
+    from grasp_data.card import split_shapes
+    report, files = write_report(rows, args.out, config, split_shapes(args.data, "train"))
     print(Path(args.out / "report.md").read_text())
     print("wrote " + ", ".join(str(f) for f in files))
     return 0

@@ -65,14 +65,17 @@ __all__ = ["EXCLUDED_STAGES", "GOALS", "build_report", "write_report"]
 _log = logging.getLogger(__name__)
 
 
-def build_report(rows, config=None) -> dict:
-    """The report as a dict (module docstring) of the unit rows ``rows``."""
+def build_report(rows, config=None, data_shapes: dict | None = None) -> dict:
+    """The report as a dict (module docstring) of the unit rows ``rows``; ``data_shapes``: the
+    training data's grasp shapes (``grasp_data.card.split_shapes``) to compare the generated
+    ones with, or None."""
     rows = [r for r in rows if (r.extra or {}).get("benchmark")]
     sources = sorted({source_of(r) for r in rows},
                      key=lambda s: (s != LEARNED, s != BASELINE, s))
     sets = sorted({r.object_set for r in rows})
     paper = table_one(rows, sources, sets, "paper")
     three = table_three(rows, sources, sets)
+    shaped = shapes(rows, sources)
     variants = table_variants(rows, sets)
     objects = sorted({(r.object_set, r.object_name) for r in rows})
     grid = {f"{s}/{n}": {f"{source_of(r)}/pose{pose_of(r)}": (
@@ -86,12 +89,13 @@ def build_report(rows, config=None) -> dict:
         "no_usable_view": dict(Counter(source_of(r) for r in rows
                                        if quality_of(r).get("status") != "ok")),
         "table_one": paper, "table_one_trial": table_one(rows, sources, sets, "table"),
-        "shapes": shapes(rows, sources), "table_two": table_two(rows), "table_three": three,
+        "shapes": shaped, "data_shapes": data_shapes, "table_two": table_two(rows),
+        "table_three": three,
         "variants": variants,
         "failures": {s: dict(Counter(failure(r) for r in judged(rows)
                                      if source_of(r) == s).most_common()) for s in sources},
         "executed": executed(rows, sources), "success_grid": grid,
-        "alpha": GOALS["alpha"], "goals": goals(paper, three, variants)}
+        "alpha": GOALS["alpha"], "goals": goals(paper, three, variants, shaped, data_shapes)}
 
 
 def _plots(rows, report: dict, folder: Path) -> list[Path]:
@@ -145,15 +149,16 @@ def _plots(rows, report: dict, folder: Path) -> list[Path]:
     return written
 
 
-def write_report(rows, folder: Path, config=None) -> tuple[dict, list[Path]]:
+def write_report(rows, folder: Path, config=None, data_shapes: dict | None = None
+                 ) -> tuple[dict, list[Path]]:
     """Write ``report.json``, ``report.md`` and the PNGs into ``folder``; the report and the
-    files written."""
+    files written (``data_shapes``: as :func:`build_report`)."""
     from trial.report_plots import write_report_plots
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     rows = [r for r in rows if (r.extra or {}).get("benchmark")]
-    report = build_report(rows, config)
+    report = build_report(rows, config, data_shapes)
     pngs = _plots(rows, report, folder) + write_report_plots(judged(rows), folder)
     (folder / "report.json").write_text(json.dumps(report, indent=1, default=str) + "\n")
     (folder / "report.md").write_text(markdown(report, pngs))

@@ -13,12 +13,26 @@ import math
 
 from experiment.report_tables import BASELINE, LEARNED
 
-__all__ = ["GOALS", "goals", "margin_p"]
+__all__ = ["GOALS", "SHARES", "goals", "margin_p", "shape_differences"]
 
-GOALS = {"speed_ratio": 30.0, "success_rate": 0.80, "success_margin": 0.15, "alpha": 0.05}
+GOALS = {"speed_ratio": 30.0, "success_rate": 0.80, "success_margin": 0.15, "alpha": 0.05,
+         "shape_points": 0.10}
 """The project's goals: Multi-FinGAN's epsilon above SA's (one-sided p < alpha) and its
 interpenetration no worse, sampling >= 30x faster, physics success >= 80 % and >= 15 points above
-SA (one-sided p < alpha)."""
+SA (one-sided p < alpha); its Table I grasps' shares (approach from above / the side / below,
+palm contact, each class) within ``shape_points`` of the training data's."""
+
+SHARES = ("from_above", "from_side", "from_below", "palm_contact")
+"""The shares of a grasp-shape summary compared with the data's (besides each class's)."""
+
+
+def shape_differences(generated: dict, data: dict) -> dict[str, float]:
+    """{share: generated - data} of two grasp-shape summaries (``pool_shapes``' layout): the
+    approach and palm-contact shares and each class's (``class <name>``)."""
+    out = {k: float(generated[k] - data[k]) for k in SHARES}
+    for name, share in data["classes"].items():
+        out[f"class {name}"] = float(generated["classes"].get(name, 0.0) - share)
+    return out
 
 
 def _restricted(p1: float, p2: float, n1: int, n2: int, margin: float) -> tuple[float, float]:
@@ -113,12 +127,31 @@ def _significant(p: float | None, alpha: float, figure: str) -> dict:
     return {"met": p is not None and p < alpha, "p": p, "figure": figure}
 
 
-def goals(table_one: dict, table_three: dict, variants: dict | None = None) -> dict:
-    """{goal: {"met", "p", "figure"}} of the paper's Table I, the Table III analogue and the
-    full model against its variants (``report_tables.table_variants``)."""
+def _shape_goal(shapes: dict | None, data_shapes: dict | None) -> dict:
+    generated = (shapes or {}).get(LEARNED)
+    if not generated or not data_shapes:
+        return {}
+    diff = shape_differences(generated, data_shapes)
+    worst = max(diff, key=lambda k: abs(diff[k]))
+    points = GOALS["shape_points"] * 100
+    return {f"generated grasp shares within {points:.0f} points of the data's": {
+        "met": all(abs(v) <= GOALS["shape_points"] for v in diff.values()), "p": None,
+        "figure": f"largest difference {worst} {diff[worst] * 100:+.1f} points (data: the "
+                  f"{data_shapes['split']} split, {data_shapes['n']} grasps; "
+                  f"{sum(abs(v) > GOALS['shape_points'] for v in diff.values())} of "
+                  f"{len(diff)} shares beyond)"}}
+
+
+def goals(table_one: dict, table_three: dict, variants: dict | None = None,
+          shapes: dict | None = None, data_shapes: dict | None = None) -> dict:
+    """{goal: {"met", "p", "figure"}} of the paper's Table I, the Table III analogue, the
+    full model against its variants (``report_tables.table_variants``) and, given the training
+    data's shapes (``grasp_data.card.split_shapes``), the generated grasps' shapes
+    (``report_tables.shapes``) against them."""
     alpha = GOALS["alpha"]
     out = _table_one_goals(table_one, alpha)
     out.update(_variant_goals(variants or {}, alpha))
+    out.update(_shape_goal(shapes, data_shapes))
     mf, sa = table_three.get(LEARNED), table_three.get(BASELINE)
     if mf and mf["overall"]["trials"]:
         o = mf["overall"]

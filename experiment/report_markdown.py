@@ -91,13 +91,21 @@ def _shapes(report: dict) -> list[str]:
               "a contact on the palm; classes: the taxonomy rule on the closed posture.", "",
               "| source | units | grasps | above | side | below | palm gap q10 / q25 / q50 / "
               "q75 / q90 [mm] | palm contact | classes |", "|---|---|---|---|---|---|---|---|---|"]
-    for source, s in report["shapes"].items():
+    data = report.get("data_shapes")
+    rows = list(report["shapes"].items())
+    if data:
+        rows.append((f"training data ({data['split']} split)", {**data, "units":
+                                                                f"{data['objects']} objects"}))
+    for source, s in rows:
         gap = " / ".join(f"{v:.1f}" for v in s["palm_gap_mm"].values())
         classes = ", ".join(f"{name} {share:.0%}" for name, share in s["classes"].items()
                             if share > 0)
         lines.append(f"| {source} | {s['units']} | {s['n']} | {_share(s['from_above'])} | "
                      f"{_share(s['from_side'])} | {_share(s['from_below'])} | {gap} | "
                      f"{_share(s['palm_contact'])} | {classes} |")
+    if not data:
+        lines += ["", "The training data's shapes are not in this report (no complete split "
+                      "under the benchmark's `--data`)."]
     return lines
 
 

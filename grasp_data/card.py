@@ -92,6 +92,25 @@ def pooled_shapes(rows: list[dict]) -> dict | None:
             "palm_contact": sum(r["palm_contacts"] for r in rows) / max(n, 1)}
 
 
+def split_shapes(out: Path, split: str) -> dict | None:
+    """The split's grasp shapes and class shares in the layout of the benchmark's pooled
+    shapes (``experiment.grasp_shapes.pool_shapes``: shares from above / the side / below, palm
+    gap quantiles [mm], palm-contact share, class shares), with the split and its object count;
+    None without complete objects or with data made before the shapes were recorded."""
+    rows = split_summaries(Path(out), split) if complete_objects(Path(out), split) else []
+    shapes = pooled_shapes(rows)
+    if shapes is None:
+        return None
+    total = np.array([[r["grasps_per_class"][c] for c in GRASP_CLASSES] for r in rows]).sum(0)
+    gap = shapes["palm_gap_m"] or {}
+    return {"split": split, "objects": len(rows), "n": shapes["n"],
+            **{k: float(shapes[k]) for k in ("from_above", "from_side", "from_below")},
+            "palm_gap_mm": {k: v * 1e3 for k, v in gap.items()},
+            "palm_contact": float(shapes["palm_contact"]),
+            "classes": {name: float(total[i] / max(total.sum(), 1))
+                        for i, name in enumerate(GRASP_CLASSES)}}
+
+
 def shape_lines(rows: list[dict]) -> list[str]:
     """The card's lines on the grasp shapes of a split."""
     shapes = pooled_shapes(rows)

@@ -197,3 +197,61 @@ def test_the_full_model_against_its_variant_is_paired_by_unit(tmp_path):
     assert not goal["met"] and goal["p"] is None  # every pair concordant: no test
     goal = report["goals"]["top-10 epsilon above multifingan:untrained (p < 0.05)"]
     assert not goal["met"] and goal["p"] is None  # equal epsilon in every pair
+
+
+def _data_split(root, split, objects):
+    """A grasp-data split of summaries only (the card's inputs), one folder per object."""
+    import json
+
+    from cell.taxonomy import GRASP_CLASSES
+    from grasp_data.store import OBJECT_FILES, objects_dir
+    for name, (above, side, palm, per_class, gaps) in objects.items():
+        folder = objects_dir(root, split) / name
+        folder.mkdir(parents=True)
+        for f in OBJECT_FILES:
+            (folder / f).write_bytes(b"")
+        (folder / "object.json").write_text(json.dumps({
+            "approach_counts": {"above": above, "side": side, "below": 0},
+            "palm_gaps_mm": gaps, "palm_contacts": palm,
+            "grasps_per_class": dict(zip(GRASP_CLASSES, per_class, strict=True))}))
+    return root
+
+
+def test_the_generated_shapes_are_compared_with_the_training_datas(tmp_path):
+    from grasp_data.card import split_shapes
+    root = _data_split(tmp_path / "data", "train", {
+        "a": (3, 1, 2, [4, 0, 0, 0, 0, 0, 0], [0.0, 1.0, 2.0, 3.0]),
+        "b": (1, 5, 4, [0, 0, 0, 0, 0, 0, 6], [4.0, 5.0, 6.0, 7.0, 8.0, 9.0])})
+    data = split_shapes(root, "train")
+    assert (data["objects"], data["n"]) == (2, 10)
+    assert (data["from_above"], data["from_side"], data["palm_contact"]) == (0.4, 0.6, 0.6)
+    assert data["classes"]["small_wrap"] == 0.4 and data["classes"]["pinch"] == 0.6
+    assert data["palm_gap_mm"]["q50"] == pytest.approx(4.5)
+    assert split_shapes(tmp_path / "nothing", "train") is None
+    config = BenchmarkConfig(sets=("egad",))
+    goal = "generated grasp shares within 10 points of the data's"
+
+    def report_of(shape):
+        record = fake_record(Unit("egad", "egad_0", "test", 0, "multifingan"), config)
+        record.extra["benchmark"]["quality"]["shape"] = shape
+        return write_report(_rows([record]), tmp_path / "out", None, data)[0]
+
+    # 5 grasps: 2 from above (40 %), 3 from the side, 3 on the palm (60 %), 2 small wraps and
+    # 3 pinches: the data's shares exactly.
+    close = report_of(_shape([2, 3, 0], 3, [2, 0, 0, 0, 0, 0, 3], [1.0, 2.0, 3.0, 4.0, 5.0]))
+    assert close["goals"][goal]["met"]
+    text = (tmp_path / "out" / "report.md").read_text()
+    assert "| training data (train split) | 2 objects | 10 | 40% | 60% | 0% |" in text
+    # One pinch more and one small wrap less: 20 points off on each.
+    far = report_of(_shape([2, 3, 0], 3, [1, 0, 0, 0, 0, 0, 4], [1.0, 2.0, 3.0, 4.0, 5.0]))
+    assert not far["goals"][goal]["met"]
+    assert "+20.0 points" in far["goals"][goal]["figure"] or \
+        "-20.0 points" in far["goals"][goal]["figure"]
+    assert "2 of 11 shares beyond" in far["goals"][goal]["figure"]
+    # Without the data the report says so and sets no such goal.
+    record = fake_record(Unit("egad", "egad_0", "test", 0, "multifingan"), config)
+    record.extra["benchmark"]["quality"]["shape"] = _shape([2, 3, 0], 3, [2, 0, 0, 0, 0, 0, 3],
+                                                           [1.0])
+    alone, _ = write_report(_rows([record]), tmp_path / "alone")
+    assert goal not in alone["goals"]
+    assert "not in this report" in (tmp_path / "alone" / "report.md").read_text()
