@@ -10,7 +10,8 @@ PNGs.
   the median over the pairs of SA's sampling time over the source's.
 - **Table I as the trial filters** (``table_one_trial``): the same of the grasps whose hand
   stays above the true table (``experiment.table_one``), with their count and share.
-- **Grasp shapes** of the Table I grasps per source, pooled over units (``shapes``).
+- **Grasp shapes** of the Table I grasps per source, pooled over units (``shapes``), beside the
+  training data's (``data_shapes``, the train split's card) where the app gives them.
 - **Table II** (EGAD): each ablation checkpoint (``multifingan:<name>``) against the full model,
   when the run has any.
 - **Variants** (every set): each other checkpoint run beside the full model (``--variant``,
