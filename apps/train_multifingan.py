@@ -170,15 +170,16 @@ def _record_markdown(path: Path, record: dict, curves: Path | None) -> Path:
                  else "* Curves: not written (no matplotlib)"), "",
              "Validation as the trial sees grasps (`grasp_data.validation`; records from before "
              "the table-aware validation have no table-feasible share: table-free validation).", "",
-             "| epoch | lr | class | critic | contact [m] | interp | val top-10 eps | "
-             "val top-10 interp [cm^3] | val FC share | val table-feasible | val class F1 | s |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| epoch | lr | class | critic | contact [m] | interp | table [m] | val top-10 eps "
+             "| val top-10 interp [cm^3] | val FC share | val table-feasible | val class F1 | s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     initial = record.get("untrained_validation")
     if initial:  # epoch 0: the seeded initial weights, before any training
         rows = [{"epoch": "0 (untrained)", **initial}, *rows]
     for r in rows:
         cells = [_cell(r, "lr", "{:.2e}")] + [_cell(r, k) for k in (
-            "classification", "critic", "contact", "interpenetration", "val_top_epsilon",
+            "classification", "critic", "contact", "interpenetration", "table",
+            "val_top_epsilon",
             "val_top_interpenetration_cm3", "val_force_closure", "val_table_feasible",
             "val_class_f1")]
         lines.append(f"| {r['epoch']} | " + " | ".join(cells)
