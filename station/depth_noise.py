@@ -18,14 +18,13 @@ frame:
 carries every simulated depth port (noise enabled or not), reads both as 0, so the twin's port
 follows the one convention of the port contract. The frame's noise is drawn from
 ``(seed, camera, simulation time in microseconds)``: one frame is the same however often it is
-read, two frames at different times differ, and a run repeats for its seed."""
+read, two frames at different times differ, and a run repeats for its seed.
 
-# No ``from __future__ import annotations``: Drake's YAML loader reads the dataclass's field
-# types, which must be types, not strings.
+Its settings, ``DepthNoiseConfig`` (the scenario's ``depth_noise``), are defined with the other
+parts of the scenario in :mod:`station.scenario`."""
 
 import math
 import zlib
-from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -33,59 +32,9 @@ from pydrake.systems.framework import LeafSystem
 from pydrake.systems.sensors import ImageDepth32F
 from scipy import ndimage
 
-from cell.d435 import D435_BASELINE_M, D435_DEPTH_UNIT_M, D435_SUBPIXEL_RMS_PX, d435_depth_focal_px
-from station.errors import StationError
+from station.scenario import DepthNoiseConfig
 
-__all__ = ["DepthNoise", "DepthNoiseConfig", "DepthNoiseConfigError", "apply_depth_noise",
-           "depth_rms_m"]
-
-
-class DepthNoiseConfigError(StationError):
-    """A depth-noise setting is out of its range."""
-
-
-@dataclass
-class DepthNoiseConfig:
-    """Depth noise of the simulated D435 (scenario key ``depth_noise``); ``enabled: false``
-    gives the renderer's exact depth."""
-
-    enabled: bool = True
-    subpixel_rms_px: float = D435_SUBPIXEL_RMS_PX
-    """RMS disparity error [px]."""
-    baseline_m: float = D435_BASELINE_M
-    focal_px: float = d435_depth_focal_px()
-    """Focal length of the depth imager [px] (848 x 480 stream)."""
-    correlation_px: float = 1.5
-    """Standard deviation of the Gaussian that correlates the error between pixels [px]."""
-    edge_jump_m: float = 0.01
-    """Depth difference to a 4-neighbour that marks a depth edge [m]."""
-    edge_dropout: float = 0.5
-    """Probability that a depth-edge pixel has no data."""
-    edge_width_px: int = 1
-    """Width of the band around a depth edge that may drop out [px]."""
-    dropout: float = 0.002
-    """Fraction of the remaining valid pixels with no data."""
-    quantum_m: float = D435_DEPTH_UNIT_M
-    """Depth step [m] (0: no quantisation)."""
-    seed: int = 0
-
-    def validate(self) -> "DepthNoiseConfig":
-        for name in ("subpixel_rms_px", "correlation_px", "edge_jump_m", "quantum_m"):
-            if not getattr(self, name) >= 0.0:
-                raise DepthNoiseConfigError(f"depth_noise.{name} must be >= 0, got "
-                                            f"{getattr(self, name)}")
-        for name in ("baseline_m", "focal_px"):
-            if not getattr(self, name) > 0.0:
-                raise DepthNoiseConfigError(f"depth_noise.{name} must be > 0, got "
-                                            f"{getattr(self, name)}")
-        for name in ("edge_dropout", "dropout"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                raise DepthNoiseConfigError(f"depth_noise.{name} is a probability in [0, 1], "
-                                            f"got {getattr(self, name)}")
-        if self.edge_width_px < 0:
-            raise DepthNoiseConfigError(f"depth_noise.edge_width_px must be >= 0, got "
-                                        f"{self.edge_width_px}")
-        return self
+__all__ = ["DepthNoise", "apply_depth_noise", "depth_rms_m"]
 
 
 def depth_rms_m(z: np.ndarray | float, config: DepthNoiseConfig) -> np.ndarray:

@@ -29,9 +29,9 @@ from pydrake.systems.sensors import CameraConfig
 from pydrake.visualization import VisualizationConfig
 
 from cell.barrett import HAND_MODEL, PAD_FRICTION
+from cell.d435 import D435_BASELINE_M, D435_DEPTH_UNIT_M, D435_SUBPIXEL_RMS_PX, d435_depth_focal_px
 from cell.panda import PANDA_MODEL
 from cell.paths import REPO_ROOT, package_uri
-from station.depth_noise import DepthNoiseConfig
 from station.drivers_config import BarrettHandDriver, PandaDriver
 from station.errors import StationError
 
@@ -39,6 +39,8 @@ __all__ = [
     "SCENARIOS_DIR",
     "BoardConfig",
     "ContactModelConfig",
+    "DepthNoiseConfig",
+    "DepthNoiseConfigError",
     "ObjectConfig",
     "RandomPlacement",
     "RealSenseSelection",
@@ -133,6 +135,54 @@ class ContactModelConfig:
     """[s/m] of the compliant geometries."""
     resolution_hint: float = 0.01
     """[m] tessellation of compliant cylinders and spheres."""
+
+
+class DepthNoiseConfigError(StationError):
+    """A depth-noise setting is out of its range."""
+
+
+@dataclass
+class DepthNoiseConfig:
+    """Depth noise of the simulated D435 (scenario key ``depth_noise``, applied by
+    ``station.depth_noise``); ``enabled: false`` gives the renderer's exact depth."""
+
+    enabled: bool = True
+    subpixel_rms_px: float = D435_SUBPIXEL_RMS_PX
+    """RMS disparity error [px]."""
+    baseline_m: float = D435_BASELINE_M
+    focal_px: float = d435_depth_focal_px()
+    """Focal length of the depth imager [px] (848 x 480 stream)."""
+    correlation_px: float = 1.5
+    """Standard deviation of the Gaussian that correlates the error between pixels [px]."""
+    edge_jump_m: float = 0.01
+    """Depth difference to a 4-neighbour that marks a depth edge [m]."""
+    edge_dropout: float = 0.5
+    """Probability that a depth-edge pixel has no data."""
+    edge_width_px: int = 1
+    """Width of the band around a depth edge that may drop out [px]."""
+    dropout: float = 0.002
+    """Fraction of the remaining valid pixels with no data."""
+    quantum_m: float = D435_DEPTH_UNIT_M
+    """Depth step [m] (0: no quantisation)."""
+    seed: int = 0
+
+    def validate(self) -> "DepthNoiseConfig":
+        for name in ("subpixel_rms_px", "correlation_px", "edge_jump_m", "quantum_m"):
+            if not getattr(self, name) >= 0.0:
+                raise DepthNoiseConfigError(f"depth_noise.{name} must be >= 0, got "
+                                            f"{getattr(self, name)}")
+        for name in ("baseline_m", "focal_px"):
+            if not getattr(self, name) > 0.0:
+                raise DepthNoiseConfigError(f"depth_noise.{name} must be > 0, got "
+                                            f"{getattr(self, name)}")
+        for name in ("edge_dropout", "dropout"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise DepthNoiseConfigError(f"depth_noise.{name} is a probability in [0, 1], "
+                                            f"got {getattr(self, name)}")
+        if self.edge_width_px < 0:
+            raise DepthNoiseConfigError(f"depth_noise.edge_width_px must be >= 0, got "
+                                        f"{self.edge_width_px}")
+        return self
 
 
 def d435_camera_config(name: str = "camera0") -> CameraConfig:
