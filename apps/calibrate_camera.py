@@ -68,8 +68,8 @@ def _parse(argv):
 
 
 def _calibrate_hardware(args, scenario):
+    from station.camera_pose import scenario_camera_pose, scenario_plant
     from station.hardware import CameraStation, connect_hardware, realsense_of
-    from station.hardware_camera import scenario_camera_pose, scenario_plant
 
     camera = realsense_of(scenario, args.camera, args.camera_serial, args.recording)
     if args.method == "eye-to-hand":  # the board held by the hand, N planned, checked moves

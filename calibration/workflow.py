@@ -22,7 +22,7 @@ from calibration.twin import HeldBoardMount
 from calibration.views import ViewPlanConfig, plan_board_views
 from cell.board import DEFAULT_BOARD, CharucoBoardSpec
 from planner.motion import PlanningModel
-from station.cameras import configured_camera_pose
+from station.camera_pose import configured_camera_pose
 from station.protocols import StationRunner
 
 __all__ = ["EyeToHandConfig", "EyeToHandRun", "configured_camera_pose", "run_board_extrinsics",

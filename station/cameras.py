@@ -14,15 +14,15 @@ import dataclasses
 
 from pydrake.common.value import Value
 from pydrake.geometry import MakeRenderEngineVtk, RenderEngineVtkParams
-from pydrake.math import RigidTransform
 from pydrake.multibody.tree import ScopedName
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.sensors import RgbdSensor
 
-from station.depth_noise import DepthNoise, DepthNoiseConfig
+from station.depth_noise import DepthNoise
 from station.errors import StationError
+from station.scenario import DepthNoiseConfig
 
-__all__ = ["CameraConfigError", "add_camera", "configured_camera_pose"]
+__all__ = ["CameraConfigError", "add_camera"]
 
 
 class CameraConfigError(StationError):
@@ -102,19 +102,3 @@ class CameraInfoSource(LeafSystem):
 
     def ports(self) -> dict:
         return dict(self._ports)
-
-
-def configured_camera_pose(plant, camera) -> RigidTransform:
-    """X_WC of a ``CameraConfig`` as configured in the scenario (the prior, not calibrated):
-    its ``X_PB`` on its base frame in ``plant`` (at the default context), then ``X_BC``."""
-    context = plant.CreateDefaultContext()
-    name = camera.X_PB.base_frame
-    if not name or name == "world":
-        frame = plant.world_frame()
-    else:
-        scoped = ScopedName.Parse(name)
-        frame = plant.GetFrameByName(scoped.get_element(),
-                                     plant.GetModelInstanceByName(scoped.get_namespace()))
-    X_WP = frame.CalcPoseInWorld(context)
-    return X_WP @ camera.X_PB.GetDeterministicValue() @ camera.X_BC.GetDeterministicValue()
-

@@ -75,7 +75,8 @@ class CameraStation:
     extrinsics of ``calibration.run_board_extrinsics``."""
 
     def __init__(self, scenario, camera: RealSenseConfig) -> None:
-        from station.hardware_camera import HardwareCamera, scenario_camera_pose
+        from station.camera_pose import scenario_camera_pose
+        from station.hardware_camera import HardwareCamera
 
         self.camera = HardwareCamera(camera, scenario_camera_pose(scenario, camera.name))
         self._start = time.monotonic()
@@ -130,7 +131,8 @@ def connect_hardware(scenario, lcm_url: str | None = None, hand: bool = True,
             raise
     realsense = None
     if camera is not None:
-        from station.hardware_camera import HardwareCamera, scenario_camera_pose
+        from station.camera_pose import scenario_camera_pose
+        from station.hardware_camera import HardwareCamera
         try:
             realsense = HardwareCamera(camera, scenario_camera_pose(scenario, camera.name))
         except Exception:

@@ -20,33 +20,7 @@ from station.realsense import camera_info
 from station.realsense_config import RealSenseConfig
 from station.realsense_device import RealSenseStream
 
-__all__ = ["HardwareCamera", "scenario_camera_pose", "scenario_plant"]
-
-
-def scenario_plant(scenario):
-    """A finalized ``MultibodyPlant`` of the scenario's directives alone: the cell's kinematics
-    (frames, forward kinematics of measured joints), for hardware code that has no twin."""
-    from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
-    from pydrake.multibody.plant import MultibodyPlant
-
-    from cell.paths import add_project_packages
-
-    plant = MultibodyPlant(0.0)
-    parser = Parser(plant)
-    add_project_packages(parser)
-    ProcessModelDirectives(ModelDirectives(directives=scenario.directives), parser)
-    plant.Finalize()
-    return plant
-
-
-def scenario_camera_pose(scenario, camera: str = "camera0") -> RigidTransform:
-    """X_WC of ``camera`` as the scenario configures it (a plant of its directives only)."""
-    from station.cameras import configured_camera_pose
-
-    if camera not in scenario.cameras:
-        raise StationError(f"the scenario has no camera {camera!r} (it has "
-                           f"{', '.join(scenario.cameras) or 'none'})")
-    return configured_camera_pose(scenario_plant(scenario), scenario.cameras[camera])
+__all__ = ["HardwareCamera"]
 
 
 class HardwareCamera:
