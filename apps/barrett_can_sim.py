@@ -1,5 +1,5 @@
-"""Stand-in BH8-282 pucks on a python-can bus (``station.barrett_can_peer``), for dry runs of the
-hardware station and its tests.
+"""Stand-in BH8-282 pucks on a python-can bus (``station.standins.barrett_can_peer``), for dry runs
+of the hardware station and its tests.
 
     .venv/bin/python apps/barrett_can_sim.py --interface udp_multicast --channel 239.74.163.2
     .venv/bin/python apps/barrett_can_sim.py --object-at 1.2     # fingers stall at 1.2 rad
@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from station.barrett_can_peer import BarrettCanPeer, BarrettPeerConfig
+from station.standins.barrett_can_peer import BarrettCanPeer, BarrettPeerConfig
 from trial import inputs
 from trial.cli import run_app, stop_with_signals, summary
 

@@ -1,5 +1,5 @@
-"""A stand-in BH8-262 on a pseudo-terminal (``station.barrett_serial_peer``), for dry runs of
-the hardware station with the older, serial hand: it prints the device to give the scenario's
+"""A stand-in BH8-262 on a pseudo-terminal (``station.standins.barrett_serial_peer``), for dry runs
+of the hardware station with the older, serial hand: it prints the device to give the scenario's
 ``BarrettHandDriver.serial_port``.
 
     .venv/bin/python apps/barrett_serial_sim.py                  # prints e.g. /dev/pts/5
@@ -21,7 +21,11 @@ from trial.cli import run_app, stop_with_signals, summary
 
 
 def _main(argv=None) -> int:
-    from station.barrett_serial_peer import BarrettSerialPeer, BarrettSerialPeerConfig, open_pty
+    from station.standins.barrett_serial_peer import (
+        BarrettSerialPeer,
+        BarrettSerialPeerConfig,
+        open_pty,
+    )
 
     p = argparse.ArgumentParser(description=summary(__doc__))
     p.add_argument("--speed", type=float, default=2.0, help="[rad/s] of every motor")

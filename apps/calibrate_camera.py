@@ -39,7 +39,7 @@ from calibration import (
 )
 from calibration.hand_eye import HandEyeConfig
 from planner.motion import PlanningModel
-from station.runner import StationSimulation
+from station.twin.runner import StationSimulation
 from trial import inputs
 from trial.cli import run_app, summary
 
@@ -69,7 +69,7 @@ def _parse(argv):
 
 def _calibrate_hardware(args, scenario):
     from station.camera_pose import scenario_camera_pose, scenario_plant
-    from station.hardware import CameraStation, connect_hardware, realsense_of
+    from station.hardware.connect import CameraStation, connect_hardware, realsense_of
 
     camera = realsense_of(scenario, args.camera, args.camera_serial, args.recording)
     if args.method == "eye-to-hand":  # the board held by the hand, N planned, checked moves

@@ -54,11 +54,11 @@ def _main(argv=None) -> int:
     inputs.check_number("--tolerance", args.tolerance, 0, exclusive_minimum=True)
     scenario = inputs.check_scenario(args.scenario)
     if args.hardware:
-        from station.hardware import connect_hardware, lcm_url_of
+        from station.hardware.connect import connect_hardware, lcm_url_of
         lcm_url_of(scenario, args.lcm_url)  # a bad URL before connecting
         runner = connect_hardware(scenario, args.lcm_url, hand=args.with_hand)
     else:
-        from station.runner import StationSimulation
+        from station.twin.runner import StationSimulation
         runner = StationSimulation(scenario)
 
     from trial.stop import exit_code, stop_on_signals

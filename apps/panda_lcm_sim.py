@@ -1,5 +1,5 @@
 """A stand-in for drake-franka-driver: the Panda's LCM protocol with a kinematic arm, for dry runs
-of the hardware station and its tests (``station.panda_lcm_peer``).
+of the hardware station and its tests (``station.standins.panda_lcm_peer``).
 
     .venv/bin/python apps/panda_lcm_sim.py --lcm-url "udpm://239.255.76.67:7667?ttl=0"
     .venv/bin/python apps/panda_lcm_sim.py --drop-status-after 2.0   # rehearse the watchdog
@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 from cell.panda import PANDA_DRIVER_EXPIRE, PANDA_READY_Q
-from station.panda_lcm_peer import (
+from station.standins.panda_lcm_peer import (
     PandaLcmPeer,
     PandaPeerConfig,
     PandaPeerLcmError,

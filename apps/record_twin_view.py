@@ -35,8 +35,8 @@ def _main(argv=None) -> int:
     if args.object is not None:
         scenario.object = dataclasses.replace(scenario.object, name=args.object)
     from perception.twin import render_twin_frame
-    from station.realsense_config import StreamIntrinsics
-    from station.realsense_recording import SyntheticStreams, write_recording
+    from station.hardware.realsense_config import StreamIntrinsics
+    from station.standins.realsense_recording import SyntheticStreams, write_recording
 
     frame = render_twin_frame(scenario, args.camera)
     h, w = frame.depth.shape

@@ -188,7 +188,7 @@ def _checked(args):
         if args.log is not None:
             inputs.check_output("--log", args.log)
         from station.errors import StationError
-        from station.hardware import lcm_url_of
+        from station.hardware.connect import lcm_url_of
         scenario = inputs.check_scenario(args.scenario, camera="camera0")
         try:
             lcm_url_of(scenario, args.lcm_url)
@@ -293,7 +293,7 @@ def _run_hardware(args, scenario, completer, config) -> int:
     """Trials on the cell: one connection, the object as it lies, the hand's or the operator's
     judge; each trial logged with ``hardware`` set, resumable, with artifacts if asked."""
     from station.errors import CellFaultError
-    from station.hardware import connect_hardware, realsense_of
+    from station.hardware.connect import connect_hardware, realsense_of
     from trial.judge import HandJudge, OperatorJudge
     from trial.series import CellStation
     from trial.setup import ObjectChoice

@@ -28,7 +28,7 @@ from pathlib import Path
 
 from planner.motion import PlanningModel
 from planner.motion.setup import pose_hand_over_object
-from station.runner import StationSimulation
+from station.twin.runner import StationSimulation
 from trial import inputs
 from trial.cli import run_app, summary
 from trial.sequences import close_lift_rotate
@@ -103,7 +103,7 @@ def _main(argv=None) -> int:
 
 
 def _on_the_cell(scenario, lcm_url) -> int:
-    from station.hardware import connect_hardware, lcm_url_of
+    from station.hardware.connect import connect_hardware, lcm_url_of
     from trial.demo import GripJudge, hover_over_object
     from trial.stop import TrialAborted, exit_code, stop_on_signals
 

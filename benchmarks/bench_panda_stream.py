@@ -36,9 +36,9 @@ import numpy as np
 from cell.panda import PANDA_READY_Q
 from cell.paths import REPO_ROOT
 from planner.motion import time_joint_path
-from station.hardware_runner import HardwareStationRunner
-from station.panda_lcm import PandaFaultError, PandaLcmArm, PandaLcmConfig
-from station.realtime import DEFAULT_REALTIME_PRIORITY, StallProbe, check_priority
+from station.hardware.panda_lcm import PandaFaultError, PandaLcmArm, PandaLcmConfig
+from station.hardware.realtime import DEFAULT_REALTIME_PRIORITY, StallProbe, check_priority
+from station.hardware.runner import HardwareStationRunner
 from station.streaming import CommandStream
 from trial import inputs
 from trial.cli import require_results, run_app, summary

@@ -24,9 +24,9 @@ from pathlib import Path
 
 from planner.motion import PlanningModel
 from planner.motion.setup import pose_hand_over_object
-from station.builder import MakeStation
-from station.runner import StationSimulation
 from station.scenario import load_scenario
+from station.twin.builder import MakeStation
+from station.twin.runner import StationSimulation
 from trial.cli import run_app, summary
 from trial.sequences import close_lift_rotate
 

@@ -1,5 +1,5 @@
 """Intel RealSense D435 depth figures (Intel's published datasheet and depth-tuning figures),
-kept in this one place: the twin's depth noise (``station.depth_noise``) is built from them.
+kept in this one place: the twin's depth noise (``station.twin.depth_noise``) is built from them.
 
 A stereo camera's depth error grows with the square of the distance: a disparity error of
 ``subpixel`` pixels at focal length ``f`` [px] and baseline ``b`` [m] gives an RMS depth error

@@ -4,7 +4,7 @@ Each object is one task, seeded by (seed, object name) so its data do not depend
 worker runs it or in which order; a worker process builds the hand model and the shape completer
 once. Tasks run on local processes (spawned: the children start clean of the parent's rendering
 and threads; each makes ``TASKS_PER_WORKER`` objects before a fresh one takes over, since the
-views free their stations, ``station.lifetime``), or as Ray tasks on a cluster
+views free their stations, ``station.twin.lifetime``), or as Ray tasks on a cluster
 (``ray_address``; every node needs this project installed and the output folder shared). A
 finished object is written atomically (``grasp_data.store``), so a killed run is resumed by
 skipping the complete objects.

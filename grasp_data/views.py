@@ -94,8 +94,8 @@ def render_view(base: Scenario, choice: ObjectChoice, completer, rng: np.random.
                 config: RenderedViewConfig = RenderedViewConfig(),
                 placement: PlacementConfig = PlacementConfig()) -> View:
     """One view (module docstring) of ``choice``; ``completer`` a shape completer."""
-    from station.runner import StationSimulation
     from station.scene_object import ObjectPlacementError
+    from station.twin.runner import StationSimulation
 
     for attempt in range(config.placement_attempts):
         scenario = place_object(base, choice, rng, placement)
@@ -111,7 +111,7 @@ def render_view(base: Scenario, choice: ObjectChoice, completer, rng: np.random.
                 raise
             _log.debug("%s: placement %d collides (%s); drawing another", choice.name,
                        attempt + 1, error)
-    with sim:  # freed after the frame (station.lifetime)
+    with sim:  # freed after the frame (station.twin.lifetime)
         sim.advance(RENDER_TIME)
         capture = capture_frame(sim)
     estimate = estimate_object(capture, completer)

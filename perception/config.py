@@ -1,8 +1,8 @@
 """Configuration of the object segmentation: every threshold with its unit.
 
 Defaults fit the simulated twin (D435 colour frame, 640x480, ~0.85 m from the table centre,
-with the D435's depth noise of ``station.depth_noise``: ~2-4 mm RMS at 0.8-1.1 m) and the cell of
-``station.scenario`` (table top = world z = 0, ChArUco board at x 0.20..0.48, y -0.20..0.00 m,
+with the D435's depth noise of ``station.twin.depth_noise``: ~2-4 mm RMS at 0.8-1.1 m) and the cell
+of ``station.scenario`` (table top = world z = 0, ChArUco board at x 0.20..0.48, y -0.20..0.00 m,
 Panda base at the origin). ``table_margin`` and ``ransac.refine_threshold`` follow the depth
 noise (about twice its RMS on the table): a noisier sensor needs them raised.
 """

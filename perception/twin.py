@@ -53,9 +53,9 @@ def render_twin_frame(scenario, camera: str = "camera0",
     """Build the twin for ``scenario``, optionally teleport the arm so the palm is
     ``hand_clearance`` [m] above the object (robot in view), and render ``camera``."""
     from perception.robot_boxes import robot_exclusion_boxes
-    from station.runner import StationSimulation
+    from station.twin.runner import StationSimulation
 
-    with StationSimulation(scenario) as sim:  # freed after the frame (station.lifetime)
+    with StationSimulation(scenario) as sim:  # freed after the frame (station.twin.lifetime)
         if hand_clearance is not None:
             _hand_over_object(sim, scenario, hand_clearance)
         sim.advance(RENDER_TIME)

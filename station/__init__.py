@@ -1,8 +1,9 @@
 """The cell's Drake diagram: the typed scenario (``station.scenario``), the station builder
-(``station.builder.MakeStation``) with its simulated drivers (Panda joint impedance, BH8-282
+(``station.twin.builder.MakeStation``) with its simulated drivers (Panda joint impedance, BH8-282
 TorqueSwitch, D435 cameras), the port contract (``station.ports``), the runner of the simulated
-twin (``station.runner``, a ``StationRunner``), command streaming at 1 kHz
-(``station.streaming``), the hand primitives and the RealSense capture (``station.realsense``).
+twin (``station.twin.runner``, a ``StationRunner``), command streaming at 1 kHz
+(``station.streaming``), the hand primitives and the RealSense capture
+(``station.hardware.realsense``).
 
 Layers (``docs/architecture.md``): the station imports only the cell's facts and models
 (``cell``, ``objects``); perception, planner, models, calibration and the trial build on it.

@@ -1,7 +1,7 @@
 """Where the scenario puts a camera, with or without a twin: the prior pose ``X_WC`` of a
 ``CameraConfig`` (its ``X_PB`` on its base frame, then ``X_BC``) in a plant, the plant of the
 scenario's directives alone (the cell's kinematics for hardware code, which has no twin), and the
-two together. The twin's cameras (``station.cameras``) render from this pose; the hardware
+two together. The twin's cameras (``station.twin.cameras``) render from this pose; the hardware
 camera reports it as ``<camera>.X_WC``; calibration starts from it."""
 
 from __future__ import annotations

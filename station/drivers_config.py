@@ -41,10 +41,10 @@ class PandaDriver:
 class BarrettHandDriver:
     """BH8-282: one spread motor (F1 and F2 coupled) and three finger motors with TorqueSwitch.
 
-    Simulation (``station.hand_sim``): each motor moves a position reference at its speed; joint
-    PD controllers (implicit in the plant, clipped to the joint effort limits) track it. Before
-    breakaway a finger's distal reference is ``distal_coupling`` x its proximal reference. When
-    the proximal link is blocked (its PD torque >= ``breakaway_torque`` while slower than
+    Simulation (``station.twin.hand_sim``): each motor moves a position reference at its speed;
+    joint PD controllers (implicit in the plant, clipped to the joint effort limits) track it.
+    Before breakaway a finger's distal reference is ``distal_coupling`` x its proximal reference.
+    When the proximal link is blocked (its PD torque >= ``breakaway_torque`` while slower than
     ``stall_velocity`` for ``detect_time``) the TorqueSwitch breaks away: the proximal reference
     freezes (the worm gear holds it) and the motor drives the distal link alone until it stalls
     (torque >= ``distal_stall_torque``) or reaches its limit. A stalled motor keeps its
@@ -91,6 +91,6 @@ class BarrettHandDriver:
     """Hardware: [s] a puck has to answer."""
     serial_port: str = ""
     """Hardware: the older BH8-262's serial device (e.g. ``/dev/ttyUSB0``); when given, the
-    hand is driven over it (``station.barrett_serial``) instead of CAN."""
+    hand is driven over it (``station.hardware.barrett_serial``) instead of CAN."""
     serial_baud: int = SERIAL_BAUD
     """Hardware: [bit/s] of the serial line."""

@@ -2,8 +2,8 @@
 
 :class:`StationRunner` is what the trial, calibration and the demo need from a running station:
 time, advancing it, reading named output ports and sending commands to ``panda.position`` and
-``hand.command``. The simulated twin (``station.runner.StationSimulation``) implements it, and
-so does the cell's ``station.hardware_runner.HardwareStationRunner`` over the real drivers
+``hand.command``. The simulated twin (``station.twin.runner.StationSimulation``) implements it, and
+so does the cell's ``station.hardware.runner.HardwareStationRunner`` over the real drivers
 (LCM, CAN or serial, the RealSense). Simulation set-up
 (teleporting the arm, ``sim.*`` ground truth) is :class:`SimulatedStationRunner` only, and no
 code path that runs on hardware may need it.

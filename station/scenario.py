@@ -144,7 +144,7 @@ class DepthNoiseConfigError(StationError):
 @dataclass
 class DepthNoiseConfig:
     """Depth noise of the simulated D435 (scenario key ``depth_noise``, applied by
-    ``station.depth_noise``); ``enabled: false`` gives the renderer's exact depth."""
+    ``station.twin.depth_noise``); ``enabled: false`` gives the renderer's exact depth."""
 
     enabled: bool = True
     subpixel_rms_px: float = D435_SUBPIXEL_RMS_PX
@@ -188,7 +188,7 @@ class DepthNoiseConfig:
 def d435_camera_config(name: str = "camera0") -> CameraConfig:
     """RealSense D435 colour stream at 640x480 (fx = fy = 615 px, centred principal point) with
     depth aligned to it (range 0.1-3 m) and labels, mounted at ``d435::d435_color_optical_frame``,
-    nominally 10 Hz, rendered by VTK when its ports are read (``station.cameras``)."""
+    nominally 10 Hz, rendered by VTK when its ports are read (``station.twin.cameras``)."""
     return CameraConfig(
         name=name, width=640, height=480, focal=CameraConfig.FocalLength(x=615.0, y=615.0),
         clipping_near=0.01, clipping_far=10.0, z_near=0.1, z_far=3.0,

@@ -22,7 +22,7 @@ def pytest_collection_modifyitems(config, items) -> None:
     on this machine: each needs a core of its own (about 0.6 and 0.35 of one, measured), which
     one CPU cannot give however they are scheduled. On fewer than 2 they are skipped, and say
     why (the real driver runs on a PC of its own)."""
-    from station.realtime import available_cpus
+    from station.hardware.realtime import available_cpus
 
     cpus = available_cpus()
     if cpus >= 2:
@@ -42,14 +42,14 @@ steal, a container's CPU quota) stalled real-time processes for half the tightes
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_call(item):
-    """A ``realtime`` test runs beside ``station.realtime.StallProbe``, which measures what the
-    machine does to a real-time process while it runs (where SCHED_FIFO is refused, the probe,
+    """A ``realtime`` test runs beside ``station.hardware.realtime.StallProbe``, which measures what
+    the machine does to a real-time process while it runs (where SCHED_FIFO is refused, the probe,
     the sender and the stand-in all run at normal priority, and the probe's stall then includes
     the host's load)."""
     if "realtime" not in item.keywords:
         yield
         return
-    from station.realtime import DEFAULT_REALTIME_PRIORITY, StallProbe
+    from station.hardware.realtime import DEFAULT_REALTIME_PRIORITY, StallProbe
 
     # One priority above the sender's and the stand-in's, so that they cannot delay it: it
     # measures the machine, not them. 2 ms turns: light, and fine enough for 25 ms.

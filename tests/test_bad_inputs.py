@@ -141,7 +141,7 @@ CASES = [
 def no_twin(monkeypatch):
     """Building a twin (or streaming to one), or an object's SDF grid, fails the test."""
     from planner.sdf_grid import ObjectSdf
-    from station.runner import StationSimulation
+    from station.twin.runner import StationSimulation
 
     def refuse(self, *args, **kwargs):
         raise AssertionError("a twin was started for bad input")

@@ -24,8 +24,8 @@ def replay_html(scenario_yaml: str, t: np.ndarray, Q: np.ndarray, fps: float = 3
     from pydrake.common.yaml import yaml_load_typed
     from pydrake.geometry import Meshcat, MeshcatVisualizer
 
-    from station.builder import MakeStation, station_plant
     from station.scenario import Scenario
+    from station.twin.builder import MakeStation, station_plant
 
     if not scenario_yaml:
         raise ReplayError("this trial has no stored scenario (logged before replay existed); "

@@ -30,7 +30,7 @@ from trial.setup import (
 from trial.stop import ABORTED_STAGE, StopRequest
 
 if TYPE_CHECKING:
-    from station.runner import StationSimulation
+    from station.twin.runner import StationSimulation
 
 __all__ = ["CellStation", "SeriesConfig", "SeriesTrial", "TrialOutcome", "finished_trials",
            "run_series", "run_series_trial"]
@@ -118,8 +118,8 @@ def _choice(config: SeriesConfig, scenario, rng) -> ObjectChoice:
 def _placed(base_scenario, choice, rng, meshcat, draws: int):
     """Place the object (redrawing a random pose that collides with the board or robot) and
     build the twin."""
-    from station.runner import StationSimulation
     from station.scene_object import ObjectPlacementError
+    from station.twin.runner import StationSimulation
 
     for attempt in range(draws if rng is not None else 1):
         scenario = place_object(base_scenario, choice, rng)
@@ -212,7 +212,7 @@ def run_series_trial(base_scenario, config: SeriesConfig, k: int, completer=None
             draw_trial_overlay(meshcat, result, context.hand)
         html = recorder.finish()
     finally:
-        sim.close()  # a long series in one process stays flat in memory (station.lifetime)
+        sim.close()  # a long series in one process stays flat in memory (station.twin.lifetime)
     return SeriesTrial(choice, result, context.hand, result.record.grasp_source, html)
 
 

@@ -20,8 +20,8 @@ from calibration import (
     run_board_extrinsics,
     run_eye_to_hand,
 )
-from station.runner import StationSimulation
 from station.scenario import load_scenario
+from station.twin.runner import StationSimulation
 
 
 @pytest.fixture(scope="module")

@@ -16,7 +16,7 @@ from free_ports import multicast_group  # tests/free_ports.py (tests/ is on sys.
 
 from cell.barrett import CAN_PUCK_IDS
 from cell.paths import REPO_ROOT
-from station.barrett_can import (
+from station.hardware.barrett_can import (
     BarrettCanConfig,
     BarrettCanHand,
     BarrettTimeoutError,

@@ -12,16 +12,20 @@ import numpy as np
 import pytest
 
 from cell.barrett import PROXIMAL_MAX, SERIAL_FINGER_COUNTS, SERIAL_SPREAD_COUNTS, SPREAD_MAX
-from station.barrett_can import BarrettTimeoutError
-from station.barrett_serial import (
+from station.hardware.barrett_can import BarrettTimeoutError
+from station.hardware.barrett_serial import (
     BarrettSerialConfig,
     BarrettSerialError,
     BarrettSerialHand,
     serial_counts_to_rad,
     serial_rad_to_counts,
 )
-from station.barrett_serial_peer import BarrettSerialPeer, BarrettSerialPeerConfig, open_pty
 from station.ports import HandMode, hand_command
+from station.standins.barrett_serial_peer import (
+    BarrettSerialPeer,
+    BarrettSerialPeerConfig,
+    open_pty,
+)
 
 
 @contextlib.contextmanager

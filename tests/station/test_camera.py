@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.ndimage import binary_erosion
 
-from station.runner import StationSimulation
 from station.scenario import load_scenario
+from station.twin.runner import StationSimulation
 
 DEPTH_TOLERANCE = 0.005  # [m]
 

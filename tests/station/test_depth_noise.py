@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from cell.d435 import D435_DEPTH_UNIT_M
-from station.depth_noise import apply_depth_noise, depth_rms_m
-from station.runner import StationSimulation
 from station.scenario import DepthNoiseConfig, DepthNoiseConfigError, ScenarioError, load_scenario
+from station.twin.depth_noise import apply_depth_noise, depth_rms_m
+from station.twin.runner import StationSimulation
 
 
 def test_rms_follows_the_stereo_model_without_bias():
@@ -96,7 +96,7 @@ def test_the_depth_port_reads_no_data_as_zero(enabled):
     from pydrake.common.value import AbstractValue
     from pydrake.systems.sensors import ImageDepth32F
 
-    from station.depth_noise import DepthNoise
+    from station.twin.depth_noise import DepthNoise
 
     image = ImageDepth32F(8, 6)
     image.mutable_data[:, :, 0] = 0.8

@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from station.builder import MakeStation, station_plant
 from station.drivers_config import BarrettHandDriver
-from station.hand_sim import BarrettHandSim
 from station.ports import HAND_JOINTS, HandMode, hand_command, parse_hand_state
 from station.scenario import load_scenario
+from station.twin.builder import MakeStation, station_plant
+from station.twin.hand_sim import BarrettHandSim
 
 CONFIG = BarrettHandDriver()
 

@@ -1,4 +1,4 @@
-"""A station that is done is freed (``station.lifetime``): with pydrake's bookkeeping a diagram
+"""A station that is done is freed (``station.twin.lifetime``): with pydrake's bookkeeping a diagram
 holding a Python system otherwise stays in memory for the life of the process."""
 
 from __future__ import annotations
@@ -9,9 +9,9 @@ import weakref
 
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
-from station.lifetime import release_diagram
-from station.runner import StationSimulation
 from station.scenario import load_scenario
+from station.twin.lifetime import release_diagram
+from station.twin.runner import StationSimulation
 
 
 class _PythonSource(LeafSystem):
@@ -36,7 +36,7 @@ def test_a_diagram_with_a_python_system_is_freed_only_when_released():
     del diagram
     gc.collect()
     assert kept() is not None, ("pydrake now frees such diagrams by itself: "
-                                "station.lifetime's workaround may go")
+                                "station.twin.lifetime's workaround may go")
     diagram = _diagram()
     context = diagram.CreateDefaultContext()
     assert diagram.get_output_port(0).Eval(context)[0] == 1.0

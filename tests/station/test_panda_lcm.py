@@ -19,14 +19,14 @@ from free_ports import lcm_url  # tests/free_ports.py (tests/ is on sys.path)
 
 from cell.panda import PANDA_DRIVER_EXPIRE, PANDA_READY_Q
 from cell.paths import REPO_ROOT
-from station.panda_lcm import (
+from station.hardware.panda_lcm import (
     PandaFaultError,
     PandaLcmArm,
     PandaLcmConfig,
     PandaTimeoutError,
     decode_status,
 )
-from station.panda_lcm_peer import arrival_gaps, record_summary
+from station.standins.panda_lcm_peer import arrival_gaps, record_summary
 
 PEER = REPO_ROOT / "apps" / "panda_lcm_sim.py"
 
@@ -55,7 +55,7 @@ class _Peer:
 @contextlib.contextmanager
 def _streaming(url: str):
     """The arm connected on ``url`` and a command stream on its runner; stopped after."""
-    from station.hardware_runner import HardwareStationRunner
+    from station.hardware.runner import HardwareStationRunner
     from station.streaming import CommandStream
 
     arm = PandaLcmArm(PandaLcmConfig(url))
@@ -79,7 +79,7 @@ def _trajectory(q0, dq, duration=None):
 def test_the_status_message_decodes():
     """(The commands' position-mode fields are checked by the stand-in driver on every command
     it receives: a wrong one ends it with PandaProtocolError, which fails the streaming tests.)"""
-    from station.panda_lcm_peer import PandaLcmPeer, PandaPeerConfig
+    from station.standins.panda_lcm_peer import PandaLcmPeer, PandaPeerConfig
     peer = PandaLcmPeer(PandaPeerConfig("udpm://239.255.76.67:7699?ttl=0"))
     status = decode_status(peer._status(99).encode(), 1.0)
     assert status.utime == 99 and np.allclose(status.q, PANDA_READY_Q)
@@ -91,7 +91,7 @@ def test_the_sender_is_a_drake_diagram_of_drakes_panda_lcm_systems():
     command input (only checked samples reach the command sender)."""
     from pydrake.lcm import DrakeLcm
 
-    from station.panda_lcm_diagram import MakePandaLcmDiagram
+    from station.hardware.panda_lcm_diagram import MakePandaLcmDiagram
     from station.ports import STATION_PORTS
 
     class _Tap:
@@ -237,7 +237,7 @@ def test_an_arm_that_does_not_follow_stops_the_motion(tmp_path):
 
 class _FakeTap:
     def __init__(self, q, q_desired=None, age=0.0, error=None):
-        from station.panda_lcm import PandaStatus
+        from station.hardware.panda_lcm import PandaStatus
 
         q = np.asarray(q, float)
         desired = q if q_desired is None else np.asarray(q_desired, float)
@@ -249,7 +249,7 @@ def _player_verdict(tap, lag=0.0, moving=True):
     """One tick of the player alone, its context ``lag`` behind the wall clock."""
     from pydrake.systems.analysis import Simulator
 
-    from station.panda_lcm_diagram import CheckedStreamPlayer, StreamState
+    from station.hardware.panda_lcm_diagram import CheckedStreamPlayer, StreamState
 
     player = CheckedStreamPlayer(PandaLcmConfig("memq://"), tap)
     simulator = Simulator(player)
@@ -302,7 +302,7 @@ class _FailingReads:
 
 
 def test_an_interrupted_lcm_read_is_read_again_and_stop_ends_the_run_with_its_record(tmp_path):
-    from station.panda_lcm_peer import PandaLcmPeer, PandaPeerConfig
+    from station.standins.panda_lcm_peer import PandaLcmPeer, PandaPeerConfig
 
     record = tmp_path / "commands.npz"
     peer = PandaLcmPeer(PandaPeerConfig("memq://", record=record, realtime_priority=0))
@@ -329,8 +329,8 @@ def test_a_command_is_judged_stale_when_it_can_first_have_arrived_not_when_a_lat
     """The stand-in shares the host's cores; the driver does not. A command fresh when the
     stand-in last looked is taken even if the stand-in reads it late (counted as its own
     lateness); one already stale then is expired; on time, the rule is the driver's."""
-    from station.panda_lcm import wall_utime
-    from station.panda_lcm_peer import PandaLcmPeer, PandaPeerConfig
+    from station.hardware.panda_lcm import wall_utime
+    from station.standins.panda_lcm_peer import PandaLcmPeer, PandaPeerConfig
 
     peer = PandaLcmPeer(PandaPeerConfig("memq://", expire=0.05, realtime_priority=0,
                                         record=tmp_path / "r.npz"))
@@ -365,7 +365,7 @@ def test_arrival_gaps_bound_the_streams_pauses_from_below_without_the_stand_ins_
 
 
 def test_an_lcm_socket_that_keeps_failing_is_a_typed_error_and_the_record_is_written(tmp_path):
-    from station.panda_lcm_peer import (
+    from station.standins.panda_lcm_peer import (
         MAX_READ_FAILURES,
         PandaLcmPeer,
         PandaPeerConfig,
@@ -393,7 +393,7 @@ def test_the_sender_skips_a_shared_write_while_the_host_holds_the_lock_and_never
     import multiprocessing
     import threading
 
-    from station.panda_lcm import write_shared_unless_busy
+    from station.hardware.panda_lcm import write_shared_unless_busy
 
     shared = multiprocessing.get_context("spawn").Array("d", 3)
 

@@ -17,8 +17,7 @@ from pydrake.systems.analysis import Simulator  # noqa: E402
 from pydrake.systems.sensors import CameraInfo, ImageDepth32F, ImageRgba8U  # noqa: E402
 
 from station.errors import StationError  # noqa: E402
-from station.ports import CAMERA_PORTS, SIM_PREFIX  # noqa: E402
-from station.realsense import (  # noqa: E402
+from station.hardware.realsense import (  # noqa: E402
     RealSenseCamera,
     RealSenseConfig,
     RealSenseConfigError,
@@ -30,7 +29,8 @@ from station.realsense import (  # noqa: E402
     assess_depth,
     select_serial,
 )
-from station.realsense_recording import SyntheticStreams, write_recording  # noqa: E402
+from station.ports import CAMERA_PORTS, SIM_PREFIX  # noqa: E402
+from station.standins.realsense_recording import SyntheticStreams, write_recording  # noqa: E402
 
 W, H = 640, 480
 PLANE_Z, PLATE_Z, PLATE_HALF = 0.8, 0.6, 0.06  # [m] in the depth camera's frame
@@ -252,6 +252,7 @@ def test_bad_config_is_a_typed_error(tmp_path, recordings):
 
 
 def test_importing_station_does_not_import_pyrealsense2():
-    code = ("import sys, station, station.realsense, station.realsense_recording; "
+    code = ("import sys, station, station.hardware.realsense, "
+            "station.standins.realsense_recording; "
             "assert 'pyrealsense2' not in sys.modules, 'imported'")
     subprocess.run([sys.executable, "-c", code], check=True, timeout=60)

@@ -1,5 +1,5 @@
-"""station.realtime: SCHED_FIFO when allowed, else a higher nice priority, else normal with a
-warning. The OS calls are replaced by recorders: the test process keeps its own scheduling."""
+"""station.hardware.realtime: SCHED_FIFO when allowed, else a higher nice priority, else normal with
+a warning. The OS calls are replaced by recorders: the test process keeps its own scheduling."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import os
 import pytest
 
 from station.errors import StationError
-from station.panda_lcm import PandaLcmConfig
-from station.realtime import NICE_FALLBACK, request_realtime
+from station.hardware.panda_lcm import PandaLcmConfig
+from station.hardware.realtime import NICE_FALLBACK, request_realtime
 
 
 @pytest.fixture
@@ -42,7 +42,7 @@ def test_nice_when_fifo_is_refused_then_normal_with_a_warning(calls, monkeypatch
     assert request_realtime(20) == f"nice {NICE_FALLBACK}"
     assert calls == [("nice", os.PRIO_PROCESS, 0, NICE_FALLBACK)]
     monkeypatch.setattr(os, "setpriority", _refuse)
-    with caplog.at_level(logging.WARNING, logger="station.realtime"):
+    with caplog.at_level(logging.WARNING, logger="station.hardware.realtime"):
         assert request_realtime(20, "the sender") == "normal"
     assert "the sender runs at normal priority" in caplog.text and "ulimit -r" in caplog.text
 
@@ -57,7 +57,7 @@ def test_priority_zero_asks_for_nothing_and_bad_ones_are_refused(calls):
 
 
 def test_available_cpus_is_the_affinity_or_the_cgroup_quota_where_lower(tmp_path, monkeypatch):
-    from station.realtime import available_cpus
+    from station.hardware.realtime import available_cpus
 
     monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1, 2, 3})
     assert available_cpus(str(tmp_path)) == 4.0                # no cgroup files

@@ -5,10 +5,10 @@ from __future__ import annotations
 import pytest
 
 from objects import UnknownObjectError
-from station.builder import HardwareNotADiagramError, MakeStation
 from station.ports import station_port_names
 from station.scenario import Scenario, ScenarioError, load_scenario, scenario_names
 from station.scene_object import ObjectPlacementError
+from station.twin.builder import HardwareNotADiagramError, MakeStation
 
 NO_CAMERA = "cameras: {}\n"
 

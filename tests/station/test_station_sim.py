@@ -7,10 +7,10 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from cell.panda import PANDA_READY_Q
-from station.builder import MakeStation, station_plant
 from station.ports import HandMode, hand_command, parse_hand_state
-from station.runner import StationSimulation
 from station.scenario import Scenario, load_scenario, scenario_names
+from station.twin.builder import MakeStation, station_plant
+from station.twin.runner import StationSimulation
 
 
 @pytest.mark.parametrize("name", [None, *sorted(scenario_names())])

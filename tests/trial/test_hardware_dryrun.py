@@ -17,7 +17,7 @@ from free_ports import lcm_url, multicast_group  # tests/free_ports.py (tests/ i
 
 from cell.panda import PANDA_DRIVER_EXPIRE, PANDA_READY_Q
 from cell.paths import REPO_ROOT
-from station.panda_lcm_peer import arrival_gaps, record_summary
+from station.standins.panda_lcm_peer import arrival_gaps, record_summary
 
 pytestmark = pytest.mark.realtime
 

@@ -12,8 +12,8 @@ import pytest
 from models.shape_completion import ShapeCompleter, VoxelShapeCompleter, make_completer
 from planner.motion import TimingConfig, time_joint_path
 from station.protocols import SampledTrajectory, SimulatedStationRunner, StationRunner
-from station.runner import StationSimulation
 from station.scenario import load_scenario
+from station.twin.runner import StationSimulation
 from trial.errors import GraspSourceError
 from trial.grasp_sources import (
     CandidateSet,

@@ -11,10 +11,10 @@ from cell.barrett import DISTAL_COUPLING, HAND_FRAME
 from planner.motion import PlanningModel, check_command_stream
 from planner.motion.setup import pose_hand_over_object
 from station.hand_primitives import hand_close_until_stall, hand_open
-from station.runner import StationSimulation
 from station.scenario import load_scenario
 from station.scene_object import object_extents
 from station.streaming import CommandStream, UncheckedMotionError
+from station.twin.runner import StationSimulation
 from trial.judge import SimJudge
 from trial.sequences import SequenceConfig, close_lift_rotate, lift_hand, rotate_joint7
 

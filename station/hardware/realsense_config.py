@@ -1,8 +1,8 @@
 """RealSense capture: configuration, results and errors.
 
 Neither ``pyrealsense2`` nor ``pydrake`` is imported here, so these names can be exported from
-``station`` without side effects. The capture itself is ``station.realsense_device`` (a plain
-object around ``rs.pipeline``) and ``station.realsense`` (the Drake system).
+``station`` without side effects. The capture itself is ``station.hardware.realsense_device`` (a
+plain object around ``rs.pipeline``) and ``station.hardware.realsense`` (the Drake system).
 
 Units: depth [m], image sizes [px], rates [Hz], timeouts [ms], focal lengths and principal points
 [px]. Depth images follow the port contract's ``ImageDepth32F`` convention, as the simulated

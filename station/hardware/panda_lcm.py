@@ -6,9 +6,9 @@ Design (why the diagram runs in a process of its own): the host computes for sec
 time (perception, grasp sampling, planning, in Python that holds its interpreter's lock for tens
 of ms; a thread gave 32 ms gaps, measured), and the arm must receive a command every 1 ms all
 the while. So :class:`PandaLcmArm` starts a sender process that runs the Panda's hardware
-diagram (``station.panda_lcm_diagram``: Drake's ``LcmInterfaceSystem``, ``PandaStatusReceiver``
-and ``PandaCommandSender``, the C++-serialized LCM subscriber and 1 kHz publisher) in real time
-on the wall clock. Every tick it
+diagram (``station.hardware.panda_lcm_diagram``: Drake's ``LcmInterfaceSystem``,
+``PandaStatusReceiver`` and ``PandaCommandSender``, the C++-serialized LCM subscriber and 1 kHz
+publisher) in real time on the wall clock. Every tick it
 
 - publishes the command of that tick: the sample of the checked trajectory being streamed
   (:meth:`PandaLcmArm.play`: samples and the tick of the first), or the hold position; when it
@@ -34,14 +34,14 @@ context's time, and the context starts at the wall-clock time. Station time
 :meth:`PandaLcmArm.command` is evaluated on (``station.streaming.CommandStream`` plays
 trajectories on it).
 
-The sender asks for ``SCHED_FIFO`` (``station.realtime``; ``PandaLcmConfig.realtime_priority``)
-before its threads start, and falls back to nice -10, then to normal priority with a warning.
-It never waits for the host: its writes to the shared state are skipped for a tick when the host
-holds the lock (:func:`write_shared_unless_busy`). Under three busy processes and a busy host
-on 2 cores, the largest gap between two sends was 2.4-2.7 ms with it and 46-52 ms without.
-The gap is measured (``max_gap``, logged when the arm stops and in each hardware trial's log
-record) and benchmarked (``benchmarks/bench_panda_stream.py``, against the 20 ms target of
-``docs/hardware.md``); the tests require only what the driver does, no pause as long as its
+The sender asks for ``SCHED_FIFO`` (``station.hardware.realtime``;
+``PandaLcmConfig.realtime_priority``) before its threads start, and falls back to nice -10, then to
+normal priority with a warning. It never waits for the host: its writes to the shared state are
+skipped for a tick when the host holds the lock (:func:`write_shared_unless_busy`). Under three busy
+processes and a busy host on 2 cores, the largest gap between two sends was 2.4-2.7 ms with it and
+46-52 ms without. The gap is measured (``max_gap``, logged when the arm stops and in each hardware
+trial's log record) and benchmarked (``benchmarks/bench_panda_stream.py``, against the 20 ms target
+of ``docs/hardware.md``); the tests require only what the driver does, no pause as long as its
 ``--expire_sec``, since a virtual machine's hypervisor can stall any process. The driver keeps
 the last command while none arrives, and the jitter within a gap reaches the robot smoothed:
 the driver takes the latest command at each of its ticks, through libfranka's rate limiter and
@@ -64,7 +64,7 @@ from cell.panda import (
     PANDA_JOINTS,
 )
 from station.errors import CellFaultError
-from station.realtime import DEFAULT_REALTIME_PRIORITY, available_cpus, check_priority
+from station.hardware.realtime import DEFAULT_REALTIME_PRIORITY, available_cpus, check_priority
 
 __all__ = ["PandaFaultError", "PandaLcmArm", "PandaLcmConfig", "PandaStatus",
            "PandaTimeoutError", "decode_status", "wall_utime"]
@@ -103,7 +103,8 @@ class PandaLcmConfig:
     """[s] a command process this far behind the wall clock while streaming a motion stops it
     (the driver would drop its commands as stale)."""
     realtime_priority: int = DEFAULT_REALTIME_PRIORITY
-    """``SCHED_FIFO`` priority the command process asks for (``station.realtime``; 0: none)."""
+    """``SCHED_FIFO`` priority the command process asks for (``station.hardware.realtime``; 0:
+    none)."""
 
     def __post_init__(self) -> None:
         check_priority(self.realtime_priority)  # here, not first in the command process
@@ -156,7 +157,7 @@ class PandaLcmArm:
         self._process = None
         self._fault: str | None = None
         self.scheduling: str | None = None
-        """What the command process was granted (``station.realtime``), once started."""
+        """What the command process was granted (``station.hardware.realtime``), once started."""
         self._fault_time: float | None = None
 
     # -- life cycle ------------------------------------------------------------------------
@@ -356,8 +357,8 @@ class _StatusTap:
 
 
 class _Sender:
-    """Runs the Panda's hardware diagram (``station.panda_lcm_diagram``) in real time on the
-    wall clock, in its own process, so the host's computing (which holds its interpreter's
+    """Runs the Panda's hardware diagram (``station.hardware.panda_lcm_diagram``) in real time on
+    the wall clock, in its own process, so the host's computing (which holds its interpreter's
     lock) never delays a command."""
 
     def __init__(self, config: PandaLcmConfig, conn, shared, scheduling: str) -> None:
@@ -365,7 +366,7 @@ class _Sender:
 
         self.config, self.conn, self.shared = config, conn, shared
         self.scheduling = scheduling
-        """What ``station.realtime.request_realtime`` granted this process."""
+        """What ``station.hardware.realtime.request_realtime`` granted this process."""
         self.lcm = DrakeLcm(config.lcm_url)
         self.tap = _StatusTap(shared)
         self.lcm.Subscribe(config.status_channel, self.tap)
@@ -394,7 +395,7 @@ class _Sender:
     def _messages(self, player, player_context, tick: int) -> bool:
         """The host's messages; ``tick``: the last published (periods since the epoch), the
         host's ticks are counted from the first."""
-        from station.panda_lcm_diagram import with_hold, with_play
+        from station.hardware.panda_lcm_diagram import with_hold, with_play
 
         while self.conn.poll(0):
             kind, *rest = self.conn.recv()
@@ -418,7 +419,7 @@ class _Sender:
             self.conn.send(("fault", player.fault, player.fault_time))
 
     def run(self) -> None:
-        from station.panda_lcm_diagram import MakePandaLcmDiagram, start_on_wall_clock
+        from station.hardware.panda_lcm_diagram import MakePandaLcmDiagram, start_on_wall_clock
 
         config = self.config
         deadline = time.monotonic() + config.connect_timeout
@@ -451,7 +452,7 @@ class _Sender:
 def _sender_main(config: PandaLcmConfig, conn, shared) -> None:
     import signal
 
-    from station.realtime import request_realtime
+    from station.hardware.realtime import request_realtime
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the host decides when to stop
     # Before the LCM's threads start, so that they inherit the policy.

@@ -18,9 +18,9 @@ from pydrake.multibody.tree import ScopedName
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.sensors import RgbdSensor
 
-from station.depth_noise import DepthNoise
 from station.errors import StationError
 from station.scenario import DepthNoiseConfig
+from station.twin.depth_noise import DepthNoise
 
 __all__ = ["CameraConfigError", "add_camera"]
 
@@ -47,7 +47,7 @@ def add_camera(builder, plant, scene_graph, config, depth_noise: DepthNoiseConfi
     """Add one camera; returns its ports ``{port name: OutputPort}`` (see station.ports).
 
     ``depth_noise`` (enabled): the depth port carries the D435 noise of
-    :mod:`station.depth_noise`, seeded by its own seed and ``random_seed``."""
+    :mod:`station.twin.depth_noise`, seeded by its own seed and ``random_seed``."""
     if config.renderer_class not in ("", "RenderEngineVtk"):
         raise CameraConfigError(f"camera {config.name!r}: renderer_class "
                                 f"{config.renderer_class!r} unsupported; valid: RenderEngineVtk")

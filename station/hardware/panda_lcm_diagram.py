@@ -1,5 +1,5 @@
 """The Panda's hardware diagram: Drake's LCM systems for drake-franka-driver's protocol, run
-in real time on the wall clock by the arm's command process (``station.panda_lcm``).
+in real time on the wall clock by the arm's command process (``station.hardware.panda_lcm``).
 
 The diagram (:func:`MakePandaLcmDiagram`)::
 
@@ -60,9 +60,9 @@ class StreamState:
 
 class CheckedStreamPlayer(LeafSystem):
     """Outputs the command of each tick and watches the status (see the module docstring of
-    ``station.panda_lcm`` for the watchdog's rules).
+    ``station.hardware.panda_lcm`` for the watchdog's rules).
 
-    ``status`` has ``latest`` (the last decoded ``station.panda_lcm.PandaStatus``, with its
+    ``status`` has ``latest`` (the last decoded ``station.hardware.panda_lcm.PandaStatus``, with its
     monotonic arrival time, or None) and ``error`` (why the last message could not be decoded,
     or None); ``on_tick(tick, q)`` is called after each tick's command was published
     (bookkeeping outside the diagram)."""

@@ -51,8 +51,8 @@ from cell.panda import (
     PANDA_READY_Q,
 )
 from station.errors import StationError
-from station.panda_lcm import wall_utime
-from station.realtime import DEFAULT_REALTIME_PRIORITY, request_realtime
+from station.hardware.panda_lcm import wall_utime
+from station.hardware.realtime import DEFAULT_REALTIME_PRIORITY, request_realtime
 
 __all__ = ["MAX_READ_FAILURES", "PandaLcmPeer", "PandaPeerConfig", "PandaPeerLcmError",
            "PandaProtocolError", "arrival_gaps", "record_summary"]
@@ -88,7 +88,7 @@ class PandaPeerConfig:
     """[s] run this long, then stop (None: until stopped)."""
     record: Path | None = None
     realtime_priority: int = DEFAULT_REALTIME_PRIORITY
-    """``SCHED_FIFO`` priority asked for (``station.realtime``; the real driver runs on a
+    """``SCHED_FIFO`` priority asked for (``station.hardware.realtime``; the real driver runs on a
     real-time kernel); 0: none."""
 
 

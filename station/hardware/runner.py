@@ -1,6 +1,6 @@
 """``StationRunner`` over the real drivers: what the trial, calibration and the demo call, on the
-Panda's LCM command process (``station.panda_lcm``); the hand and the camera join it when they
-are connected (when absent, asking for them is a clear error).
+Panda's LCM command process (``station.hardware.panda_lcm``); the hand and the camera join it when
+they are connected (when absent, asking for them is a clear error).
 
 Station time is the arm process's tick clock, so ``station.streaming.CommandStream`` plays a
 checked trajectory sample by sample on it; :meth:`HardwareStationRunner.advance` waits on that
@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from station.errors import CellFaultError, StationError
-from station.panda_lcm import PandaLcmArm
+from station.hardware.panda_lcm import PandaLcmArm
 from station.ports import HandState
 
 __all__ = ["HardwareNotConnectedError", "HardwareStationRunner"]

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from station.realsense_config import (
+from station.hardware.realsense_config import (
     DeviceInfo,
     FrameResult,
     RealSenseConfig,
@@ -28,7 +28,7 @@ from station.realsense_config import (
 
 __all__ = ["RealSenseStream", "connected_serials", "import_pyrealsense2"]
 
-_log = logging.getLogger("station.realsense")
+_log = logging.getLogger("station.hardware.realsense")
 
 _TIMEOUT_MESSAGE = "didn't arrive"
 """librealsense's text of a ``wait_for_frames`` timeout ("Frame didn't arrive within N")."""

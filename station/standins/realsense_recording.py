@@ -17,12 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
-from station.realsense_config import RealSenseConfigError, StreamIntrinsics
-from station.realsense_device import import_pyrealsense2
+from station.hardware.realsense_config import RealSenseConfigError, StreamIntrinsics
+from station.hardware.realsense_device import import_pyrealsense2
 
 __all__ = ["SyntheticStreams", "depth_to_counts", "write_recording"]
 
-_log = logging.getLogger("station.realsense")
+_log = logging.getLogger("station.hardware.realsense")
 
 
 @dataclass

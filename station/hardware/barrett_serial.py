@@ -1,6 +1,6 @@
 """The older BH8-262 over its serial line (ASCII over RS-232, ``pyserial``), behind the same
-``hand.command`` / ``hand.state`` as the BH8-282's CAN driver (``station.barrett_can``) and the
-twin's hand.
+``hand.command`` / ``hand.state`` as the BH8-282's CAN driver (``station.hardware.barrett_can``) and
+the twin's hand.
 
 Protocol facts are in ``cell.barrett`` (``SERIAL_*``). A command is ``[prefix]CMD [args]\\r``
 (prefix ``S``, ``1``-``3``, ``G`` for the three fingers); the hand echoes it, answers, and
@@ -35,8 +35,8 @@ from cell.barrett import (
     SERIAL_SPREAD_COUNTS,
     SPREAD_MAX,
 )
-from station.barrett_can import BarrettTimeoutError
 from station.errors import CellFaultError
+from station.hardware.barrett_can import BarrettTimeoutError
 from station.ports import HandMode, HandState
 
 __all__ = ["BarrettSerialConfig", "BarrettSerialError", "BarrettSerialHand",

@@ -92,7 +92,7 @@ def request_realtime(priority: int = DEFAULT_REALTIME_PRIORITY, who: str = "this
 
 _PROBE = """
 import json, select, sys, time
-from station.realtime import request_realtime
+from station.hardware.realtime import request_realtime
 granted = request_realtime(int(sys.argv[1]), "the stall probe")
 end = time.monotonic() + float(sys.argv[2])
 interval, last, worst, over = float(sys.argv[3]), time.monotonic(), 0.0, 0

@@ -20,15 +20,15 @@ from pydrake.visualization import ApplyVisualizationConfig
 
 from cell.names import BOARD_MODEL, BOARD_SDF
 from cell.paths import add_project_packages, package_uri
-from station.cameras import add_camera
-from station.contact import apply_contact_properties
 from station.drivers_config import BarrettHandDriver, PandaDriver
 from station.errors import StationError
-from station.hand_sim import BarrettHandSim
-from station.panda_sim import set_panda_gains, wire_panda_driver
 from station.ports import station_port_names
 from station.scenario import Scenario, ScenarioError
 from station.scene_object import add_object, check_object_placement
+from station.twin.cameras import add_camera
+from station.twin.contact import apply_contact_properties
+from station.twin.hand_sim import BarrettHandSim
+from station.twin.panda_sim import set_panda_gains, wire_panda_driver
 
 __all__ = ["HardwareNotADiagramError", "MakeStation", "station_plant"]
 
@@ -37,7 +37,8 @@ _log = logging.getLogger(__name__)
 
 class HardwareNotADiagramError(StationError, NotImplementedError):
     """``MakeStation(..., hardware=True)``: the cell is connected as a runner
-    (``station.hardware.connect_hardware``); its Panda diagram runs in a process of its own."""
+    (``station.hardware.connect.connect_hardware``); its Panda diagram runs in a process of its
+    own."""
 
 
 class _BodyPoseSelector(LeafSystem):
@@ -92,17 +93,18 @@ def MakeStation(scenario: Scenario | None = None, meshcat=None, hardware: bool =
 
     ``meshcat``: a ``pydrake.geometry.Meshcat`` to visualize in (``scenario.visualization``).
     ``hardware=True`` raises :class:`HardwareNotADiagramError`: the cell is connected with
-    ``station.hardware.connect_hardware`` (see its docstring for why: the Panda's diagram runs in
-    a real-time process of its own, ``station.panda_lcm_diagram``).
+    ``station.hardware.connect.connect_hardware`` (see its docstring for why: the Panda's diagram
+    runs in a real-time process of its own, ``station.hardware.panda_lcm_diagram``).
     Raises ScenarioError, UnknownObjectError, ObjectPlacementError.
     """
     if hardware:
         raise HardwareNotADiagramError(
             "MakeStation(hardware=True): the cell is not returned as a diagram to run in this "
             "process (it would pause the arm's 1 kHz stream while this process computes); "
-            "connect it with station.hardware.connect_hardware(scenario), a StationRunner over "
-            "the Panda's diagram in its own real-time process, the BH8-282 over CAN and the "
-            "RealSense, as apps/run_grasp_trial.py --hardware does (docs/hardware.md)")
+            "connect it with station.hardware.connect.connect_hardware(scenario), a "
+            "StationRunner over the Panda's diagram in its own real-time process, the BH8-282 "
+            "over CAN and the RealSense, as apps/run_grasp_trial.py --hardware does "
+            "(docs/hardware.md)")
     scenario = (scenario or Scenario()).validate()
     builder = DiagramBuilder()
     plant, scene_graph, object_instance, object_body = _populate_plant(scenario, builder)
@@ -147,7 +149,7 @@ def MakeStation(scenario: Scenario | None = None, meshcat=None, hardware: bool =
 def _set_hand_gains(plant, instance, config: BarrettHandDriver) -> None:
     from pydrake.multibody.tree import PdControllerGains
 
-    from station.hand_sim import REFERENCE_OF_JOINT
+    from station.twin.hand_sim import REFERENCE_OF_JOINT
     if len(config.kp) != 3 or len(config.kd) != 3:
         raise ScenarioError("BarrettHandDriver.kp/kd need 3 values (spread, proximal, distal), "
                             f"got {config.kp}, {config.kd}")

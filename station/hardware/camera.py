@@ -1,6 +1,6 @@
 """The RealSense on the hardware station: ``<camera>.*`` ports read from a live D435 (selected
-by serial) or a ``.db3`` recording (dry runs), through ``station.realsense_device``, with the
-same images, intrinsics and no-data convention as the twin (0: no data).
+by serial) or a ``.db3`` recording (dry runs), through ``station.hardware.realsense_device``, with
+the same images, intrinsics and no-data convention as the twin (0: no data).
 
 The pose ``<camera>.X_WC`` is the scenario's (the calibration's fragment sets it:
 ``apps/calibrate_camera.py``), computed as the twin places the camera: its ``X_PB`` on its base
@@ -16,9 +16,9 @@ from pydrake.math import RigidTransform
 from pydrake.systems.sensors import ImageDepth32F, ImageRgba8U
 
 from station.errors import StationError
-from station.realsense import camera_info
-from station.realsense_config import RealSenseConfig
-from station.realsense_device import RealSenseStream
+from station.hardware.realsense import camera_info
+from station.hardware.realsense_config import RealSenseConfig
+from station.hardware.realsense_device import RealSenseStream
 
 __all__ = ["HardwareCamera"]
 

@@ -13,10 +13,10 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 
 from cell.panda import PANDA_MODEL
-from station.builder import MakeStation, station_plant
-from station.lifetime import release_diagram
 from station.ports import HAND_COMMAND_SIZE, HandMode, HandState, hand_command, parse_hand_state
 from station.scenario import Scenario
+from station.twin.builder import MakeStation, station_plant
+from station.twin.lifetime import release_diagram
 
 __all__ = ["StationSimulation"]
 
@@ -37,7 +37,7 @@ class StationSimulation:
     """Build ``MakeStation(scenario)``, feed its inputs from command sources, simulate.
 
     :meth:`close` (or a ``with`` block) frees the diagram when the simulation is done
-    (``station.lifetime``: without it every station built stays in memory); a closed
+    (``station.twin.lifetime``: without it every station built stays in memory); a closed
     simulation cannot be used again."""
 
     def __init__(self, scenario: Scenario | None = None, meshcat=None):
@@ -62,7 +62,7 @@ class StationSimulation:
         self.simulator.Initialize()
 
     def close(self) -> None:
-        """Free the simulator, its contexts and the diagram (``station.lifetime``). Call it
+        """Free the simulator, its contexts and the diagram (``station.twin.lifetime``). Call it
         when nothing of this simulation is used again: its ports, systems and contexts are
         invalid afterwards. A second call does nothing."""
         if self.diagram is None:

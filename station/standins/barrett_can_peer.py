@@ -15,7 +15,7 @@ import time
 from dataclasses import dataclass
 
 from cell.barrett import CAN_CMD, CAN_HOST_ID, CAN_MODE, CAN_PROPERTY, CAN_PUCK_IDS, PROXIMAL_MAX
-from station.barrett_can import counts_to_rad, decode_property, frame_id, rad_to_counts
+from station.hardware.barrett_can import counts_to_rad, decode_property, frame_id, rad_to_counts
 
 __all__ = ["BarrettCanPeer", "BarrettPeerConfig"]
 

@@ -1,6 +1,6 @@
 """A stand-in BH8-262 on a serial line's other end (a pseudo-terminal's master side), for dry
-runs and tests of ``station.barrett_serial``: it echoes each command, answers, and prompts; a
-motion takes the time its motors need at ``speed`` and prompts when it has ended; closing
+runs and tests of ``station.hardware.barrett_serial``: it echoes each command, answers, and prompts;
+a motion takes the time its motors need at ``speed`` and prompts when it has ended; closing
 fingers stop at ``object_at`` (the proximal angle where they meet an object) when given."""
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import time
 from dataclasses import dataclass
 
 from cell.barrett import HAND_MOTORS, PROXIMAL_MAX, SERIAL_MOTOR_PREFIX, SERIAL_PROMPT, SPREAD_MAX
-from station.barrett_serial import serial_counts_to_rad, serial_rad_to_counts
+from station.hardware.barrett_serial import serial_counts_to_rad, serial_rad_to_counts
 
 __all__ = ["BarrettSerialPeer", "BarrettSerialPeerConfig", "open_pty"]
 

@@ -24,7 +24,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, LeafSystem
 from pydrake.systems.sensors import CameraInfo, ImageDepth32F, ImageRgba8U
 
-from station.realsense_config import (
+from station.hardware.realsense_config import (
     DeviceInfo,
     FrameResult,
     RealSenseConfig,
@@ -39,7 +39,7 @@ from station.realsense_config import (
     empty_frame,
     select_serial,
 )
-from station.realsense_device import RealSenseStream, connected_serials
+from station.hardware.realsense_device import RealSenseStream, connected_serials
 
 __all__ = [
     "DeviceInfo",
@@ -60,7 +60,7 @@ __all__ = [
     "select_serial",
 ]
 
-_log = logging.getLogger("station.realsense")
+_log = logging.getLogger("station.hardware.realsense")
 
 
 def camera_info(intrinsics: StreamIntrinsics) -> CameraInfo:
@@ -127,7 +127,8 @@ class RealSenseCamera(LeafSystem):
         }
 
     def ports(self) -> dict:
-        """``{port name: OutputPort}``, as ``station.cameras.add_camera`` returns for the twin."""
+        """``{port name: OutputPort}``, as ``station.twin.cameras.add_camera`` returns for the
+        twin."""
         return dict(self._ports)
 
     @property

@@ -1,17 +1,17 @@
 """Connecting the real cell (or its stand-ins) as a ``StationRunner``: the Panda over LCM
-(``station.panda_lcm``) on the scenario's ``lcm_buses`` URL and ``PandaDriver`` channels, the
-BH8-282 over CAN (``station.barrett_can``) on its ``BarrettHandDriver`` bus, or the older
-BH8-262 over its serial line (``station.barrett_serial``) when the driver names a
+(``station.hardware.panda_lcm``) on the scenario's ``lcm_buses`` URL and ``PandaDriver`` channels,
+the BH8-282 over CAN (``station.hardware.barrett_can``) on its ``BarrettHandDriver`` bus, or the
+older BH8-262 over its serial line (``station.hardware.barrett_serial``) when the driver names a
 ``serial_port``.
 
 Why a runner and not a diagram returned by ``MakeStation(hardware=True)``: the arm needs a
 command every 1 ms while the host computes for seconds (perception, grasp sampling, planning in
 Python, which holds its interpreter's lock for tens of ms: a thread gave 32 ms gaps, measured).
-So the Panda's Drake diagram (``station.panda_lcm_diagram``: ``LcmInterfaceSystem``,
+So the Panda's Drake diagram (``station.hardware.panda_lcm_diagram``: ``LcmInterfaceSystem``,
 ``PandaStatusReceiver``, ``PandaCommandSender`` on the scenario's bus) runs in real time on the
 wall clock in a process of its own, and the host reaches it through this runner, which is the
 ``StationRunner`` the twin's code already drives. The RealSense's ports come from
-``station.hardware_camera`` (a device or a recording).
+``station.hardware.camera`` (a device or a recording).
 """
 
 from __future__ import annotations
@@ -19,12 +19,12 @@ from __future__ import annotations
 import logging
 import time
 
-from station.barrett_can import BarrettCanConfig, BarrettCanHand
 from station.drivers_config import BarrettHandDriver, PandaDriver
 from station.errors import StationError
-from station.hardware_runner import HardwareStationRunner
-from station.panda_lcm import PandaLcmArm, PandaLcmConfig
-from station.realsense_config import RealSenseConfig
+from station.hardware.barrett_can import BarrettCanConfig, BarrettCanHand
+from station.hardware.panda_lcm import PandaLcmArm, PandaLcmConfig
+from station.hardware.realsense_config import RealSenseConfig
+from station.hardware.runner import HardwareStationRunner
 
 __all__ = ["CameraStation", "HardwareConfigError", "connect_hardware", "lcm_url_of",
            "realsense_of"]
@@ -76,7 +76,7 @@ class CameraStation:
 
     def __init__(self, scenario, camera: RealSenseConfig) -> None:
         from station.camera_pose import scenario_camera_pose
-        from station.hardware_camera import HardwareCamera
+        from station.hardware.camera import HardwareCamera
 
         self.camera = HardwareCamera(camera, scenario_camera_pose(scenario, camera.name))
         self._start = time.monotonic()
@@ -101,7 +101,7 @@ def _hand_driver(driver: BarrettHandDriver):
     """The BH8-262 over its serial line when the driver names a ``serial_port``, else the
     BH8-282 over CAN."""
     if driver.serial_port:
-        from station.barrett_serial import BarrettSerialConfig, BarrettSerialHand
+        from station.hardware.barrett_serial import BarrettSerialConfig, BarrettSerialHand
         return BarrettSerialHand(BarrettSerialConfig(driver.serial_port, driver.serial_baud,
                                                      timeout=max(driver.can_timeout, 1.0)))
     return BarrettCanHand(BarrettCanConfig(driver.can_interface, driver.can_channel,
@@ -132,7 +132,7 @@ def connect_hardware(scenario, lcm_url: str | None = None, hand: bool = True,
     realsense = None
     if camera is not None:
         from station.camera_pose import scenario_camera_pose
-        from station.hardware_camera import HardwareCamera
+        from station.hardware.camera import HardwareCamera
         try:
             realsense = HardwareCamera(camera, scenario_camera_pose(scenario, camera.name))
         except Exception:
