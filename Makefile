@@ -19,10 +19,10 @@ trial: setup
 # in one process, test_drake_panda_around_pillar segfaulted in 2 of 3 fresh-clone runs (cause
 # not found yet; alone it passes).
 test: setup
-	@$(PY) -m pytest --ignore=tests/planner/test_path_planner.py; rc=$$?; \
+	@$(PY) -m pytest --ignore=tests/motion/test_path_planner.py; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "error: pytest collected no tests" >&2; fi; \
 	[ $$rc -eq 0 ] || exit $$rc; \
-	$(PY) -m pytest tests/planner/test_path_planner.py
+	$(PY) -m pytest tests/motion/test_path_planner.py
 
 ## The simulated station's close-lift-rotate sequence; writes a Meshcat HTML recording.
 demo: setup

@@ -38,7 +38,7 @@ from calibration import (
     run_eye_to_hand,
 )
 from calibration.hand_eye import HandEyeConfig
-from planner.motion import PlanningModel
+from motion import PlanningModel
 from station.twin.runner import StationSimulation
 from trial import inputs
 from trial.cli import run_app, summary

@@ -26,8 +26,8 @@ import logging
 import sys
 from pathlib import Path
 
-from planner.motion import PlanningModel
-from planner.motion.setup import pose_hand_over_object
+from motion import PlanningModel
+from motion.setup import pose_hand_over_object
 from station.twin.runner import StationSimulation
 from trial import inputs
 from trial.cli import run_app, summary

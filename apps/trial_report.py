@@ -119,9 +119,9 @@ def _show_trial(log: TrialLog, trial_id: int, check_limits: bool) -> int:
         return 0
     t, q = log.trajectory(trial_id)
     try:
-        from planner.motion.limits import check_command_stream
+        from motion.limits import check_command_stream
     except ImportError as err:
-        print(f"error: cannot import planner.motion.limits ({err})", file=sys.stderr)
+        print(f"error: cannot import motion.limits ({err})", file=sys.stderr)
         return 2
     result = check_command_stream(t, q)
     verdict = "within" if result.success else "VIOLATES"

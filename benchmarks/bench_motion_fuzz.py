@@ -8,14 +8,14 @@ checked against every Franka limit and against collisions.
 ``--boxes`` (a range) random obstacle boxes (5-25 cm sides, anywhere from the table up to
 80 cm over it, within 0.9 m of the base) and one random object (a box or cylinder, 4-14 cm)
 standing on the table; in each, ``--plans`` moves between random collision-free joint
-configurations within the planning limits, planned by ``planner.motion.plan_joint_motion``
+configurations within the planning limits, planned by ``motion.plan_joint_motion``
 (RRT-Connect, Toppra timing, the 1 kHz limit check: what every arm motion of the stack goes
 through) with one OMPL attempt of ``--path-timeout`` s (failures to find a path are counted,
 not retried). Every planned trajectory is sampled at 1 kHz, as it would be streamed, and each
 sample checked independently of the planner:
 
 - positions, velocities, accelerations and jerks (backward differences, as libfranka derives
-  them) against Franka's limits (``planner.motion.check_command_stream``);
+  them) against Franka's limits (``motion.check_command_stream``);
 - joint torques of the planning plant's rigid-body model (arm and hand, no payload) against
   Franka's torque limits, from the sampled positions and their central differences;
 - collisions: every sample with the collision checker at zero padding (a true contact), and
@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from cell.panda import PANDA_JOINTS, PANDA_TAU_MAX
-from planner.motion import (
+from motion import (
     MotionPlanConfig,
     PlanningModel,
     PlanningModelConfig,
@@ -167,8 +167,8 @@ def main(argv=None) -> int:
         parser.error(f"--boxes needs two counts FEWEST,MOST, got {args.boxes!r}")
     if args.worlds < 1 or args.plans < 1 or args.path_timeout <= 0:
         parser.error("--worlds and --plans must be >= 1 and --path-timeout > 0")
-    from planner.motion import ArmCollisionChecker
-    from planner.motion.limits import FrankaLimits
+    from motion import ArmCollisionChecker
+    from motion.limits import FrankaLimits
 
     rng = np.random.default_rng(args.seed)
     base = MotionPlanConfig()

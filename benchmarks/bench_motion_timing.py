@@ -20,8 +20,8 @@ import time
 import numpy as np
 
 from cell.panda import PANDA_READY_Q
-from planner.motion.limits import FrankaLimits, check_command_stream
-from planner.motion.timing import time_joint_path
+from motion.limits import FrankaLimits, check_command_stream
+from motion.timing import time_joint_path
 from trial.cli import require_results, run_app, summary
 
 

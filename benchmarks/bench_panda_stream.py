@@ -35,7 +35,7 @@ import numpy as np
 
 from cell.panda import PANDA_READY_Q
 from cell.paths import REPO_ROOT
-from planner.motion import time_joint_path
+from motion import time_joint_path
 from station.hardware.panda_lcm import PandaFaultError, PandaLcmArm, PandaLcmConfig
 from station.hardware.realtime import DEFAULT_REALTIME_PRIORITY, StallProbe, check_priority
 from station.hardware.runner import HardwareStationRunner

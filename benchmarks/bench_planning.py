@@ -23,11 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
+from motion import GraspCandidate, MotionPlanConfig, PlanningModel, plan_grasp_motion
 from objects import load_manifest
 from perception.plane import Plane
 from planner.evaluate import EvaluationConfig
 from planner.hand import PlannerHand
-from planner.motion import GraspCandidate, MotionPlanConfig, PlanningModel, plan_grasp_motion
 from planner.sampling import surface_approach_grasps
 from station.scenario import load_scenario
 from station.scene_object import object_pose

@@ -22,8 +22,8 @@ import sys
 import time
 from pathlib import Path
 
-from planner.motion import PlanningModel
-from planner.motion.setup import pose_hand_over_object
+from motion import PlanningModel
+from motion.setup import pose_hand_over_object
 from station.scenario import load_scenario
 from station.twin.builder import MakeStation
 from station.twin.runner import StationSimulation

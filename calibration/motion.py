@@ -1,5 +1,5 @@
 """Moving the arm between calibration poses the way every motion of this stack is made: a
-collision-checked path from the last command to the target (``planner.motion``, the held
+collision-checked path from the last command to the target (``motion``, the held
 board included in the robot's geometry), timed within Franka's limits and verified at 1 kHz,
 then streamed to ``panda.position`` (``station.streaming``). Nothing moves when planning fails.
 """
@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.motion import MotionPlanConfig, PlanningModel, plan_joint_motion
+from motion import MotionPlanConfig, PlanningModel, plan_joint_motion
 from station.protocols import StationRunner
 from station.streaming import CommandStream
 

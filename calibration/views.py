@@ -1,6 +1,6 @@
 """Robot poses for eye-to-hand calibration: board poses spread over the camera's view (distance,
 tilt about both image axes, in-plane rotation), turned into arm joint targets by the motion
-planner's collision-checked IK (``planner.motion``) for a *nominal* camera pose and board mount.
+planner's collision-checked IK (``motion``) for a *nominal* camera pose and board mount.
 The calibration does not use the nominal values; they only need to be good enough that the board
 is seen."""
 
@@ -13,7 +13,7 @@ import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw
 
 from cell.board import DEFAULT_BOARD, CharucoBoardSpec
-from planner.motion import PlanningModel, solve_hand_ik
+from motion import PlanningModel, solve_hand_ik
 
 __all__ = ["ViewPlanConfig", "plan_board_views"]
 

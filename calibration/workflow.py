@@ -21,7 +21,7 @@ from calibration.intrinsics import CameraIntrinsics
 from calibration.twin import HeldBoardMount
 from calibration.views import ViewPlanConfig, plan_board_views
 from cell.board import DEFAULT_BOARD, CharucoBoardSpec
-from planner.motion import PlanningModel
+from motion import PlanningModel
 from station.camera_pose import configured_camera_pose
 from station.protocols import StationRunner
 

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from cell.barrett import PAD_FRICTION
 from grasp_data.errors import GraspDataError
 from models.multifingan.config import SamplingConfig
-from planner.motion.plan import MotionPlanConfig
+from motion.plan import MotionPlanConfig
 
 
 @dataclass(frozen=True)

@@ -39,8 +39,8 @@ class TwinFrame:
 
 
 def _hand_over_object(sim, scenario, clearance: float) -> None:
+    from motion.setup import pose_hand_over_object
     from perception.errors import PerceptionError
-    from planner.motion.setup import pose_hand_over_object
 
     ik = pose_hand_over_object(sim, scenario, clearance=clearance)
     if not ik.success:

@@ -1,9 +1,9 @@
-"""Grasp analysis, the simulated-annealing baseline and (in ``planner.motion``) motion planning.
+"""Grasp analysis and the simulated-annealing baseline.
 
 Signed-distance grids of objects, the hand's geometry from its SDF, close-hand, contacts,
 Ferrari-Canny epsilon, interpenetration volume, batch evaluation, the GraspIt!-style annealer,
-the grasp file format and the ranking rule. ``planner.motion`` (imported on its own: it needs
-pydrake and OMPL) plans the Panda's collision-free, Franka-limited motions.
+the grasp file format and the ranking rule. The Panda's collision-free, Franka-limited motions
+are planned by the package ``motion`` (same layer; neither imports the other).
 """
 
 from planner.annealing import AnnealingConfig, AnnealingResult, plan_grasps_sa

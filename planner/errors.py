@@ -12,7 +12,3 @@ class PlannerError(ProjectError):
 class GraspInputError(PlannerError, ValueError):
     """A grasp, contact set or pose given to the planner is malformed (shape, NaN, range)."""
 
-
-class MotionInputError(PlannerError, ValueError):
-    """A joint configuration, pose or path given to the motion planner is malformed (shape,
-    NaN, outside the joint limits where that is not a planning outcome)."""

@@ -4,7 +4,7 @@ twin and the real arm.
 
 :class:`CommandStream` keeps every command as streamed (holds included): that is what the trial
 log stores and what Franka's limits are checked on. A trajectory is streamed only if it carries
-the check of Franka's limits at the stream's period, which ``planner.motion``'s timing sets;
+the check of Franka's limits at the stream's period, which ``motion``'s timing sets;
 anything else is refused (:class:`UncheckedMotionError`) before a single command is sent.
 """
 
@@ -24,7 +24,7 @@ __all__ = ["CommandStream", "FollowResult", "UncheckedMotionError"]
 class UncheckedMotionError(StationError):
     """A trajectory was given for streaming that was not checked against Franka's limits at
     the stream's period, or that does not start at the last command sent (a jump); plan and
-    time it with ``planner.motion`` from :attr:`CommandStream.position` first."""
+    time it with ``motion`` from :attr:`CommandStream.position` first."""
 
 
 @dataclass(frozen=True)
@@ -68,7 +68,7 @@ class CommandStream:
         if checked is None or abs(checked - self.period) > 1e-12:
             raise UncheckedMotionError(
                 f"refusing to stream a trajectory checked at period {checked} s (stream period "
-                f"{self.period} s): time it with planner.motion.time_joint_path first")
+                f"{self.period} s): time it with motion.time_joint_path first")
         _, Q = trajectory.sample(self.period)
         jump = float(np.abs(Q[0] - self._hold).max())
         if jump > self.max_start_jump:

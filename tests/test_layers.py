@@ -16,7 +16,7 @@ from cell.paths import REPO_ROOT
 LAYERS: dict[str, int] = {
     "cell": 0, "objects": 0,
     "station": 1,
-    "models": 2, "perception": 2, "planner": 2, "calibration": 2,
+    "models": 2, "perception": 2, "planner": 2, "motion": 2, "calibration": 2,
     "trial": 3, "grasp_data": 3,
     "experiment": 4,
     "apps": 5, "benchmarks": 5,

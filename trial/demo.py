@@ -2,7 +2,7 @@
 scenario's object by planned motions, then the close-lift-rotate sequence
 (``trial.sequences.close_lift_rotate``) judged from the hand's joints.
 
-On the twin, ``apps/station_demo.py`` places the arm directly (``planner.motion.setup``). On the
+On the twin, ``apps/station_demo.py`` places the arm directly (``motion.setup``). On the
 cell nothing may be placed: the arm moves from its measured position to a pre-pose ``rise``
 above the hover pose (planned with collision checking, timed, checked at 1 kHz: ``trial.move``),
 then straight down to the hover pose (``plan_line_motion``). The object must stand where the
@@ -37,8 +37,8 @@ def hover_over_object(runner, scenario, model, clearance: float = 0.012, rise: f
     palm down, by a planned move to ``rise`` [m] above that and a straight descent."""
     from pydrake.math import RigidTransform
 
-    from planner.motion import plan_line_motion, solve_hand_ik
-    from planner.motion.setup import hand_over_object_pose
+    from motion import plan_line_motion, solve_hand_ik
+    from motion.setup import hand_over_object_pose
     from station.scene_object import object_extents
     from station.streaming import CommandStream
     from trial.move import move_arm

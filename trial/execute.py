@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.motion.plan import PlannedPhase, PlanResult
+from motion.plan import PlannedPhase, PlanResult
 from station.hand_primitives import hand_close_until_stall, hand_move_to
 from station.protocols import StationRunner
 from station.streaming import CommandStream

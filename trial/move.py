@@ -1,6 +1,6 @@
 """One planned arm move to a named or given joint position, as the lab does it every day
 (``apps/move_arm.py``): planned from the *measured* position with the cell's collision model,
-timed within Franka's limits and checked at 1 kHz (``planner.motion.plan_joint_motion``), then
+timed within Franka's limits and checked at 1 kHz (``motion.plan_joint_motion``), then
 streamed (``station.streaming.CommandStream``) to whatever ``StationRunner`` drives the arm, the
 twin or the real Panda. Nothing is sent unless the plan succeeded."""
 
@@ -53,7 +53,7 @@ def move_arm(runner, scenario, q_goal, q_hand=None, settle_time: float = 0.3,
              tolerance: float = 0.01, already: float = 1e-3) -> MoveResult:
     """Plan and stream one move of the arm to ``q_goal`` [rad]; ``q_hand`` the hand's grasp
     vector the planner assumes (None: the hand's measured posture, open if it has none)."""
-    from planner.motion import PlanningModel, plan_joint_motion
+    from motion import PlanningModel, plan_joint_motion
     from station.streaming import CommandStream
 
     q_goal = np.asarray(q_goal, dtype=float)

@@ -18,11 +18,11 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from models.shape_completion.inference import ShapeCompleter
+from motion.model import PlanningModel
+from motion.plan import GraspCandidate, MotionPlanConfig, PlanResult, plan_grasp_motion
 from perception import Plane
 from planner.evaluate import EvaluationConfig
 from planner.hand import PlannerHand
-from planner.motion.model import PlanningModel
-from planner.motion.plan import GraspCandidate, MotionPlanConfig, PlanResult, plan_grasp_motion
 from planner.quality import QualityConfig
 from planner.ranking import RankingConfig
 from station.errors import CellFaultError

@@ -1,6 +1,6 @@
 """The close-lift-rotate part of the real-robot protocol with the hand already around the object
 (``apps/station_demo.py``, ``benchmarks/bench_station.py``): close until stall, lift along world
-+z, rotate joint 7 by each of ``angles``. Every arm motion is planned by ``planner.motion``
++z, rotate joint 7 by each of ``angles``. Every arm motion is planned by ``motion``
 (collision-checked Cartesian line or joint edge, Toppra-timed, verified at 1 kHz against
 Franka's limits) from the last command and streamed by ``station.streaming``; a motion that
 does not plan is not sent and ends the sequence.
@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.math import RigidTransform
 
-from planner.motion import MotionPlanConfig, PlanningModel, plan_joint_motion, plan_line_motion
+from motion import MotionPlanConfig, PlanningModel, plan_joint_motion, plan_line_motion
 from station.hand_primitives import hand_close_until_stall
 from station.protocols import StationRunner
 from station.streaming import CommandStream

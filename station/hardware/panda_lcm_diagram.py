@@ -13,7 +13,7 @@ The diagram (:func:`MakePandaLcmDiagram`)::
         -> LcmPublisherSystem(PANDA_COMMAND, lcmt_panda_command, C++ serializer, 1 kHz)
 
 Its only command input is :class:`CheckedStreamPlayer`'s state: a hold position or the samples
-of a trajectory that ``planner.motion`` planned, timed and checked at 1 kHz (the host sends
+of a trajectory that ``motion`` planned, timed and checked at 1 kHz (the host sends
 them; the diagram has no free ``panda.position`` port that could carry an unchecked command).
 
 The clock: ``PandaCommandSender`` stamps each command's ``utime`` with the context's time, and

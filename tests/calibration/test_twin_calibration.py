@@ -123,7 +123,7 @@ def test_planned_mover_reaches_views_within_franka_limits(base_scenario):
     """Calibration moves the arm the way the trial does: planned with the held board as part
     of the robot, timed, checked at 1 kHz, streamed; a target in collision sends nothing."""
     from calibration import PlannedMover, plan_board_views
-    from planner.motion import PlanningModel, check_command_stream
+    from motion import PlanningModel, check_command_stream
 
     scenario = held_board_scenario(base_scenario)
     sim = StationSimulation(scenario)

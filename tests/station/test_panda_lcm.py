@@ -68,7 +68,7 @@ def _streaming(url: str):
 
 
 def _trajectory(q0, dq, duration=None):
-    from planner.motion import time_joint_path
+    from motion import time_joint_path
 
     q0 = np.asarray(q0, float)
     result = time_joint_path(np.array([q0, q0 + dq]))
@@ -122,7 +122,7 @@ def test_no_driver_is_a_timeout_and_nothing_is_sent():
 
 @pytest.mark.realtime
 def test_a_checked_motion_reaches_the_driver_sample_by_sample(tmp_path):
-    from planner.motion import check_command_stream
+    from motion import check_command_stream
 
     url = _url(2)
     # The lab runs the driver with --expire_sec=0.05: every command's utime (the diagram's
@@ -186,7 +186,7 @@ def test_move_arm_plans_from_the_measured_position_and_arrives(tmp_path):
     pose: planned, timed, checked, streamed, arrived; the stream within Franka's limits."""
     import importlib.util
 
-    from planner.motion import check_command_stream
+    from motion import check_command_stream
 
     url = _url(4)
     start = np.array(PANDA_READY_Q) + np.array([0.4, 0.2, 0.0, 0.3, 0.0, -0.2, 0.0])

@@ -54,7 +54,7 @@ def buses(tmp_path):
 
 
 def test_a_dry_run_trial_through_lcm_and_can_reaches_a_verdict(tmp_path, buses):
-    from planner.motion import check_command_stream
+    from motion import check_command_stream
     from trial.log import TrialLog
 
     url, group, fragment = buses
@@ -203,7 +203,7 @@ def test_eye_to_hand_on_the_cell_moves_planned_and_checked_and_fails_cleanly(tmp
     is reached by a planned, checked motion streamed over LCM; the recording's board lies on
     the table (it does not move with the hand), so the solve fails as a calibration failure
     (exit 1, a message), not a traceback."""
-    from planner.motion import check_command_stream
+    from motion import check_command_stream
 
     url, group, fragment = buses
     recording = tmp_path / "view.db3"
@@ -232,7 +232,7 @@ def test_the_demo_runs_on_the_cell_planned_checked_and_judged_by_the_hand(tmp_pa
     """apps/station_demo.py --hardware against the stand-ins: the arm goes from its measured
     position over the scenario's object (planned, then a straight descent), the hand closes
     until the pucks stall, lift and rotations follow; every command within Franka's limits."""
-    from planner.motion import check_command_stream
+    from motion import check_command_stream
 
     url, group, fragment = buses
     panda = _Process("panda_lcm_sim.py", "--lcm-url", url, "--record",

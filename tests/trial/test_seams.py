@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from models.shape_completion import ShapeCompleter, VoxelShapeCompleter, make_completer
-from planner.motion import TimingConfig, time_joint_path
+from motion import TimingConfig, time_joint_path
 from station.protocols import SampledTrajectory, SimulatedStationRunner, StationRunner
 from station.scenario import load_scenario
 from station.twin.runner import StationSimulation

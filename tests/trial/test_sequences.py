@@ -1,5 +1,5 @@
 """Close-until-stall, lift 15 cm, rotate joint 7 by +90 and -90 degrees, every arm motion planned
-and checked by ``planner.motion`` and streamed at 1 kHz: the object stays in the hand (ground
+and checked by ``motion`` and streamed at 1 kHz: the object stays in the hand (ground
 truth ``sim.object_pose``); with the hand open the object is not lifted."""
 
 from __future__ import annotations
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from cell.barrett import DISTAL_COUPLING, HAND_FRAME
-from planner.motion import PlanningModel, check_command_stream
-from planner.motion.setup import pose_hand_over_object
+from motion import PlanningModel, check_command_stream
+from motion.setup import pose_hand_over_object
 from station.hand_primitives import hand_close_until_stall, hand_open
 from station.scenario import load_scenario
 from station.scene_object import object_extents
@@ -94,7 +94,7 @@ def test_open_hand_does_not_lift_the_object():
 
 def test_stream_refuses_a_trajectory_not_checked_at_its_period():
     sim, model = _posed_around("cylinder_r3_h15")
-    from planner.motion import plan_joint_motion
+    from motion import plan_joint_motion
 
     goal = sim.panda_q() + np.array([0, 0, 0, 0, 0, 0, 0.2])
     (motion,) = plan_joint_motion(model, sim.panda_q(), goal).motions

@@ -11,7 +11,7 @@ import pytest
 from pydrake.math import RigidTransform, RotationMatrix
 
 from cell.paths import REPO_ROOT
-from planner.motion import check_command_stream
+from motion import check_command_stream
 from station.scenario import load_scenario
 from station.streaming import CommandStream
 from trial.errors import GraspSourceError
@@ -319,7 +319,7 @@ def test_multifingan_source_runs_a_trial_end_to_end(tmp_path, completer):
     assert "sa_iterations" not in row.extra
     assert row.extra["checkpoint"] == str(checkpoint) and row.extra["grasps"] == 60
     if row.chosen_grasp is not None:  # the robot closes from the source's pre-grasp posture
-        from planner.motion.model import preshape
+        from motion.model import preshape
         from trial.grasp_sources.multifingan import PRESHAPE_OPENINGS
         chosen = row.chosen_grasp
         assert any(np.allclose(chosen["q_preshape"], preshape(chosen["q_pregrasp"], o))

@@ -309,10 +309,10 @@ def test_report_app_writes_csv_and_checks_limits(tmp_path, monkeypatch, capsys):
     assert by_object[("camera/sim", "box")] == "1" and by_object[("oracle/sim", "box")] == "3"
 
     calls = []
-    fake = types.ModuleType("planner.motion.limits")
+    fake = types.ModuleType("motion.limits")
     fake.check_command_stream = lambda t, q: calls.append((t, q)) or types.SimpleNamespace(
         success=False, status="joint 4 jerk limit exceeded")
-    monkeypatch.setitem(sys.modules, "planner.motion.limits", fake)
+    monkeypatch.setitem(sys.modules, "motion.limits", fake)
     assert app.main(["--log", str(path), "--trial", "2", "--check-limits"]) == 1
     assert calls[0][1].tobytes() == _trajectory(1)[1].tobytes()
     assert "jerk limit exceeded" in capsys.readouterr().out

@@ -9,8 +9,8 @@ from __future__ import annotations
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
-from planner.motion.ik import IkResult, solve_hand_ik
-from planner.motion.model import PlanningModel
+from motion.ik import IkResult, solve_hand_ik
+from motion.model import PlanningModel
 from station.protocols import SimulatedStationRunner
 from station.scene_object import object_extents
 

@@ -19,7 +19,7 @@ from cell.panda import (
     PANDA_Q_MAX,
     PANDA_Q_MIN,
 )
-from planner.errors import MotionInputError
+from motion.errors import MotionInputError
 
 _QUANTITIES = ("position", "velocity", "acceleration", "jerk")
 _UNITS = ("rad", "rad/s", "rad/s^2", "rad/s^3")

@@ -2,20 +2,28 @@
 the planning model and its collision checker (``model``), IK and Cartesian lines (``ik``),
 RRT-Connect paths (``path_planner``), Toppra timing within Franka's limits and the 1 kHz limit
 check (``timing``, ``limits``, trajectories in ``trajectory``), the whole trial's arm motion and
-single joint or line moves (``plan``), and the twin's set-up IK (``setup``).
+single joint or line moves (``plan``), and the twin's set-up IK (``setup``); its errors are
+rooted in :class:`MotionError` (``errors``).
+
+Layer 2 (``docs/architecture.md``), beside the grasp planner (``planner``), which it does not
+import: it builds on the cell's facts (``cell``), plans in a station's ``Scenario`` and sets the
+twin up through the station's seam (``station.protocols``, ``station.scene_object``:
+``motion.setup``). The trial, calibration, the demo and the twin's test renders
+(``perception.twin``) plan with it; ``station.streaming`` plays what it times.
 
 Importing this package imports pydrake and ompl.
 """
 
-from planner.motion.ik import (
+from motion.errors import MotionError, MotionInputError
+from motion.ik import (
     CartesianResult,
     IkConfig,
     IkResult,
     solve_cartesian_line,
     solve_hand_ik,
 )
-from planner.motion.limits import FrankaLimits, LimitCheck, check_command_stream
-from planner.motion.model import (
+from motion.limits import FrankaLimits, LimitCheck, check_command_stream
+from motion.model import (
     DISTAL_COUPLING,
     ArmCollisionChecker,
     PlanningModel,
@@ -23,8 +31,8 @@ from planner.motion.model import (
     hand_q8,
     preshape,
 )
-from planner.motion.path_planner import PathPlannerConfig, PathResult, plan_joint_path
-from planner.motion.plan import (
+from motion.path_planner import PathPlannerConfig, PathResult, plan_joint_path
+from motion.plan import (
     PHASES,
     GraspCandidate,
     MotionPlanConfig,
@@ -34,8 +42,8 @@ from planner.motion.plan import (
     plan_joint_motion,
     plan_line_motion,
 )
-from planner.motion.timing import TimingConfig, TimingResult, time_joint_path
-from planner.motion.trajectory import TimedTrajectory
+from motion.timing import TimingConfig, TimingResult, time_joint_path
+from motion.trajectory import TimedTrajectory
 
 __all__ = [
     "DISTAL_COUPLING",
@@ -47,6 +55,8 @@ __all__ = [
     "IkConfig",
     "IkResult",
     "LimitCheck",
+    "MotionError",
+    "MotionInputError",
     "MotionPlanConfig",
     "PathPlannerConfig",
     "PathResult",

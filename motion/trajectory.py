@@ -1,6 +1,6 @@
 """The pieces of a timed joint trajectory: a geometric path q(s) (a straight segment or a C2
 cubic spline, parameterised by path length s [rad]), a rest-to-rest time law s(t) (TOPPRA's
-profile smoothed by a moving average, see ``planner.motion.timing``) and
+profile smoothed by a moving average, see ``motion.timing``) and
 :class:`TimedTrajectory`, their concatenation, evaluated and sampled at 1 kHz."""
 
 from __future__ import annotations
@@ -99,7 +99,7 @@ class TimedTrajectory:
         self.duration = float(self.breaks[-1])
         self.checked_period: float | None = None
         """[s] the command period at which the samples passed the 1 kHz check of Franka's
-        limits (set by ``planner.motion.timing``); None: not checked, and
+        limits (set by ``motion.timing``); None: not checked, and
         ``station.streaming.CommandStream`` refuses to stream it."""
 
     def value(self, t) -> np.ndarray:

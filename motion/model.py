@@ -41,7 +41,7 @@ from cell.panda import (
     PANDA_READY_Q,
 )
 from cell.paths import add_project_packages, package_uri
-from planner.errors import MotionInputError
+from motion.errors import MotionInputError
 
 __all__ = ["DISTAL_COUPLING", "ArmCollisionChecker", "PlanningModel", "PlanningModelConfig",
            "hand_q8", "preshape"]
@@ -255,7 +255,7 @@ def _filter_base_table(plant, scene_graph, panda) -> None:
 
 class ArmCollisionChecker:
     """7-DoF view of a :class:`PlanningModel`'s checker with the hand held at ``q_hand8`` and
-    hand-object contact allowed or not (``planner.motion.path_planner.ArmChecker``)."""
+    hand-object contact allowed or not (``motion.path_planner.ArmChecker``)."""
 
     def __init__(self, model: PlanningModel, q_hand8, hand_object_allowed: bool = False):
         self.model = model

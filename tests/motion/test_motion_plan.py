@@ -1,4 +1,5 @@
-"""The planning model, IK, ranking and the trial's arm motion plan (planner.motion.plan)."""
+"""The planning model, IK and the trial's arm motion plan (motion.plan); the ranking rule that
+orders the candidates it tries is tested in tests/planner/test_ranking.py."""
 
 from __future__ import annotations
 
@@ -10,8 +11,7 @@ from hypothesis import strategies as st
 from pydrake.math import RigidTransform, RotationMatrix
 
 from cell.panda import PANDA_Q_MAX
-from planner.errors import GraspInputError, MotionInputError
-from planner.motion import (
+from motion import (
     ArmCollisionChecker,
     GraspCandidate,
     MotionPlanConfig,
@@ -24,7 +24,7 @@ from planner.motion import (
     preshape,
     solve_hand_ik,
 )
-from planner.ranking import RankingConfig, rank_grasps
+from motion.errors import MotionInputError
 from station.scenario import Scenario
 
 CYLINDER_AT = np.array([0.55, 0.05, 0.075])
@@ -94,17 +94,6 @@ def test_preshape_opens_the_fingers_and_couples_the_distal_joints():
     q = preshape([0.3, 1.2, 0.2, 0.9, 0.5, 0.5, 0.5], opening=0.5)
     np.testing.assert_allclose(q[:4], [0.3, 0.7, 0.0, 0.4])
     np.testing.assert_allclose(q[4:], q[1:4] * 0.84 / 2.44)
-
-
-def test_ranking_rule():
-    vol = [0.0, 0.02, 0.5, 0.0, np.nan]
-    eps = [0.01, 0.05, 0.2, 0.01, 0.3]
-    # 0.0 and 0.02 cm^3 share the first 0.1 cm^3 bucket: epsilon decides, ties by index.
-    assert rank_grasps(vol, eps).tolist() == [1, 0, 3, 2, 4]
-    assert rank_grasps(vol, eps, RankingConfig(interpenetration_resolution=0.0)).tolist() == [
-        0, 3, 1, 2, 4]
-    with pytest.raises(GraspInputError):
-        rank_grasps([0.0], [0.1, 0.2])
 
 
 def test_goal_in_collision_or_out_of_limits_is_a_typed_failure(model):
@@ -233,15 +222,6 @@ def test_random_collision_free_moves_stay_free_and_within_franka_limits(model, s
                                                       0.02).distances(),
                      default=np.inf) for q in Q[::20]]
     assert min(clearance) > -1e-3
-
-
-def test_force_closure_candidates_are_tried_first():
-    vol = [0.0, 0.0, 0.3, 0.6]
-    eps = [0.0, 0.0, 0.02, 0.01]  # the two lowest volumes have no force closure
-    assert rank_grasps(vol, eps).tolist() == [2, 3, 0, 1]
-    assert rank_grasps(vol, eps, RankingConfig(force_closure_first=False)).tolist() == [
-        0, 1, 2, 3]
-    assert rank_grasps(vol, [0.0] * 4).tolist() == [0, 1, 2, 3]  # none: the paper's order
 
 
 def test_random_moves_mostly_plan(model):

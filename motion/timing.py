@@ -24,9 +24,9 @@ from pydrake.multibody.optimization import CalcGridPointsOptions, Toppra, Toppra
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import RevoluteJoint, SpatialInertia, UnitInertia
 
-from planner.errors import MotionInputError
-from planner.motion.limits import FrankaLimits, LimitCheck, check_command_stream
-from planner.motion.trajectory import Segment, Spline, TimedTrajectory, TimeLaw
+from motion.errors import MotionInputError
+from motion.limits import FrankaLimits, LimitCheck, check_command_stream
+from motion.trajectory import Segment, Spline, TimedTrajectory, TimeLaw
 
 _LOG = logging.getLogger(__name__)
 

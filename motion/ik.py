@@ -18,8 +18,8 @@ from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.solvers import Solve
 
 from cell.barrett import HAND_FRAME
-from planner.errors import MotionInputError
-from planner.motion.model import ArmCollisionChecker, PlanningModel
+from motion.errors import MotionInputError
+from motion.model import ArmCollisionChecker, PlanningModel
 
 __all__ = ["CartesianResult", "IkConfig", "IkResult", "hand_pose_reachable", "solve_cartesian_line",
            "solve_hand_ik"]

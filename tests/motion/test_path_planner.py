@@ -1,4 +1,4 @@
-"""Joint-space path planning (``planner.motion.path_planner``) on toy and Drake checkers."""
+"""Joint-space path planning (``motion.path_planner``) on toy and Drake checkers."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from planner.errors import MotionInputError, PlannerError
-from planner.motion.path_planner import PathPlannerConfig, plan_joint_path
+from motion.errors import MotionError, MotionInputError
+from motion.path_planner import PathPlannerConfig, plan_joint_path
 
 N = 7
 DENSE_STEP = 0.002  # [rad] of the tests' own edge verification
@@ -174,7 +174,7 @@ def test_coarse_ompl_checks_never_return_unvalidated_edges():
 def test_malformed_configuration_raises(bad):
     with pytest.raises(MotionInputError) as info:
         plan_joint_path(ToyChecker(), bad, GOAL, FAST)
-    assert isinstance(info.value, PlannerError) and isinstance(info.value, ValueError)
+    assert isinstance(info.value, MotionError) and isinstance(info.value, ValueError)
 
 
 @pytest.mark.parametrize("kwargs", [{"planner": "prm"}, {"timeout": 0.0}, {"range": np.nan},
@@ -196,12 +196,12 @@ def test_checker_exception_propagates_out_of_ompl():
 
 
 def test_ompl_messages_go_to_logging(capfd, caplog):
-    with caplog.at_level(logging.DEBUG, logger="planner.motion.path_planner"):
+    with caplog.at_level(logging.DEBUG, logger="motion.path_planner"):
         assert plan_joint_path(ToyChecker(), START, GOAL, FAST).success
     out, err = capfd.readouterr()
     assert "RRTConnect" not in out + err and "Info:" not in out + err
     assert any("RRTConnect" in r.getMessage() for r in caplog.records
-               if r.name == "planner.motion.path_planner.ompl")
+               if r.name == "motion.path_planner.ompl")
 
 
 # Drake ----------------------------------------------------------------------------------------

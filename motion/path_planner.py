@@ -8,7 +8,7 @@ edge once). A returned path is always validated edge by edge.
 
 OMPL's random numbers are seeded (``ompl.util.RNG.setSeed``) before every attempt, so equal
 inputs give equal paths (unless an attempt ends at its timeout). OMPL's messages are routed to
-the logger ``planner.motion.path_planner.ompl``. Not thread-safe: OMPL's seed and log output
+the logger ``motion.path_planner.ompl``. Not thread-safe: OMPL's seed and log output
 are process-global.
 """
 
@@ -28,7 +28,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-from planner.errors import MotionInputError
+from motion.errors import MotionInputError
 
 __all__ = ["STOPPED", "ArmChecker", "PathPlannerConfig", "PathResult", "plan_joint_path"]
 

@@ -8,9 +8,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cell.panda import PANDA_READY_Q
-from planner.errors import PlannerError
-from planner.motion.limits import CommandStreamError, FrankaLimits, check_command_stream
-from planner.motion.timing import TimingConfig, TimingInputError, time_joint_path
+from motion.errors import MotionError
+from motion.limits import CommandStreamError, FrankaLimits, check_command_stream
+from motion.timing import TimingConfig, TimingInputError, time_joint_path
 
 LIMITS = FrankaLimits.panda()
 READY = np.array(PANDA_READY_Q)
@@ -129,7 +129,7 @@ def test_checker_rejects_bad_streams():
         check_command_stream(np.arange(5) * DT, Q)
     with pytest.raises(CommandStreamError):
         check_command_stream(np.arange(5) * DT, Q[:, :6])
-    assert issubclass(CommandStreamError, PlannerError)
+    assert issubclass(CommandStreamError, MotionError)
 
 
 def test_scaled_limits():
@@ -263,7 +263,7 @@ def test_malformed_inputs_raise_typed_errors():
             time_joint_path(*args, **kwargs)
     with pytest.raises(TimingInputError):
         TimingConfig(velocity_fraction=0.0)
-    assert issubclass(TimingInputError, PlannerError)
+    assert issubclass(TimingInputError, MotionError)
 
 
 def test_timing_is_deterministic():

@@ -24,7 +24,7 @@ filtered: the closing fingers move inwards, within the pre-shape's envelope arou
 (the estimated closed posture, found without the table, would reach into it for low objects);
 the held object itself is not modelled.
 
-Every phase is timed with ``planner.motion.timing`` (Toppra, jerk-bounded, verified at 1 kHz
+Every phase is timed with ``motion.timing`` (Toppra, jerk-bounded, verified at 1 kHz
 against Franka's limits). Nothing here commands the robot.
 """
 
@@ -38,18 +38,18 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.math import RigidTransform
 
-from planner.errors import MotionInputError
-from planner.motion.ik import (
+from motion.errors import MotionInputError
+from motion.ik import (
     IkConfig,
     hand_pose_collides,
     hand_pose_reachable,
     solve_cartesian_line,
     solve_hand_ik,
 )
-from planner.motion.model import ArmCollisionChecker, PlanningModel, hand_q8, preshape
-from planner.motion.path_planner import STOPPED, PathPlannerConfig, plan_joint_path
-from planner.motion.timing import TimingConfig, time_joint_path
-from planner.motion.trajectory import TimedTrajectory
+from motion.model import ArmCollisionChecker, PlanningModel, hand_q8, preshape
+from motion.path_planner import STOPPED, PathPlannerConfig, plan_joint_path
+from motion.timing import TimingConfig, time_joint_path
+from motion.trajectory import TimedTrajectory
 
 __all__ = ["GraspCandidate", "MotionPlanConfig", "PHASES", "PlanResult", "PlannedPhase",
            "plan_grasp_motion", "plan_joint_motion", "plan_line_motion"]
