@@ -98,7 +98,8 @@ def test_a_spec_is_a_name_and_that_sources_options_hashable_and_filled_in():
     assert SourceSpec("sa", SaOptions(10)).key_fields() == {"source": "sa", "sa_iterations": 10}
     assert SourceSpec("multifingan").key_fields() == {"source": "multifingan"}
     assert SaOptions().record() == {"sa_iterations": 40_000}
-    assert MultiFinGanOptions(grasps=7).record() == {"checkpoint": None, "grasps": 7}
+    assert MultiFinGanOptions(grasps=7).record() == {"checkpoint": None, "grasps": 7,
+                                                     "approach_cone": 60.0}
     assert SourceSpec("multifingan").per_view(110).options.grasps == 110
     assert SourceSpec("sa", SaOptions(10)).per_view(110) == SourceSpec("sa", SaOptions(10))
     assert SourceSpec("sa").warm_up().options.iterations < 100
@@ -155,6 +156,12 @@ def test_multifingan_source_returns_grasps_the_evaluation_accepts(tmp_path):
     along_up = on_table.X_OH[:, :3, 2] @ table_O[:3]
     assert np.all(along_up <= 1e-6) and np.all(along_up <= edge + 1e-6)
     assert np.any(along_up > edge - 0.1)  # out to the rim of the cap, not only from above
+    # The cap is the source's option (--approach-cone).
+    narrow = make_grasp_source(SourceSpec("multifingan", MultiFinGanOptions(
+        str(checkpoint), 16, approach_cone=20.0)), SourceContext(seed=2))
+    tight = narrow.generate(info, table_O, view=SourceView(crop, mask, X_WC, X_WO))
+    assert np.all(tight.X_OH[:, :3, 2] @ table_O[:3] <= -np.cos(np.radians(20.0)) + 1e-6)
+    assert tight.metadata["approach_cone_deg"] == 20.0
     assert np.any(on_table.q_pregrasp[:, 1:4] > 0.2)
     assert on_table.preshape_openings == PRESHAPE_OPENINGS and PRESHAPE_OPENINGS[0] == 0.0
     assert on_table.close_from_pregrasp and not source.generate(info).close_from_pregrasp

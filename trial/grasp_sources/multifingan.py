@@ -26,6 +26,7 @@ from models.multifingan import (
     DEFAULT_CHECKPOINT,
     MultiFinGan,
     MultiFinGanCheckpointError,
+    MultiFinGanConfigError,
     SamplingConfig,
     SdfVolumes,
     prepare_image,
@@ -75,6 +76,22 @@ class MultiFinGanOptions(SourceOptions):
     grasps: int | None = option(
         "--grasps", "grasps the multifingan source samples on a view (a trial has one view)",
         str(DEFAULT_GRASPS), minimum=1)
+    approach_cone: float | None = option(
+        "--approach-cone", "[deg] the multifingan source's initial approach directions: the cap "
+        "within this angle of the table's up direction", f"{SamplingConfig().approach_cone_deg:g}",
+        value_type=float, minimum=1e-9)
+
+    def sampling(self) -> SamplingConfig:
+        """The sampling settings these options give (``SamplingConfig``'s own otherwise)."""
+        if self.approach_cone is None:
+            return SamplingConfig()
+        try:
+            return SamplingConfig(approach_cone_deg=float(self.approach_cone))
+        except MultiFinGanConfigError as exc:
+            raise SourceOptionError("multifingan", "approach_cone", str(exc)) from exc
+
+    def record(self) -> dict:
+        return {**self.logged(), "approach_cone": self.sampling().approach_cone_deg}
 
     def describe(self) -> dict:
         path = str(self.checkpoint or DEFAULT_CHECKPOINT)
@@ -87,6 +104,7 @@ class MultiFinGanOptions(SourceOptions):
         return replace(self, grasps=WARM_UP_GRASPS)
 
     def check(self) -> None:
+        self.sampling()
         _load(self.checkpoint)
 
 
@@ -106,7 +124,7 @@ class MultiFinGanGraspSource:
     def from_options(cls, options: MultiFinGanOptions, context: SourceContext
                      ) -> MultiFinGanGraspSource:
         return cls(_load(options.checkpoint), options.grasps or DEFAULT_GRASPS, context.seed,
-                   context.hand)
+                   context.hand, options.sampling())
 
     def generate(self, obj: ObjectInfo, table_plane_O=None,
                  view: SourceView | None = None) -> CandidateSet:
