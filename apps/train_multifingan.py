@@ -157,6 +157,10 @@ def _record_markdown(path: Path, record: dict, curves: Path | None) -> Path:
              f"Multi-FinGAN of `models.multifingan`, written by `apps/train_multifingan.py`. "
              f"Machine-readable record: `{path.stem}.json` (also inside the checkpoint).", "",
              f"* Command: `{record['command']}`",
+             *(["* Runs: " + "; ".join(
+                 f"`{r['command']}` to epoch {r['epochs_after']}"
+                 + (f" in {r['wall_s'] / 60:.1f} min" if r.get("wall_s") else "")
+                 for r in record["runs"])] if len(record.get("runs") or []) > 1 else []),
              f"* Data: {record['train_data']}",
              f"* Validation data: {record['val_data']}",
              f"* Encoder: {cfg['network']['encoder']}; loss weights: {cfg['losses']}",
@@ -247,10 +251,28 @@ def main(argv=None) -> int:
     return code
 
 
+def _earlier_runs(args) -> list[dict]:
+    """The runs a resumed training went on from (the record at ``--out``, if any): each its
+    command, the epochs done after it and its wall time [s]."""
+    path = args.out.with_suffix(".json")
+    if not args.resume or not path.is_file():
+        return []
+    try:
+        old = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return []
+    return old.get("runs") or [{"command": old.get("command"), "epochs_after":
+                                old.get("epochs_run"), "wall_s": old.get("this_run_s")}]
+
+
 def _write(args, argv, model, record, train_set, val_set, start, curves: bool) -> int:
     """The checkpoint ``--out`` with its record (``.json``, ``.md``) and the loss curves."""
-    record.update({"command": "python " + " ".join(["apps/train_multifingan.py", *sys.argv[1:]])
-                   if argv is None else "apps/train_multifingan.py " + " ".join(argv),
+    command = "python " + " ".join(["apps/train_multifingan.py", *sys.argv[1:]]) \
+        if argv is None else "apps/train_multifingan.py " + " ".join(argv)
+    record.update({"command": command,
+                   "runs": [*_earlier_runs(args), {"command": command, "epochs_after":
+                                                   record.get("epochs_run"), "wall_s": round(
+                                                       time.perf_counter() - start, 1)}],
                    "train_data": _data_record(args.data, args.train_split, train_set),
                    "val_data": None if val_set is None else _data_record(
                        args.data, args.val_split, val_set),

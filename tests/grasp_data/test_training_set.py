@@ -107,6 +107,11 @@ def test_app_trains_writes_checkpoint_and_record_and_refuses_bad_input(data_root
     fresh = [*base[:-4], "--state", str(tmp_path / "none.pt"), "--csv", str(tmp_path / "b.csv")]
     assert app.main([*fresh, "--epochs", "2", "--resume"]) == 0
     assert [r["epoch"] for r in MultiFinGan.load(out).record["epochs"]] == [1, 2]
+    # The record keeps both runs' commands, each with the epochs done after it.
+    runs = json.loads(out.with_suffix(".json").read_text())["runs"]
+    assert [r["epochs_after"] for r in runs] == [1, 2]
+    assert "--resume" not in runs[0]["command"] and "--resume" in runs[1]["command"]
+    assert "* Runs: " in out.with_suffix(".md").read_text()
     nothing = [*fresh[:fresh.index("--out")], "--out", str(tmp_path / "no.pt"),
                "--state", str(tmp_path / "none2.pt")]
     assert app.main([*nothing, "--resume"]) == 2
