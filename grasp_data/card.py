@@ -97,7 +97,7 @@ def split_shapes(out: Path, split: str) -> dict | None:
     shapes (``experiment.grasp_shapes.pool_shapes``: shares from above / the side / below, palm
     gap quantiles [mm], palm-contact share, class shares), with the split and its object count;
     None without complete objects or with data made before the shapes were recorded."""
-    rows = split_summaries(Path(out), split) if complete_objects(Path(out), split) else []
+    rows = split_summaries(Path(out), split)  # [] without complete objects
     shapes = pooled_shapes(rows)
     if shapes is None:
         return None
