@@ -90,8 +90,11 @@ def test_a_dry_run_trial_through_lcm_and_can_reaches_a_verdict(tmp_path, buses):
     assert row.hardware and not row.oracle_perception and row.object_set == "hardware"
     assert row.series_k == 0 and row.series_key
     assert (artifacts / f"trial_{row.id:05d}" / "rgb.png").is_file()
-    # A verdict of the protocol, not a crash: perception and grasping worked on the recording.
-    assert row.failed_stage in (None, "planning", "execution", "judge"), row.reason
+    # The whole protocol ran and held: perception on the recording, the seeded SA and planning
+    # are deterministic, the stand-in arm follows its commands, and the stand-in pucks stall
+    # on an object at 1.3 rad, which the hand's judge counts as held.
+    assert row.success and row.failed_stage is None, (row.failed_stage, row.reason)
+    assert row.extra["judge"]["status"] == "held"
     assert row.extra["judge_kind"] == "hand"
     record = np.load(tmp_path / "commands.npz")
     Q = record["q"]
@@ -105,13 +108,11 @@ def test_a_dry_run_trial_through_lcm_and_can_reaches_a_verdict(tmp_path, buses):
     # the machine it runs on (the hypervisor here stalls real-time processes 10-20 ms at
     # times): benchmarks/bench_panda_stream.py measures it.
     assert arrival_gaps(record).max() < PANDA_DRIVER_EXPIRE, record_summary(record)
-    if "execution" in row.extra:  # the trial logs the stream as the sender measured it
-        stream = row.extra["command_stream"]
-        assert stream["sent"] > 5000 and stream["max_gap"] < PANDA_DRIVER_EXPIRE
-        assert re.fullmatch(r"SCHED_FIFO \d+|nice -\d+|normal", stream["scheduling"])
-    if row.failed_stage is None:  # the arm went somewhere and came back
-        assert np.abs(Q - Q[0]).max() > 0.3
-        np.testing.assert_allclose(Q[-1], Q[0], atol=1e-6)
+    stream = row.extra["command_stream"]  # the trial logs the stream as the sender measured it
+    assert stream["sent"] > 5000 and stream["max_gap"] < PANDA_DRIVER_EXPIRE
+    assert re.fullmatch(r"SCHED_FIFO \d+|nice -\d+|normal", stream["scheduling"])
+    assert np.abs(Q - Q[0]).max() > 0.3  # the arm went somewhere and came back
+    np.testing.assert_allclose(Q[-1], Q[0], atol=1e-6)
 
 
 def test_a_hand_that_does_not_answer_stops_the_trial_before_the_arm_moves(tmp_path, buses,
