@@ -194,14 +194,17 @@ def hand_pose_reachable(model: PlanningModel, X_WH, q_seed, q_hand8,
 
 def solve_cartesian_line(model: PlanningModel, q_start, X_WH_end, q_hand8,
                          hand_object_allowed=False, config: IkConfig = IkConfig(),
-                         check_hand_object: bool | None = None) -> CartesianResult:
+                         check_hand_object: bool | None = None,
+                         hand_object_touch: bool = False) -> CartesianResult:
     """Waypoints moving the hand on the straight line from its pose at ``q_start`` to
     ``X_WH_end`` (orientation interpolated), every ``config.line_step``; each consecutive pair
     must be a collision-free joint-space edge and differ by at most ``max_joint_step``.
 
     ``hand_object_allowed``: hand-object pairs left out of IK's distance constraint;
     ``check_hand_object`` (default: ``not hand_object_allowed``): whether the collision check
-    of the waypoints and edges includes them (with the model's hand-object padding)."""
+    of the waypoints and edges includes them; ``hand_object_touch``: checked with the padding of
+    a hand meant to touch the object (a line that ends at the grasp), else with the clearance
+    of a free motion (``PlanningModelConfig``)."""
     start = time.perf_counter()
     X_WH_end = _check_pose(X_WH_end)
     q_start = np.asarray(q_start, dtype=float)
@@ -212,7 +215,8 @@ def solve_cartesian_line(model: PlanningModel, q_start, X_WH_end, q_hand8,
     q1 = X_WH_end.rotation().ToQuaternion()
     if check_hand_object is None:
         check_hand_object = not hand_object_allowed
-    checker = ArmCollisionChecker(model, q_hand8, hand_object_allowed=not check_hand_object)
+    checker = ArmCollisionChecker(model, q_hand8, hand_object_allowed=not check_hand_object,
+                                  hand_object_touch=hand_object_touch)
     waypoints = [q_start]
     line_config = IkConfig(**{**config.__dict__, "restarts": 0})
     for k in range(1, n + 1):

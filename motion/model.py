@@ -4,9 +4,10 @@ an obstacle, with a ``SceneGraphCollisionChecker`` over the arm and hand, and th
 :class:`ArmCollisionChecker` the path planner uses (7 arm positions in, hand posture held).
 
 The estimated object enters as the convex hull of its (completed) mesh, welded at ``X_WO``:
-conservative for the arm; the hand is allowed to touch it only in the phases that end at or
-start from the grasp (``hand_object_allowed``), as the grasp evaluator already judged the hand's
-interpenetration.
+conservative for the arm. The hand keeps a clearance from it in free motions, may touch it
+within a tolerance where a motion ends at the grasp (``hand_object_touch``), and is not checked
+against it where it closes on or holds it (``hand_object_allowed``), as the grasp evaluator
+already judged the hand's interpenetration.
 """
 
 from __future__ import annotations
@@ -55,15 +56,19 @@ class PlanningModelConfig:
     edge_step: float = 0.02
     """[rad] joint-space step at which straight edges are collision-checked."""
     env_padding: float = 0.01
-    """[m] padding of robot-environment pairs (table, camera, board, object)."""
+    """[m] padding of robot-environment pairs (table, camera, board, the object for the arm)."""
     self_padding: float = 0.0
     """[m] padding of robot self-collision pairs."""
     hand_table_padding: float = 0.003
     """[m] padding of hand-table pairs: fingertips work close to the table when grasping low
     objects (the annealer keeps the hand 5 mm above it)."""
     hand_object_padding: float = -0.002
-    """[m] padding of hand-object pairs when they are checked (approach): negative tolerates
-    the contact the grasp evaluation accepted (the mesh is the estimate, its hull is used)."""
+    """[m] padding of hand-object pairs where the hand is meant to touch the object (the
+    approach line and the grasp pose, ``hand_object_touch``): negative tolerates the contact the
+    grasp evaluation accepted (the mesh is the estimate, its hull is used)."""
+    hand_object_clearance: float = 0.01
+    """[m] padding of hand-object pairs in free motions (to the pre-grasp, any joint move): the
+    hand keeps clear of the object as of every other obstacle."""
     joint_limit_margin: float = 0.01
     """[rad] kept from each of Franka's position limits by IK and the path planner (a command at
     the limit leaves no room for tracking overshoot)."""
@@ -152,10 +157,11 @@ class PlanningModel:
             self_collision_padding=config.self_padding)
         self.hand_bodies = [plant.get_body(i) for i in plant.GetBodyIndices(self.hand)]
         self._hand_object_filtered = False
+        self._hand_object_touch = False
         if self.object_body is not None:
             for body in self.hand_bodies:
                 self.checker.SetPaddingBetween(body, self.object_body,
-                                               config.hand_object_padding)
+                                               config.hand_object_clearance)
         if plant.HasModelInstanceNamed(TABLE_MODEL):
             table = plant.GetModelInstanceByName(TABLE_MODEL)
             for body in self.hand_bodies:
@@ -203,13 +209,22 @@ class PlanningModel:
         self.plant.SetPositions(context, self.full_q(q_arm, q_hand8))
         return self.plant.GetFrameByName(HAND_FRAME).CalcPoseInWorld(context)
 
-    def set_hand_object_allowed(self, allowed: bool) -> None:
-        """Filter (True) or check (False) hand-object pairs in the collision checker."""
-        if self.object_body is None or allowed == self._hand_object_filtered:
+    def set_hand_object(self, allowed: bool, touch: bool = False) -> None:
+        """Filter (``allowed``) or check hand-object pairs in the collision checker; checked,
+        with the padding of a hand meant to touch the object (``touch``:
+        ``hand_object_padding``) or of a free motion (``hand_object_clearance``)."""
+        if self.object_body is None:
             return
-        for body in self.hand_bodies:
-            self.checker.SetCollisionFilteredBetween(body, self.object_body, allowed)
-        self._hand_object_filtered = allowed
+        if allowed != self._hand_object_filtered:
+            for body in self.hand_bodies:
+                self.checker.SetCollisionFilteredBetween(body, self.object_body, allowed)
+            self._hand_object_filtered = allowed
+        if not allowed and touch != self._hand_object_touch:
+            padding = (self.config.hand_object_padding if touch
+                       else self.config.hand_object_clearance)
+            for body in self.hand_bodies:
+                self.checker.SetPaddingBetween(body, self.object_body, padding)
+            self._hand_object_touch = touch
 
     def filter_hand_object_in_context(self, diagram_context) -> None:
         """Exclude hand-object geometry pairs in a diagram context's scene graph (for IK's
@@ -254,17 +269,22 @@ def _filter_base_table(plant, scene_graph, panda) -> None:
 
 
 class ArmCollisionChecker:
-    """7-DoF view of a :class:`PlanningModel`'s checker with the hand held at ``q_hand8`` and
-    hand-object contact allowed or not (``motion.path_planner.ArmChecker``)."""
+    """7-DoF view of a :class:`PlanningModel`'s checker with the hand held at ``q_hand8``
+    (``motion.path_planner.ArmChecker``). Hand-object pairs are left out
+    (``hand_object_allowed``: the hand holds the object or closes on it), or checked with the
+    padding of a hand meant to touch the object (``hand_object_touch``: the approach and the
+    grasp pose) or, by default, with the clearance of a free motion."""
 
-    def __init__(self, model: PlanningModel, q_hand8, hand_object_allowed: bool = False):
+    def __init__(self, model: PlanningModel, q_hand8, hand_object_allowed: bool = False,
+                 hand_object_touch: bool = False):
         self.model = model
         self.q_hand8 = np.asarray(q_hand8, dtype=float)
         self.hand_object_allowed = hand_object_allowed
+        self.hand_object_touch = hand_object_touch
         self.q_min, self.q_max = model.q_min, model.q_max
 
     def _full(self, q_arm) -> np.ndarray:
-        self.model.set_hand_object_allowed(self.hand_object_allowed)
+        self.model.set_hand_object(self.hand_object_allowed, self.hand_object_touch)
         return self.model.full_q(q_arm, self.q_hand8)
 
     def config_free(self, q) -> bool:

@@ -11,7 +11,8 @@ so no arm configuration could clear a hand collision):
 1. ``pregrasp``: IK of the pre-grasp pose (the grasp pose backed off along the hand's approach
    axis +z_H by ``pregrasp_distance``) with the hand pre-shaped (the source's posture opened by
    each of ``preshape_openings`` in turn), then a collision-checked RRT-Connect path from the start
-   configuration (object and table obstacles, hand included).
+   configuration (object and table obstacles, hand included; the hand keeps the free-motion
+   clearance ``hand_object_clearance`` from the object, as the pre-grasp pose must).
 2. ``approach``: IK of the grasp pose, then the straight Cartesian line pre-grasp -> grasp,
    checked with the pre-shaped hand against the object's hull too (hand-object padding of
    ``PlanningModelConfig``: touching within a tolerance is allowed at the grasp).
@@ -172,10 +173,11 @@ def _path(name, checker, qa, qb, config, timer) -> np.ndarray:
     return result.waypoints
 
 
-def _line(name, model, q_from, X_to, hand8, config, timer, check_hand_object) -> np.ndarray:
+def _line(name, model, q_from, X_to, hand8, config, timer, check_hand_object,
+          touch: bool = False) -> np.ndarray:
     start = time.perf_counter()
     result = solve_cartesian_line(model, q_from, X_to, hand8, True, config.ik,
-                                  check_hand_object)
+                                  check_hand_object, hand_object_touch=touch)
     timer.add("ik", start)
     if not result.success:
         raise _PhaseFailed(name, f"cartesian line: {result.status}")
@@ -249,14 +251,15 @@ def _plan_candidate(model, q_start, X_WO, cand: GraspCandidate, opening, config,
                     q_seed):
     pre8 = hand_q8(preshape(cand.q_pregrasp, opening))
     X_WH, X_WP = _hand_poses(X_WO, cand, config)
-    open_checker = ArmCollisionChecker(model, pre8)
-    q_grasp = _ik("approach", model, X_WH, q_seed, pre8, True, config, timer, open_checker,
+    touching = ArmCollisionChecker(model, pre8, hand_object_touch=True)  # at the grasp pose
+    q_grasp = _ik("approach", model, X_WH, q_seed, pre8, True, config, timer, touching,
                   q_nominal=q_start)
     q_pre = _ik("pregrasp", model, X_WP, q_grasp, pre8, False, config, timer)
-    transit = _path("pregrasp", open_checker, q_start, q_pre, config, timer)
+    clear = ArmCollisionChecker(model, pre8)  # a free motion keeps clear of the object
+    transit = _path("pregrasp", clear, q_start, q_pre, config, timer)
     motions = [_timed("pregrasp", transit, "polyline", config, timer)]
     phases["pregrasp"] = True
-    approach = _line("approach", model, q_pre, X_WH, pre8, config, timer, True)
+    approach = _line("approach", model, q_pre, X_WH, pre8, config, timer, True, touch=True)
     motions.append(_timed("approach", approach, "smooth", config, timer))
     phases["approach"] = True
     X_lift = RigidTransform(X_WH.rotation(), X_WH.translation() + [0, 0, config.lift_height])

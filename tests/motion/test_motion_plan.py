@@ -70,6 +70,28 @@ def test_hand_object_pairs_are_checked_unless_allowed(model):
     assert refused.attempts == 1
 
 
+def test_free_motions_keep_clear_of_the_object_and_only_a_touching_hand_may_touch(model):
+    """The palm 5 mm above the cylinder's top (nothing touches): inside the free-motion
+    clearance (1 cm), outside the touching tolerance; 1 mm inside the top: only a touching hand
+    (the approach, the grasp pose) accepts it. The checker's mode may change between calls."""
+    config = model.config
+    assert config.hand_object_clearance >= 0.005 > 0 > config.hand_object_padding
+    q_hand = hand_q8(np.zeros(7))
+    poses = {}
+    for name, gap in (("above", 0.005), ("inside", -0.001)):
+        X_WH = RigidTransform(RotationMatrix.MakeXRotation(np.pi),
+                              CYLINDER_AT + [0, 0, 0.075 + gap])
+        poses[name] = solve_hand_ik(model, X_WH, model.q_ready, q_hand,
+                                    hand_object_allowed=True).q
+        assert poses[name] is not None
+    free = ArmCollisionChecker(model, q_hand)
+    touching = ArmCollisionChecker(model, q_hand, hand_object_touch=True)
+    for _ in range(2):  # alternating modes on the one shared model
+        assert not free.config_free(poses["above"])
+        assert touching.config_free(poses["above"])
+        assert touching.config_free(poses["inside"]) and not free.config_free(poses["inside"])
+
+
 def test_ik_reaches_the_pose_within_tolerance(model):
     X_WH = RigidTransform(RotationMatrix.MakeXRotation(np.pi), [0.45, -0.1, 0.3])
     result = solve_hand_ik(model, X_WH, model.q_ready, hand_q8(np.zeros(7)))
