@@ -1,7 +1,8 @@
 """Motion planning of the Panda, for every arm motion of the stack (trial, calibration, demo):
 the planning model and its collision checker (``model``), IK and Cartesian lines (``ik``),
 RRT-Connect paths (``path_planner``), Toppra timing within Franka's limits and the 1 kHz limit
-check (``timing``, ``limits``, trajectories in ``trajectory``), the whole trial's arm motion and
+check (``timing``, ``limits``, trajectories in ``trajectory``), the stop of a streaming motion
+along its path (``stopping``), the whole trial's arm motion and
 single joint or line moves (``plan``), and the twin's set-up IK (``setup``); its errors are
 rooted in :class:`MotionError` (``errors``).
 
@@ -42,6 +43,7 @@ from motion.plan import (
     plan_joint_motion,
     plan_line_motion,
 )
+from motion.stopping import StopRamp, StopRampConfig, stop_along_path
 from motion.timing import TimingConfig, TimingResult, time_joint_path
 from motion.trajectory import TimedTrajectory
 
@@ -64,6 +66,8 @@ __all__ = [
     "PlannedPhase",
     "PlanningModel",
     "PlanningModelConfig",
+    "StopRamp",
+    "StopRampConfig",
     "TimedTrajectory",
     "TimingConfig",
     "TimingResult",
@@ -76,5 +80,6 @@ __all__ = [
     "preshape",
     "solve_cartesian_line",
     "solve_hand_ik",
+    "stop_along_path",
     "time_joint_path",
 ]
