@@ -14,7 +14,9 @@ publisher) in real time on the wall clock. Every tick it
   (:meth:`PandaLcmArm.play`: samples and the tick of the first), or the hold position; when it
   wakes late the simulator runs every tick it owes, in order, so the *sequence* of commands is
   exactly the checked 1 kHz samples (none skipped or repeated), and the lateness shows as a gap
-  between sends (``max_gap``, measured);
+  between sends (``max_gap``, measured); a stop (:meth:`PandaLcmArm.replace`) replaces the
+  samples of the streaming motion from a given sample on by a checked deceleration, only while
+  that sample is not yet due (the sender answers whether it took it: a late stop never jumps);
 - runs the watchdog: a status older than ``status_timeout`` (100 ms), a fresh one whose
   measured position is further than ``tracking_tolerance`` from the command the driver reports
   it was tracking (``joint_position_desired``), or a process ``stall_timeout`` behind the wall
@@ -159,6 +161,8 @@ class PandaLcmArm:
         self.scheduling: str | None = None
         """What the command process was granted (``station.hardware.realtime``), once started."""
         self._fault_time: float | None = None
+        self._replaced: tuple | None = None
+        """The sender's answer to the last :meth:`replace`: (index, taken)."""
 
     # -- life cycle ------------------------------------------------------------------------
     def start(self) -> None:
@@ -261,6 +265,25 @@ class PandaLcmArm:
         self.check()
         self._conn.send(("play", int(start_tick), np.asarray(samples, dtype=float).copy()))
 
+    def replace(self, index: int, samples: np.ndarray, timeout: float = 1.0) -> bool:
+        """Replace the streaming motion's samples from ``samples[index]`` (of the last
+        :meth:`play`) on by ``samples`` (a stop's deceleration, checked after the samples
+        before ``index``): True when the sender took them, False when it had already sent
+        sample ``index`` or no motion streams (then the motion goes on as planned).
+        PandaFaultError on a fault, or when the sender does not answer within ``timeout``
+        [s] wall time."""
+        self.check()
+        self._replaced = None
+        self._conn.send(("replace", int(index), np.asarray(samples, dtype=float).copy()))
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            self.check()
+            if self._replaced is not None and self._replaced[0] == int(index):
+                return bool(self._replaced[1])
+            time.sleep(0.001)
+        raise PandaFaultError(f"the Panda command process did not answer a stop within "
+                              f"{timeout:.1f} s")
+
     def check_start(self, q_start) -> None:
         """PandaFaultError unless the measured position is within ``start_tolerance`` of the
         motion's first sample (then nothing is sent)."""
@@ -278,6 +301,8 @@ class PandaLcmArm:
                 if kind == "fault" and self._fault is None:
                     self._fault, self._fault_time = rest
                     _log.error("Panda: %s; holding the last measured position", self._fault)
+                elif kind == "replaced":
+                    self._replaced = tuple(rest)
         except (EOFError, OSError):
             if self._fault is None and self._process is not None:
                 self._fault, self._fault_time = ("the Panda command process ended",
@@ -395,7 +420,7 @@ class _Sender:
     def _messages(self, player, player_context, tick: int) -> bool:
         """The host's messages; ``tick``: the last published (periods since the epoch), the
         host's ticks are counted from the first."""
-        from station.hardware.panda_lcm_diagram import with_hold, with_play
+        from station.hardware.panda_lcm_diagram import with_hold, with_play, with_replacement
 
         while self.conn.poll(0):
             kind, *rest = self.conn.recv()
@@ -411,6 +436,12 @@ class _Sender:
                 # samples (a jump); the motion starts at the next tick instead, sample 0 first.
                 start = max(rest[0] + self.first_tick, tick + 1)
                 player.set_stream(player_context, with_play(stream, start, rest[1]))
+            elif kind == "replace":
+                # By sample index, not tick: a motion that started late keeps its samples.
+                replaced = with_replacement(stream, rest[0], rest[1], tick + 1)
+                if replaced is not None:
+                    player.set_stream(player_context, replaced)
+                self.conn.send(("replaced", rest[0], replaced is not None))
         return True
 
     def _report(self, player) -> None:

@@ -38,7 +38,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from cell.panda import PANDA_JOINTS
 
 __all__ = ["CheckedStreamPlayer", "MakePandaLcmDiagram", "PandaLcmDiagram", "StreamState",
-           "start_on_wall_clock", "with_hold", "with_play"]
+           "start_on_wall_clock", "with_hold", "with_play", "with_replacement"]
 
 _log = logging.getLogger(__name__)
 N = len(PANDA_JOINTS)
@@ -217,3 +217,16 @@ def with_play(state: StreamState, start: int, samples: np.ndarray) -> StreamStat
 
 def with_hold(state: StreamState, q) -> StreamState:
     return replace(state, start=0, samples=np.asarray(q, float).reshape(1, N), moving=False)
+
+
+def with_replacement(state: StreamState, index: int, samples: np.ndarray,
+                     next_tick: int) -> StreamState | None:
+    """``state`` with its samples from ``index`` on replaced by ``samples`` (a stop's
+    deceleration, planned and checked after the samples before ``index``), or None when that
+    is not safe: no motion is streaming, ``index`` is not inside it, or sample ``index`` is due
+    before ``next_tick`` (the first tick not yet published: it was sent, or is being sent)."""
+    if not state.moving or not 0 < index < len(state.samples) or \
+            state.start + index < next_tick:
+        return None
+    samples = np.asarray(samples, float).reshape(-1, N)
+    return replace(state, samples=np.vstack([state.samples[:index], samples]))

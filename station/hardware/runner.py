@@ -6,7 +6,8 @@ Station time is the arm process's tick clock, so ``station.streaming.CommandStre
 checked trajectory sample by sample on it; :meth:`HardwareStationRunner.advance` waits on that
 clock and raises the arm's fault (``PandaFaultError``) as soon as the watchdog sees one, so a
 trial stops with the reason while the arm holds. A motion whose first sample is further than
-the arm's ``start_tolerance`` from the measured position is refused before it is sent.
+the arm's ``start_tolerance`` from the measured position is refused before it is sent. A stop
+replaces the samples not yet sent by a deceleration (:meth:`HardwareStationRunner.replace_samples`).
 """
 
 from __future__ import annotations
@@ -29,6 +30,12 @@ class HardwareNotConnectedError(CellFaultError):
 
 
 class HardwareStationRunner:
+    replace_lead: float = 0.05
+    """[s] how far ahead of the arm's clock a stop's deceleration starts
+    (``station.streaming.CommandStream``): the pipe to the sender, its reads every few ticks
+    and the host's own pauses take a few ms; a stop that still comes late is refused by the
+    sender, and the motion goes on as planned."""
+
     def __init__(self, arm: PandaLcmArm, hand=None, camera=None) -> None:
         self.arm, self.hand, self.camera = arm, hand, camera
 
@@ -114,6 +121,13 @@ class HardwareStationRunner:
         (nothing sent) when the first is off the measured position."""
         self.arm.check_start(samples[0])
         self.arm.play(start_tick, samples)
+
+    def replace_samples(self, index: int, samples: np.ndarray) -> bool:
+        """Replace the samples of the motion streaming (the last :meth:`command_samples`)
+        from ``samples[index]`` on by ``samples``: a stop's deceleration, checked after the
+        samples before ``index``. False (nothing changed) when the sender had already sent
+        sample ``index``."""
+        return self.arm.replace(index, samples)
 
     def command_hand(self, command) -> None:
         if self.hand is None:

@@ -418,3 +418,61 @@ def test_the_sender_skips_a_shared_write_while_the_host_holds_the_lock_and_never
         thread.join()
     assert write_shared_unless_busy(shared, write) is True
     assert list(shared[:]) == [1.0, 2.0, 3.0]
+
+
+class _Pipe:
+    """The host's end of the sender's pipe: messages in, answers kept."""
+
+    def __init__(self, *messages):
+        self.inbox, self.answers = list(messages), []
+
+    def poll(self, timeout=0):
+        return bool(self.inbox)
+
+    def recv(self):
+        return self.inbox.pop(0)
+
+    def send(self, message):
+        self.answers.append(message)
+
+
+def test_the_sender_replaces_the_samples_of_a_stop_only_while_they_are_not_yet_due():
+    """A stop's replacement is spliced in by sample index (a motion that started late keeps
+    its samples) only if that sample is still to be sent; otherwise it is refused and the
+    motion goes on as planned. Either way the sender answers."""
+    import multiprocessing
+
+    from station.hardware.panda_lcm import _SHARED_SIZE, _Sender
+    from station.hardware.panda_lcm_diagram import MakePandaLcmDiagram, with_play
+
+    config = PandaLcmConfig("memq://")
+    shared = multiprocessing.get_context("spawn").Array("d", _SHARED_SIZE)
+    motion = np.array(PANDA_READY_Q) + np.linspace(0.0, 0.1, 100)[:, None]
+    ramp = np.tile(motion[40], (5, 1))
+    for tick, taken in ((1035, True), (1039, True), (1040, False)):  # sample 40 is due at 1040
+        sender = _Sender(config, None, shared, "normal")
+        sender.first_tick = 1000
+        station = MakePandaLcmDiagram(config, sender.lcm, sender.tap)
+        context = station.diagram.CreateDefaultContext()
+        player, player_context = station.player, station.player.GetMyContextFromRoot(context)
+        player.set_stream(player_context, with_play(player.stream(player_context), 1000, motion))
+        sender.conn = _Pipe(("replace", 40, ramp))
+        assert sender._messages(player, player_context, tick) is True
+        assert sender.conn.answers == [("replaced", 40, taken)]
+        samples = player.stream(player_context).samples
+        expected = np.vstack([motion[:40], ramp]) if taken else motion
+        np.testing.assert_array_equal(samples, expected)
+
+
+def test_a_replacement_needs_a_motion_streaming_and_an_index_inside_it():
+    from station.hardware.panda_lcm_diagram import StreamState, with_hold, with_replacement
+
+    motion = np.array(PANDA_READY_Q) + np.linspace(0.0, 0.1, 10)[:, None]
+    state = StreamState(100, motion, moving=True)
+    ramp = motion[5:6]
+    assert with_replacement(with_hold(state, motion[0]), 5, ramp, 0) is None  # holding
+    assert with_replacement(state, 0, ramp, 0) is None  # that is a new motion, not a stop
+    assert with_replacement(state, 10, ramp, 0) is None  # past its end: holding its end
+    replaced = with_replacement(state, 5, ramp, 105)
+    assert replaced.start == 100 and replaced.moving and len(replaced.samples) == 6
+
