@@ -476,3 +476,36 @@ def test_a_replacement_needs_a_motion_streaming_and_an_index_inside_it():
     replaced = with_replacement(state, 5, ramp, 105)
     assert replaced.start == 100 and replaced.moving and len(replaced.samples) == 6
 
+
+@pytest.mark.realtime
+def test_a_stop_reaches_the_driver_as_a_deceleration_within_the_limits(tmp_path):
+    """A stop half-way through a motion against the stand-in driver: the commands it
+    receives are the host's record (the motion up to the cut, the deceleration, the hold),
+    within Franka's limits, and the arm comes to rest short of the motion's end."""
+    from motion import check_command_stream, stop_along_path
+    from station.streaming import StreamStop
+
+    url = _url(6)
+    peer = _Peer(url, tmp_path / "commands.npz", "--expire", "0.05")
+    try:
+        with _streaming(url) as (arm, runner, stream):
+            trajectory = _trajectory(runner.panda_q(), np.array([1.0, 0, 0, 0, 0, 0, 0]))
+            t_stop = runner.time + 0.5 * trajectory.duration
+            stop = StreamStop(lambda: runner.time >= t_stop,
+                              lambda sent, rest, dt: stop_along_path(sent, rest, dt).samples)
+            assert stream.play(trajectory, settle_time=0.3, stop=stop) is True
+            runner.advance(0.2)
+            _, recorded = stream.arrays()
+    finally:
+        record = peer.stop()
+    assert record["expired"] == 0, record_summary(record)
+    Q = record["q"]
+    check = check_command_stream(np.arange(len(Q)) * 1e-3, Q)
+    assert check.success, (check.status, record_summary(record))
+    # The driver got the host's record: the motion's samples, then the deceleration, held.
+    changes = np.flatnonzero(np.any(np.diff(recorded, axis=0) != 0, axis=1))
+    moving = recorded[changes[0]:changes[-1] + 2]  # from the hold before to the rest after
+    first = int(np.flatnonzero(np.all(np.isclose(Q, moving[1]), axis=1))[0]) - 1
+    np.testing.assert_allclose(Q[first:first + len(moving)], moving, atol=1e-12)
+    np.testing.assert_allclose(Q[-1], recorded[-1], atol=1e-12)
+    assert np.abs(Q[-1] - trajectory.q_end).max() > 0.1  # stopped short of the end
