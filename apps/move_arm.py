@@ -9,10 +9,11 @@ within Franka's limits, checked at 1 kHz, streamed (``trial.move``), on the twin
 ``--to`` takes ``ready`` / ``home`` (the ready pose) or 7 joint positions [rad]. On hardware it
 connects to drake-franka-driver on the scenario's LCM bus (``--lcm-url`` overrides), holds the
 measured position, plans from it and streams; the hand is not needed (``--with-hand`` wakes it
-and plans with its measured posture). Ctrl-C or SIGTERM lets the move finish (a stream cut
-mid-motion would be a jump to rest), then the arm holds and the program exits 130/143. Exit 0
-arrived, 1 not planned or not arrived (nothing moved when not planned), 2 bad input or a driver
-that does not answer, 130/143 stopped by a signal.
+and plans with its measured posture). Ctrl-C or SIGTERM decelerates the arm to rest along the
+planned path (within Franka's limits, in under a second: ``motion.stopping``), then the arm
+holds and the program exits 130/143. Exit 0 arrived, 1 not planned or not arrived (nothing
+moved when not planned), 2 bad input or a driver that does not answer, 130/143 stopped by a
+signal.
 """
 
 from __future__ import annotations
@@ -63,11 +64,11 @@ def _main(argv=None) -> int:
 
     from trial.stop import exit_code, stop_on_signals
 
-    # A signal lets the one move finish (stopping the command stream mid-motion would be a jump
-    # to rest, which Franka's limits forbid); the arm then holds and the exit code says so.
+    # A signal stops the move along its path (a cut stream would be a jump to rest, which
+    # Franka's limits forbid); the arm then holds and the exit code says so.
     with stop_on_signals() as stop:
         try:
-            result = move_arm(runner, scenario, q_goal, tolerance=args.tolerance)
+            result = move_arm(runner, scenario, q_goal, tolerance=args.tolerance, stop=stop)
         finally:
             if args.hardware:
                 runner.close()
@@ -75,7 +76,7 @@ def _main(argv=None) -> int:
           f"{result.q_goal.round(3).tolist()}"
           + (f" in {result.duration:.2f} s" if result.duration else ""))
     if stop.requested:
-        print(f"stopped by {stop.signal_name} after the move", file=sys.stderr)
+        print(f"stopped by {stop.signal_name}; the arm holds", file=sys.stderr)
         return exit_code(stop)
     return 0 if result.success else 1
 

@@ -15,7 +15,7 @@ from station.hand_primitives import hand_close_until_stall, hand_move_to
 from station.protocols import StationRunner
 from station.streaming import CommandStream
 from trial.judge import GRIP_PHASE, JUDGED_PHASES, Judge
-from trial.stop import StopRequest
+from trial.stop import StopRequest, stream_stop
 
 __all__ = ["ExecutionConfig", "ExecutionResult", "execute_plan"]
 
@@ -46,9 +46,12 @@ class ExecutionResult:
 
 
 def _arm(stream: CommandStream, motion: PlannedPhase, config: ExecutionConfig,
-         result: ExecutionResult) -> bool:
-    outcome = stream.follow(motion.trajectory, config.settle_time, config.tracking_tolerance)
+         result: ExecutionResult, stop: StopRequest | None) -> bool:
+    outcome = stream.follow(motion.trajectory, config.settle_time, config.tracking_tolerance,
+                            stream_stop(stop))
     result.tracking_error[motion.name] = outcome.tracking_error
+    if outcome.stopped:  # at rest on the phase's path, held: the trial ends here
+        stop.check(f"during execution phase {motion.name}")
     if not outcome.success:
         result.status = f"{motion.name}: {outcome.status}"
     return outcome.success
@@ -66,8 +69,10 @@ def execute_plan(sim: StationRunner, stream: CommandStream, plan: PlanResult, q_
     ``q_preshape`` (grasp vector [rad]; the fingers' motors go to the proximal angles); stops
     at the first failing phase. ``judge`` observes the object after closing and at the end of
     each judged phase (the motion goes on through every phase whatever it sees). ``stop``
-    is checked before each phase: a requested stop raises ``TrialAborted`` there, after the
-    previous phase has finished and settled, so the arm holds where that phase left it.
+    is checked before each phase and while an arm phase streams: a requested stop raises
+    ``TrialAborted``, before the next phase or, during an arm motion, once the arm has
+    decelerated to rest along the phase's path (``station.streaming``, ``motion.stopping``);
+    the arm then holds there.
     ``q_arrival`` (grasp vector [rad], or None): at the grasp pose the fingers move to it
     (phase ``arrive``) before the close, which then starts there."""
     start, wall = sim.time, time.perf_counter()
@@ -94,7 +99,7 @@ def execute_plan(sim: StationRunner, stream: CommandStream, plan: PlanResult, q_
                                  f"{_flags(st.stalled)}, breakaway {_flags(st.breakaway)}, "
                                  f"q {np.round(st.grasp_q, 2).tolist()})")
         else:
-            ok = _arm(stream, step, config, result)
+            ok = _arm(stream, step, config, result, stop)
         result.phases[name] = ok
         if not ok:
             break

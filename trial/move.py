@@ -14,6 +14,7 @@ import numpy as np
 
 from cell.panda import PANDA_JOINTS, PANDA_READY_Q
 from trial.errors import TrialError
+from trial.stop import StopRequest, stream_stop
 
 __all__ = ["NAMED_POSES", "MoveResult", "move_arm", "parse_target"]
 
@@ -27,7 +28,8 @@ NAMED_POSES: dict[str, tuple[float, ...]] = {"ready": PANDA_READY_Q, "home": PAN
 class MoveResult:
     success: bool
     status: str
-    """``arrived``, ``already there``, the planner's failure, or the stream's tracking error."""
+    """``arrived``, ``already there``, the planner's failure, the stream's tracking error, or
+    ``stopped`` (a stop ended the move; the arm holds where it came to rest)."""
     q_start: np.ndarray
     q_goal: np.ndarray
     duration: float = 0.0
@@ -50,9 +52,12 @@ def parse_target(text: list[str]) -> np.ndarray:
 
 
 def move_arm(runner, scenario, q_goal, q_hand=None, settle_time: float = 0.3,
-             tolerance: float = 0.01, already: float = 1e-3) -> MoveResult:
+             tolerance: float = 0.01, already: float = 1e-3,
+             stop: StopRequest | None = None) -> MoveResult:
     """Plan and stream one move of the arm to ``q_goal`` [rad]; ``q_hand`` the hand's grasp
-    vector the planner assumes (None: the hand's measured posture, open if it has none)."""
+    vector the planner assumes (None: the hand's measured posture, open if it has none).
+    ``stop`` (``trial.stop``): a stop requested while the move streams decelerates the arm
+    to rest along the planned path, where it holds (status ``stopped``, not a success)."""
     from motion import PlanningModel, plan_joint_motion
     from station.streaming import CommandStream
 
@@ -76,7 +81,7 @@ def move_arm(runner, scenario, q_goal, q_hand=None, settle_time: float = 0.3,
     motion = plan.motions[0]
     stream = CommandStream(runner)
     start = time.perf_counter()
-    follow = stream.follow(motion.trajectory, settle_time, tolerance)
+    follow = stream.follow(motion.trajectory, settle_time, tolerance, stream_stop(stop))
     timings["move"] = time.perf_counter() - start
     return MoveResult(follow.success, follow.status, q_start, q_goal,
                       motion.trajectory.duration, timings)

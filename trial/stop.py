@@ -19,7 +19,8 @@ from contextlib import contextmanager
 
 from trial.errors import TrialError
 
-__all__ = ["ABORTED_STAGE", "StopRequest", "TrialAborted", "exit_code", "stop_on_signals"]
+__all__ = ["ABORTED_STAGE", "StopRequest", "TrialAborted", "exit_code", "stop_on_signals",
+           "stream_stop"]
 
 _log = logging.getLogger(__name__)
 
@@ -57,6 +58,24 @@ class StopRequest:
         planning")."""
         if self.signum is not None:
             raise TrialAborted(self.signal_name, where)
+
+
+def stream_stop(stop: StopRequest | None, config=None):
+    """What a streaming motion reads (``station.streaming.StreamStop``): ``stop``'s request,
+    and the deceleration along the motion's path planned and checked against Franka's limits
+    by ``motion.stopping.stop_along_path`` (``config``: its ``StopRampConfig``). None for no
+    ``stop``."""
+    if stop is None:
+        return None
+    from motion.stopping import stop_along_path
+    from station.streaming import StreamStop
+
+    def ramp(sent, remaining, period):
+        planned = stop_along_path(sent, remaining, period, config)
+        _log.info("stop of a streaming motion: %s", planned.status)
+        return planned.samples
+
+    return StreamStop(lambda: stop.requested, ramp)
 
 
 def exit_code(stop: StopRequest) -> int:

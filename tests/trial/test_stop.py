@@ -6,6 +6,7 @@ from __future__ import annotations
 import signal
 import sys
 
+import numpy as np
 import pytest
 
 from cell.paths import REPO_ROOT
@@ -84,3 +85,87 @@ def test_sigterm_to_the_app_holds_logs_aborted_and_exits_143(tmp_path,
         (row,) = trials.trials()
     assert row.failed_stage == ABORTED_STAGE and row.extra["aborted"]["signal"] == "SIGTERM"
     assert row.extra["arm_moved"] is False
+
+
+class _StopAt(StopRequest):
+    """SIGTERM, as the handler would set it, once the station's time reaches ``t`` [s]."""
+
+    def __init__(self, runner, t: float) -> None:
+        super().__init__()
+        self.runner, self.t = runner, t
+
+    @property
+    def requested(self) -> bool:
+        if self.signum is None and self.runner.time >= self.t:
+            self.request(signal.SIGTERM)
+        return self.signum is not None
+
+
+def _timed(q0, dq):
+    from motion import time_joint_path
+
+    timed = time_joint_path(np.array([q0, q0 + np.asarray(dq, float)]))
+    assert timed.success, timed.status
+    return timed.trajectory
+
+
+def test_a_stop_while_an_arm_phase_streams_decelerates_on_its_path_and_aborts_in_the_twin():
+    """SIGTERM half-way through the pre-grasp motion: the trial's execution ends there, not
+    after the phase: the arm decelerates along the phase's path within Franka's limits (the
+    1 kHz record, as the trial log stores it), comes to rest short of the phase's end and
+    holds; TrialAborted says where."""
+    from on_path import distance_to_polyline  # tests/on_path.py
+
+    from motion import check_command_stream
+    from motion.plan import PlannedPhase, PlanResult
+    from motion.stopping import StopRampConfig
+    from station.streaming import CommandStream
+    from station.twin.runner import StationSimulation
+    from trial.execute import execute_plan
+
+    with StationSimulation(load_scenario("no_camera")) as sim:
+        sim.advance(0.05)
+        stream = CommandStream(sim)
+        q0 = stream.position
+        pregrasp = _timed(q0, [0.8, 0, 0, 0, 0, 0.3, 0])
+        later = [PlannedPhase(name, None, _timed(pregrasp.q_end, [0, 0, 0, 0, 0, 0, 0.1]))
+                 for name in ("approach", "lift", "return")]
+        plan = PlanResult(True, "ok", motions=[PlannedPhase("pregrasp", None, pregrasp),
+                                               *later])
+        stop = _StopAt(sim, 0.0)
+        stop.t = sim.time + 0.2 + 0.5 * pregrasp.duration  # after the pre-shape (~0.2 s)
+        with pytest.raises(TrialAborted, match="SIGTERM during execution phase pregrasp"):
+            execute_plan(sim, stream, plan, np.zeros(7), stop=stop)
+        stopped_at = sim.time
+        sim.advance(0.5)  # the arm holds
+        t, Q = stream.arrays()
+        check = check_command_stream(t, Q)
+        assert check.success, check.status
+        _, samples = pregrasp.sample(1e-3)
+        assert distance_to_polyline(Q, samples).max() < 1e-6
+        moving = np.flatnonzero(np.any(np.diff(Q, axis=0) != 0.0, axis=1))
+        at_rest = t[moving[-1] + 1]
+        assert at_rest - stop.t <= 0.05 + max(StopRampConfig().blends)  # read every 50 ms
+        assert stopped_at <= at_rest + 1e-3  # the trial ended as soon as the arm was at rest
+        assert np.abs(Q[-1] - pregrasp.q_end).max() > 0.1  # short of the phase's end
+        assert np.all(Q[moving[-1] + 1:] == Q[-1])
+        assert np.abs(sim.panda_q() - Q[-1]).max() < 1e-3  # the twin's arm holds it
+
+
+def test_move_arm_stopped_by_a_signal_holds_where_it_came_to_rest():
+    from station.twin.runner import StationSimulation
+    from trial.move import move_arm
+
+    scenario = load_scenario("no_camera")
+    with StationSimulation(scenario) as sim:
+        q0 = sim.panda_q()
+        goal = q0 + np.array([0.8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        stop = _StopAt(sim, sim.time + 0.4)
+        result = move_arm(sim, scenario, goal, stop=stop)
+        assert not result.success and result.status == "stopped", result.status
+        assert stop.signal_name == "SIGTERM"
+        sim.advance(0.3)
+        held = sim.panda_q()
+        assert 0.05 < held[0] - q0[0] < 0.7  # on the way, short of the goal
+        sim.advance(0.5)
+        assert np.abs(sim.panda_q() - held).max() < 1e-4  # and holds there
