@@ -104,9 +104,10 @@ def rng() -> np.random.Generator:
     return np.random.default_rng(0)
 
 
-def sigterm_while_annealing(command: list[str], timeout: float = 240.0):
-    """Run ``command`` (an app with ``--verbose``), send it SIGTERM once its annealer reports
-    progress, and return ``(returncode, stdout, stderr after that line)``."""
+def sigterm_on_line(command: list[str], marks, delay: float = 0.0, timeout: float = 240.0):
+    """Run ``command`` (an app with ``--verbose``), send it SIGTERM ``delay`` [s] after the
+    first line of its stderr for which ``marks(line)`` holds, and return ``(returncode,
+    stdout, stderr after that line, seconds from the signal to the exit)``."""
     import signal
     import subprocess
     import time
@@ -118,14 +119,27 @@ def sigterm_while_annealing(command: list[str], timeout: float = 240.0):
     try:
         deadline = time.monotonic() + timeout
         for line in app.stderr:
-            if "sa:" in line and "iterations" in line:
+            if marks(line):
+                time.sleep(delay)
                 app.send_signal(signal.SIGTERM)
+                sent = time.monotonic()
                 break
-            assert time.monotonic() < deadline, "the app never reached the grasp source"
+            assert time.monotonic() < deadline, "the app never logged the line awaited"
+        else:
+            raise AssertionError("the app ended without logging the line awaited")
         out, err = app.communicate(timeout=timeout)
+        took = time.monotonic() - sent
     finally:
         app.kill()
-    return app.returncode, out, err
+    return app.returncode, out, err, took
+
+
+def sigterm_while_annealing(command: list[str], timeout: float = 240.0):
+    """Run ``command`` (an app with ``--verbose``), send it SIGTERM once its annealer reports
+    progress, and return ``(returncode, stdout, stderr after that line)``."""
+    code, out, err, _ = sigterm_on_line(
+        command, lambda line: "sa:" in line and "iterations" in line, timeout=timeout)
+    return code, out, err
 
 
 @pytest.fixture
@@ -133,3 +147,9 @@ def sigterm_during_annealing():
     """:func:`sigterm_while_annealing` for tests."""
     return sigterm_while_annealing
 
+
+
+@pytest.fixture
+def sigterm_after_line():
+    """:func:`sigterm_on_line` for tests."""
+    return sigterm_on_line

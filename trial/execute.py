@@ -99,6 +99,8 @@ def execute_plan(sim: StationRunner, stream: CommandStream, plan: PlanResult, q_
                                  f"{_flags(st.stalled)}, breakaway {_flags(st.breakaway)}, "
                                  f"q {np.round(st.grasp_q, 2).tolist()})")
         else:
+            LOGGER.info("execution phase %s: streaming %.2f s of arm motion", name,
+                        step.trajectory.duration)
             ok = _arm(stream, step, config, result, stop)
         result.phases[name] = ok
         if not ok:

@@ -169,3 +169,28 @@ def test_move_arm_stopped_by_a_signal_holds_where_it_came_to_rest():
         assert 0.05 < held[0] - q0[0] < 0.7  # on the way, short of the goal
         sim.advance(0.5)
         assert np.abs(sim.panda_q() - held).max() < 1e-4  # and holds there
+
+
+def test_sigterm_while_an_arm_phase_streams_stops_it_on_its_path_and_exits_143(
+        tmp_path, sigterm_after_line):
+    """The app on the twin, SIGTERM while the pre-grasp motion streams: the stream reads it
+    (the trial is logged as aborted during an arm phase, not before the next one) and stops
+    it, along the path or, when the signal lands in the motion's last 0.2 s, at its end (the
+    log says which); the 1 kHz record is within Franka's limits, and the app exits 143."""
+    from motion import check_command_stream
+
+    log = tmp_path / "trials.sqlite"
+    code, out, err, _ = sigterm_after_line(
+        [sys.executable, str(REPO_ROOT / "apps" / "run_grasp_trial.py"), "--log", str(log),
+         "--oracle-perception", "--sa-iterations", "8000", "--verbose"],
+        lambda line: "execution phase pregrasp: streaming" in line, delay=0.1)
+    assert code == 143, err
+    assert "stopped by SIGTERM" in out and "success 0/0" in out
+    assert "stop: decelerating along the path" in err or "the motion ends within" in err, err
+    with TrialLog(log) as trials:
+        (row,) = trials.trials()
+        t, Q = trials.trajectory(row.id)
+    assert row.failed_stage == ABORTED_STAGE and row.extra["arm_moved"] is True
+    assert row.extra["aborted"]["where"].startswith("during execution phase "), row.extra
+    check = check_command_stream(t, Q)
+    assert check.success, check.status
