@@ -2,12 +2,17 @@
 process in the middle of it.
 
 ``stop_on_signals()`` installs handlers that only set a :class:`StopRequest`; the trial checks
-it between stages and between the phases of the execution (``StopRequest.check``), so a motion
-that is streaming finishes its phase and the arm then holds its last commanded position (the
-twin's Panda driver holds what it was last sent; the stream sends nothing more). The trial ends
-as ``aborted``, is logged as such (and left out of success rates), and the app prints the series
-summary and exits :func:`exit_code` (130 for SIGINT, 143 for SIGTERM, the shell's convention).
-A second signal while stopping raises ``KeyboardInterrupt`` at once.
+it between stages and between the phases of the execution (``StopRequest.check``), and a motion
+that is streaming reads it too (:func:`stream_stop`, every 50 ms of station time): it then
+decelerates to rest along its own path, within Franka's limits (``motion.stopping``: the
+shortest blend of 0.2, 0.4 or 0.8 s that passes the 1 kHz check; a motion that ends sooner is
+left to end; with no blend that passes, or a hardware sender that got the stop too late, the
+phase finishes as planned), and the arm then holds there (the twin's Panda driver and the
+cell's sender hold what they were last sent; the stream sends nothing more). A hand motion runs
+to its end. The trial ends as ``aborted``, is logged as such (and left out of success rates),
+and the app prints the series summary and exits :func:`exit_code` (130 for SIGINT, 143 for
+SIGTERM, the shell's convention). A second signal while stopping raises ``KeyboardInterrupt``
+at once.
 """
 
 from __future__ import annotations
