@@ -418,3 +418,94 @@ def test_the_sender_skips_a_shared_write_while_the_host_holds_the_lock_and_never
         thread.join()
     assert write_shared_unless_busy(shared, write) is True
     assert list(shared[:]) == [1.0, 2.0, 3.0]
+
+
+class _Pipe:
+    """The host's end of the sender's pipe: messages in, answers kept."""
+
+    def __init__(self, *messages):
+        self.inbox, self.answers = list(messages), []
+
+    def poll(self, timeout=0):
+        return bool(self.inbox)
+
+    def recv(self):
+        return self.inbox.pop(0)
+
+    def send(self, message):
+        self.answers.append(message)
+
+
+def test_the_sender_replaces_the_samples_of_a_stop_only_while_they_are_not_yet_due():
+    """A stop's replacement is spliced in by sample index (a motion that started late keeps
+    its samples) only if that sample is still to be sent; otherwise it is refused and the
+    motion goes on as planned. Either way the sender answers."""
+    import multiprocessing
+
+    from station.hardware.panda_lcm import _SHARED_SIZE, _Sender
+    from station.hardware.panda_lcm_diagram import MakePandaLcmDiagram, with_play
+
+    config = PandaLcmConfig("memq://")
+    shared = multiprocessing.get_context("spawn").Array("d", _SHARED_SIZE)
+    motion = np.array(PANDA_READY_Q) + np.linspace(0.0, 0.1, 100)[:, None]
+    ramp = np.tile(motion[40], (5, 1))
+    for tick, taken in ((1035, True), (1039, True), (1040, False)):  # sample 40 is due at 1040
+        sender = _Sender(config, None, shared, "normal")
+        sender.first_tick = 1000
+        station = MakePandaLcmDiagram(config, sender.lcm, sender.tap)
+        context = station.diagram.CreateDefaultContext()
+        player, player_context = station.player, station.player.GetMyContextFromRoot(context)
+        player.set_stream(player_context, with_play(player.stream(player_context), 1000, motion))
+        sender.conn = _Pipe(("replace", 40, ramp))
+        assert sender._messages(player, player_context, tick) is True
+        assert sender.conn.answers == [("replaced", 40, taken)]
+        samples = player.stream(player_context).samples
+        expected = np.vstack([motion[:40], ramp]) if taken else motion
+        np.testing.assert_array_equal(samples, expected)
+
+
+def test_a_replacement_needs_a_motion_streaming_and_an_index_inside_it():
+    from station.hardware.panda_lcm_diagram import StreamState, with_hold, with_replacement
+
+    motion = np.array(PANDA_READY_Q) + np.linspace(0.0, 0.1, 10)[:, None]
+    state = StreamState(100, motion, moving=True)
+    ramp = motion[5:6]
+    assert with_replacement(with_hold(state, motion[0]), 5, ramp, 0) is None  # holding
+    assert with_replacement(state, 0, ramp, 0) is None  # that is a new motion, not a stop
+    assert with_replacement(state, 10, ramp, 0) is None  # past its end: holding its end
+    replaced = with_replacement(state, 5, ramp, 105)
+    assert replaced.start == 100 and replaced.moving and len(replaced.samples) == 6
+
+
+@pytest.mark.realtime
+def test_a_stop_reaches_the_driver_as_a_deceleration_within_the_limits(tmp_path):
+    """A stop half-way through a motion against the stand-in driver: the commands it
+    receives are the host's record (the motion up to the cut, the deceleration, the hold),
+    within Franka's limits, and the arm comes to rest short of the motion's end."""
+    from motion import check_command_stream, stop_along_path
+    from station.streaming import StreamStop
+
+    url = _url(6)
+    peer = _Peer(url, tmp_path / "commands.npz", "--expire", "0.05")
+    try:
+        with _streaming(url) as (arm, runner, stream):
+            trajectory = _trajectory(runner.panda_q(), np.array([1.0, 0, 0, 0, 0, 0, 0]))
+            t_stop = runner.time + 0.5 * trajectory.duration
+            stop = StreamStop(lambda: runner.time >= t_stop,
+                              lambda sent, rest, dt: stop_along_path(sent, rest, dt).samples)
+            assert stream.play(trajectory, settle_time=0.3, stop=stop) is True
+            runner.advance(0.2)
+            _, recorded = stream.arrays()
+    finally:
+        record = peer.stop()
+    assert record["expired"] == 0, record_summary(record)
+    Q = record["q"]
+    check = check_command_stream(np.arange(len(Q)) * 1e-3, Q)
+    assert check.success, (check.status, record_summary(record))
+    # The driver got the host's record: the motion's samples, then the deceleration, held.
+    changes = np.flatnonzero(np.any(np.diff(recorded, axis=0) != 0, axis=1))
+    moving = recorded[changes[0]:changes[-1] + 2]  # from the hold before to the rest after
+    first = int(np.flatnonzero(np.all(np.isclose(Q, moving[1]), axis=1))[0]) - 1
+    np.testing.assert_allclose(Q[first:first + len(moving)], moving, atol=1e-12)
+    np.testing.assert_allclose(Q[-1], recorded[-1], atol=1e-12)
+    assert np.abs(Q[-1] - trajectory.q_end).max() > 0.1  # stopped short of the end
