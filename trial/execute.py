@@ -69,8 +69,9 @@ def execute_plan(sim: StationRunner, stream: CommandStream, plan: PlanResult, q_
     ``q_preshape`` (grasp vector [rad]; the fingers' motors go to the proximal angles); stops
     at the first failing phase. ``judge`` observes the object after closing and at the end of
     each judged phase (the motion goes on through every phase whatever it sees). ``stop``
-    is checked before each phase and while an arm phase streams: a requested stop raises
-    ``TrialAborted``, before the next phase or, during an arm motion, once the arm has
+    is checked before each phase and while a phase moves: a requested stop raises
+    ``TrialAborted``, before the next phase, during a hand motion once its motors are told to
+    hold where they are (``station.hand_primitives``), or during an arm motion once the arm has
     decelerated to rest along the phase's path (``station.streaming``, ``motion.stopping``);
     the arm then holds there.
     ``q_arrival`` (grasp vector [rad], or None): at the grasp pose the fingers move to it
@@ -79,12 +80,15 @@ def execute_plan(sim: StationRunner, stream: CommandStream, plan: PlanResult, q_
     result = ExecutionResult(False, "")
     motions = {m.name: m for m in plan.motions}
     q = np.asarray(q_preshape, dtype=float)
-    steps = [("preshape", lambda: hand_move_to(sim, [q[0], q[1], q[2], q[3]]))]
+    halt = None if stop is None else (lambda: stop.requested)  # the hand's motors then hold
+    steps = [("preshape", lambda: hand_move_to(sim, [q[0], q[1], q[2], q[3]],
+                                               should_stop=halt))]
     steps += [(name, motions[name]) for name in ("pregrasp", "approach")]
     if q_arrival is not None:
         a = np.asarray(q_arrival, dtype=float)
-        steps += [("arrive", lambda: hand_move_to(sim, [a[0], a[1], a[2], a[3]]))]
-    steps += [("close", lambda: hand_close_until_stall(sim))]
+        steps += [("arrive", lambda: hand_move_to(sim, [a[0], a[1], a[2], a[3]],
+                                                  should_stop=halt))]
+    steps += [("close", lambda: hand_close_until_stall(sim, should_stop=halt))]
     steps += [(name, motions[name]) for name in ("lift", "return")]
     steps += [(m.name, m) for m in plan.motions if m.name.startswith("rotate")]
     for name, step in steps:
@@ -92,6 +96,8 @@ def execute_plan(sim: StationRunner, stream: CommandStream, plan: PlanResult, q_
             stop.check(f"before execution phase {name}")
         if callable(step):
             outcome = step()
+            if outcome.status == "stopped":  # the hand's motors hold where they are
+                stop.check(f"during execution phase {name}")
             ok = outcome.success
             if not ok:
                 st = outcome.state

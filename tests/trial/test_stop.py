@@ -152,6 +152,47 @@ def test_a_stop_while_an_arm_phase_streams_decelerates_on_its_path_and_aborts_in
         assert np.abs(sim.panda_q() - Q[-1]).max() < 1e-3  # the twin's arm holds it
 
 
+def test_a_stop_while_the_hand_closes_holds_its_fingers_and_aborts_in_the_twin():
+    """SIGTERM 0.3 s into the close (empty hand, the fingers would close for over a second):
+    the trial ends within the hand's 10 ms read, its fingers hold short of closed, and
+    TrialAborted says where."""
+    from motion.plan import PlannedPhase, PlanResult
+    from station.hand_primitives import HandPrimitiveConfig
+    from station.streaming import CommandStream
+    from station.twin.runner import StationSimulation
+    from trial.execute import execute_plan
+
+    with StationSimulation(load_scenario("no_camera")) as sim:
+        sim.advance(0.05)
+        stream = CommandStream(sim)
+        q0 = stream.position
+        phases, q = [], q0
+        for name in ("pregrasp", "approach", "lift", "return"):
+            phases.append(PlannedPhase(name, None, _timed(q, [0, 0, 0, 0, 0, 0, 0.05])))
+            q = phases[-1].trajectory.q_end
+        stop = _StopAt(sim, float("inf"))
+        commands = []
+        original = sim.command_hand
+
+        def command_hand(command):  # the second hand command is the close (after pre-shape)
+            original(command)
+            commands.append(sim.time)
+            if len(commands) == 2:
+                stop.t = sim.time + 0.3
+
+        sim.command_hand = command_hand
+        with pytest.raises(TrialAborted, match="SIGTERM during execution phase close"):
+            execute_plan(sim, stream, PlanResult(True, "ok", motions=phases), np.zeros(7),
+                         stop=stop)
+        ended = sim.time
+        assert ended - stop.t <= 2 * HandPrimitiveConfig().check_period + 1e-9
+        held = np.asarray(sim.hand_state().grasp_q)
+        sim.advance(0.5)
+        after = np.asarray(sim.hand_state().grasp_q)
+        assert 0.05 < held[1] < 2.0  # on the way, short of closed
+        assert np.abs(after[1:4] - held[1:4]).max() < 0.02  # and the fingers hold there
+
+
 def test_move_arm_stopped_by_a_signal_holds_where_it_came_to_rest():
     from station.twin.runner import StationSimulation
     from trial.move import move_arm
