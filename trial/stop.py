@@ -11,9 +11,9 @@ phase finishes as planned), and the arm then holds there (the twin's Panda drive
 cell's sender hold what they were last sent; the stream sends nothing more). A hand motion
 reads it every ``check_period`` (10 ms) and its motors are then told to hold where they are
 (``station.hand_primitives``). The trial ends as ``aborted``, is logged as such (and left out
-of success rates), and the app prints the series summary and exits :func:`exit_code` (130 for SIGINT, 143 for
-SIGTERM, the shell's convention). A second signal while stopping raises ``KeyboardInterrupt``
-at once.
+of success rates), and the app prints the series summary and exits :func:`exit_code` (130 for
+SIGINT, 143 for SIGTERM, the shell's convention). A second signal while stopping raises
+``KeyboardInterrupt`` at once.
 """
 
 from __future__ import annotations
