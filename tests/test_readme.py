@@ -4,9 +4,10 @@ it (the README is what users copy from)."""
 
 from __future__ import annotations
 
+import contextlib
+import importlib.util
+import io
 import re
-import subprocess
-import sys
 from functools import cache
 
 import pytest
@@ -28,25 +29,28 @@ def readme_commands() -> list[tuple[str, tuple[str, ...]]]:
     return out
 
 
-def _help(script: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, str(REPO_ROOT / script), "--help"], cwd=REPO_ROOT,
-                          capture_output=True, text=True, timeout=300)
+def _help(script: str) -> tuple[int, str, str]:
+    """(exit code, stdout, stderr) of ``script --help``, run in this process (its ``main``;
+    tests/test_programs.py checks that every program loads and has one)."""
+    path = REPO_ROOT / script
+    spec = importlib.util.spec_from_file_location(f"readme_{path.stem}", path)
+    module = importlib.util.module_from_spec(spec)
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            spec.loader.exec_module(module)
+            module.main(["--help"])
+            code = 0
+        except SystemExit as exit_:
+            code = exit_.code if isinstance(exit_.code, int) else 1
+    return code, out.getvalue(), err.getvalue()
 
 
 @cache
-def help_texts() -> dict[str, subprocess.CompletedProcess]:
-    """Every README script's ``--help``, two at a time (each imports its libraries)."""
-    from concurrent.futures import ThreadPoolExecutor
-
-    scripts = sorted({s for s, _ in readme_commands() if (REPO_ROOT / s).is_file()})
-    with ThreadPoolExecutor(2) as pool:
-        return dict(zip(scripts, pool.map(_help, scripts), strict=True))
-
-
 def help_options(script: str) -> frozenset[str]:
-    done = help_texts()[script]
-    assert done.returncode == 0, f"{script} --help: exit {done.returncode}\n{done.stderr}"
-    return frozenset(OPTION.findall(done.stdout))
+    code, out, err = _help(script)
+    assert code == 0, f"{script} --help: exit {code}\n{err}"
+    return frozenset(OPTION.findall(out))
 
 
 def test_the_readme_names_commands():

@@ -12,6 +12,7 @@ import subprocess
 import sys
 import textwrap
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -138,14 +139,14 @@ def test_a_misspelt_object_name_is_refused_with_the_closest_names(tmp_path):
 def test_a_unit_that_raises_is_not_logged_and_runs_again_on_resume(tmp_path):
     log = tmp_path / "trials.sqlite"
     lines = []
-    run = run_benchmark(PRIMITIVES, log, workers=2, unit_fn=failing_unit, progress=lines.append)
-    assert run.finished == 6 and len(run.failed) == 6  # pose 1 raises, in worker processes
+    one = replace(PRIMITIVES, names=PRIMITIVES.names[:1])  # 2 sources x 2 poses: 4 processes
+    run = run_benchmark(one, log, workers=2, unit_fn=failing_unit, progress=lines.append)
+    assert run.finished == 2 and len(run.failed) == 2  # pose 1 raises, in worker processes
     assert all("a unit's bug" in error for _, error in run.failed)
     assert any("ERROR" in line and "RuntimeError: a unit's bug" in line for line in lines)
     assert any("ETA" in line for line in lines)
-    run = run_benchmark(PRIMITIVES, log, workers=2, resume=True, unit_fn=fake_unit,
-                        progress=_quiet)
-    assert (run.already, run.finished, run.failed) == (6, 6, [])
+    run = run_benchmark(one, log, workers=2, resume=True, unit_fn=fake_unit, progress=_quiet)
+    assert (run.already, run.finished, run.failed) == (2, 2, [])
     with TrialLog(log) as trial_log:
         pids = {r.extra["benchmark"]["pid"] for r in benchmark_rows(trial_log)}
     assert os.getpid() not in pids  # the units ran in worker processes
