@@ -138,6 +138,15 @@ CASES = [
      "must be given once"),
     ("benchmark", ["--objects-root", "{tmp}/none", "--out", "{tmp}/b"], "make_objects"),
     ("benchmark", ["--report-only", "--out", "{tmp}/b"], "no log"),
+    # the physics audit of the grasp data
+    ("audit_grasp_data", ["--data", "{tmp}/nowhere", "--out", "{tmp}/audit"],
+     r"^error: --data \S+nowhere is not a directory"),
+    ("audit_grasp_data", ["--split", "test", "--data", "{tmp}", "--out", "{tmp}/audit"],
+     "--split 'test' is not a split of the grasp data; valid: train, val"),
+    ("audit_grasp_data", ["--split", "val", "--data", "{tmp}", "--out", "{tmp}/audit"],
+     r"--split val: \S+ holds no complete object of it \(made: none\)"),
+    ("audit_grasp_data", ["--grasps", "0", "--data", "{tmp}", "--out", "{tmp}/audit"],
+     "--grasps must be >= 1, got 0"),
 ]
 
 
@@ -169,7 +178,7 @@ def test_bad_input_stops_before_any_work(app, args, message, files, tmp_path, ca
 
     log = tmp_path / "trials.sqlite"
     argv = [a.replace("{tmp}", str(files)).replace("{repo}", str(REPO_ROOT)) for a in args]
-    if app == "run_grasp_trial":
+    if app in ("run_grasp_trial", "audit_grasp_data"):
         argv = ["--log", str(log), *argv]
     parsed = True
     try:
@@ -184,3 +193,4 @@ def test_bad_input_stops_before_any_work(app, args, message, files, tmp_path, ca
     assert "Traceback" not in err
     assert not log.exists(), "a trial log was written for bad input"
     assert not (files / "g.json").exists() and not (files / "e.json").exists()
+    assert not (files / "audit").exists()

@@ -160,3 +160,30 @@ def test_the_table_one_histograms_read(tmp_path, checked_figures, objects):
         _program("benchmarks", "bench_multifingan")._histograms(rows, tmp_path / "fig5.png")
     facts = checked_figures["fig5.png"]
     assert any(facts["titles"]) and all(facts["legends"])
+
+
+@pytest.mark.parametrize("grasps", [0, 1, 200])
+def test_the_grasp_data_audits_plot_reads(tmp_path, checked_figures, grasps):
+    from grasp_data.audit_plot import write_audit_plot
+    from grasp_data.audit_report import audit_report, failure_category
+
+    classes = ("small_wrap", "medium_wrap", "large_wrap", "power_sphere", "precision_sphere",
+               "precision_grasp", "pinch")
+    reasons = (None, "lift: dropped (0 hand links touch it, < 2)", "no_reachable_grasp (...)",
+               "return: slipped (0.041 m in the hand > 0.03 m)")
+    rows = []
+    for k in range(grasps):
+        reason = reasons[k % 4]
+        stage = None if reason is None else ("planning" if reason.startswith("no_") else "judge")
+        rows.append({"class_name": classes[k % 7], "approach": ("above", "side")[k % 2],
+                     "set": ("ycb", "egad")[k % 2], "family": f"family_{k % 30}",
+                     "epsilon_bin": f"eps {k % 4}", "palm": ("palm contact", "no palm")[k % 2],
+                     "settle": ("stayed (< 5 deg)", "tipped (>= 5 deg)")[k % 3 == 0],
+                     "stratum": f"{classes[k % 7]} / {('above', 'side')[k % 2]}",
+                     "success": stage is None, "failed_stage": stage, "reason": reason,
+                     "category": failure_category(stage, reason), "judge_phase": None,
+                     "planning_phase": None, "wall_s": 40.0})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        write_audit_plot(audit_report(rows, "val", "key"), tmp_path / "report.png")
+    assert checked_figures["report.png"]["titles"][-1].startswith("physics audit")
