@@ -116,7 +116,8 @@ def _line(k: int, total: int, outcome, elapsed: float) -> str:
     left = elapsed / k * (total - k)
     return (f"[{k}/{total}] {g.key} {g.class_name} from {APPROACH_KINDS[g.approach]}, eps "
             f"{g.epsilon:.3g}{', palm' if g.palm_contact else ''}: {verdict} "
-            f"({outcome.wall_time:.0f} s; {elapsed / 60:.1f} min so far, ~{left / 60:.0f} left)")
+            f"({outcome.wall_time:.0f} s; {elapsed / 60:.1f} min so far, ~{left / 60:.1f} min "
+            "left)")
 
 
 def _report(args, catalogue, key) -> None:

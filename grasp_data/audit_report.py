@@ -18,7 +18,6 @@ reason, for a training run that weights or filters the data by physics success.
 from __future__ import annotations
 
 import json
-import math
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
@@ -121,10 +120,25 @@ def audit_rows(log: TrialLog, key: str, config: ReportConfig = ReportConfig()) -
     return out
 
 
-def _groups(rows: list[dict], field: str, confidence: float) -> list[dict]:
+def _order(config: ReportConfig) -> dict[str, list[str]]:
+    """The groups of a field that have an order of their own, in it (others: sorted)."""
+    from cell.taxonomy import GRASP_CLASSES
+    from planner.grasp_stats import APPROACH_KINDS
+
+    edges = config.epsilon_edges
+    bins = [epsilon_bin(e, edges) for e in (-1.0, *edges)]
+    return {"class_name": list(GRASP_CLASSES), "approach": list(APPROACH_KINDS),
+            "epsilon_bin": bins}
+
+
+def _groups(rows: list[dict], field: str, config: ReportConfig) -> list[dict]:
+    table = success_table(rows, by=(field,), confidence=config.confidence, totals=False)
+    order = _order(config).get(field)
+    if order is not None:
+        table.sort(key=lambda r: order.index(r.group[field]) if r.group[field] in order
+                   else len(order))
     return [{"group": r.group[field], "n": r.n, "successes": r.successes, "rate": r.rate,
-             "low": r.low, "high": r.high}
-            for r in success_table(rows, by=(field,), confidence=confidence, totals=False)]
+             "low": r.low, "high": r.high} for r in table]
 
 
 def stratum_shares(catalogue) -> dict[str, float]:
@@ -137,21 +151,21 @@ def stratum_shares(catalogue) -> dict[str, float]:
     return {k: v / total for k, v in sorted(counts.items())} if total else {}
 
 
-def _weighted(rows: list[dict], shares: dict[str, float]) -> dict:
-    """The success rate weighted by the split's stratum shares over the strata audited, with
-    a normal-approximation 95 % interval and the share of the data those strata hold."""
+def _weighted(rows: list[dict], shares: dict[str, float], confidence: float) -> dict:
+    """The success rate weighted by the split's stratum shares over the strata audited, its
+    Wilson interval at the effective sample size (Kish: 1 / sum w^2 / n, rounded), and the
+    share of the split's grasps those strata hold."""
     by = Counter(r["stratum"] for r in rows)
     wins = Counter(r["stratum"] for r in rows if r["success"])
     covered = sum(shares.get(s, 0.0) for s in by)
     if covered <= 0.0:
-        return {"rate": None, "low": None, "high": None, "data_share_covered": 0.0}
-    rate = var = 0.0
-    for s, n in by.items():
-        w, p = shares.get(s, 0.0) / covered, wins[s] / n
-        rate += w * p
-        var += w * w * p * (1.0 - p) / n
-    half = 1.959964 * math.sqrt(var)
-    return {"rate": rate, "low": max(0.0, rate - half), "high": min(1.0, rate + half),
+        return {"rate": None, "low": None, "high": None, "n_effective": 0,
+                "data_share_covered": 0.0}
+    weights = {s: shares.get(s, 0.0) / covered for s in by}
+    rate = sum(w * wins[s] / by[s] for s, w in weights.items())
+    n_eff = max(1, round(1.0 / sum(w * w / by[s] for s, w in weights.items())))
+    low, high = wilson_interval(min(n_eff, round(rate * n_eff)), n_eff, confidence)
+    return {"rate": rate, "low": min(low, rate), "high": max(high, rate), "n_effective": n_eff,
             "data_share_covered": covered}
 
 
@@ -163,11 +177,14 @@ def audit_report(rows: list[dict], split: str, key: str,
     low, high = wilson_interval(wins, n, config.confidence)
     failed = [r for r in rows if not r["success"]]
     walls = [r["wall_s"] for r in rows if r["wall_s"] is not None]
+    moved = [r["wall_s"] for r in rows if r["wall_s"] is not None
+             and r["failed_stage"] in (None, "execution", "judge")]
     return {
         "split": split, "series_key": key, "n": n, "successes": wins,
         "rate": wins / n if n else None, "low": low, "high": high,
-        "weighted_by_data": None if shares is None else _weighted(rows, shares),
-        "groups": {field: _groups(rows, field, config.confidence) for field, _ in GROUPS},
+        "weighted_by_data": None if shares is None else _weighted(rows, shares,
+                                                                  config.confidence),
+        "groups": {field: _groups(rows, field, config) for field, _ in GROUPS},
         "failures": dict(Counter(r["category"] for r in failed).most_common()),
         "judge_phases": dict(Counter(r["judge_phase"] for r in failed
                                      if r["judge_phase"]).most_common()),
@@ -175,7 +192,9 @@ def audit_report(rows: list[dict], split: str, key: str,
                                         if r["planning_phase"]).most_common()),
         "seconds_per_grasp": {"median": float(np.median(walls)) if walls else None,
                               "mean": float(np.mean(walls)) if walls else None,
-                              "total": float(np.sum(walls)) if walls else 0.0},
+                              "total": float(np.sum(walls)) if walls else 0.0,
+                              "executed_median": float(np.median(moved)) if moved else None,
+                              "executed": len(moved)},
         "epsilon_edges": list(config.epsilon_edges)}
 
 
@@ -194,12 +213,16 @@ def report_markdown(report: dict) -> str:
                  f"(Wilson 95 % [{report['low']:.1%}, {report['high']:.1%}])")
     w = report["weighted_by_data"]
     if w and w["rate"] is not None:
-        lines.append(f"- weighted by the data's stratum shares: {w['rate']:.1%} (95 % "
-                     f"[{w['low']:.1%}, {w['high']:.1%}], normal approximation; the audited "
-                     f"strata hold {w['data_share_covered']:.1%} of the split's grasps)")
+        lines.append(f"- weighted by the data's stratum shares: {w['rate']:.1%} (Wilson 95 % "
+                     f"[{w['low']:.1%}, {w['high']:.1%}] at the effective sample size "
+                     f"{w['n_effective']}; the audited strata hold "
+                     f"{w['data_share_covered']:.1%} of the split's grasps)")
     s = report["seconds_per_grasp"]
-    lines += [f"- seconds per audited grasp: median {s['median']:.0f}, mean {s['mean']:.0f}; "
-              f"{s['total'] / 60:.1f} min in all", f"- series key: `{report['series_key']}`", ""]
+    executed = (f"; the {s['executed']} that reached execution: median "
+                f"{s['executed_median']:.0f}" if s["executed"] else "")
+    lines += [f"- seconds per audited grasp: median {s['median']:.0f}, mean {s['mean']:.0f}"
+              f"{executed}; {s['total'] / 60:.1f} min in all",
+              f"- series key: `{report['series_key']}`", ""]
     for field, title in GROUPS:
         lines += [f"## By {title}", "", f"| {title} | success | rate | Wilson 95 % |",
                   "|---|---|---|---|"]

@@ -14,7 +14,12 @@ import numpy as np
 import pytest
 
 from grasp_data.audit_draw import AuditGrasp, stratified_draw
-from grasp_data.audit_report import audit_report, failure_category, write_report
+from grasp_data.audit_report import (
+    audit_report,
+    epsilon_bin,
+    failure_category,
+    write_report,
+)
 from grasp_data.audit_source import DataGraspSource, fit_frame
 
 REPO = Path(__file__).resolve().parents[2]
@@ -122,7 +127,8 @@ def _rows(n: int) -> list[dict]:
         rows.append({"key": f"o{k % 4}/{k}", "object": f"o{k % 4}", "grasp": k, "trial_id": k,
                      "set": ("ycb", "egad")[k % 2], "family": f"f{k % 5}", "class_name": c,
                      "approach": approach, "stratum": f"{c} / {approach}",
-                     "data_epsilon": 0.01 * k, "epsilon_bin": f"bin{k % 4}",
+                     "data_epsilon": 0.01 * k,
+                     "epsilon_bin": epsilon_bin(0.01 * k, (0.01, 0.03, 0.07)),
                      "palm": ("palm contact", "no palm contact")[k % 2], "settle_turn_deg": k,
                      "settle": ("stayed", "tipped")[k > 5], "success": ok,
                      "failed_stage": stage, "reason": reason,
@@ -147,7 +153,15 @@ def test_the_reports_counts_add_up(tmp_path):
     assert sum(report["failures"].values()) == 17 - wins
     assert sum(report["judge_phases"].values()) == report["failures"]["judge: dropped"]
     assert sum(report["planning_phases"].values()) == report["failures"]["planning: unreachable"]
-    assert report["weighted_by_data"]["data_share_covered"] == pytest.approx(1.0)
+    assert [g["group"] for g in report["groups"]["epsilon_bin"]] == [
+        "eps < 0.01", "eps 0.01-0.03", "eps 0.03-0.07", "eps >= 0.07"]  # in their order
+    weighted = report["weighted_by_data"]
+    assert weighted["data_share_covered"] == pytest.approx(1.0)
+    per_stratum = {}
+    for r in rows:
+        per_stratum.setdefault(r["stratum"], []).append(r["success"])
+    assert weighted["rate"] == pytest.approx(np.mean([np.mean(v) for v in per_stratum.values()]))
+    assert weighted["low"] <= weighted["rate"] <= weighted["high"]
     paths = write_report(report, rows, tmp_path)
     assert sorted(p.name for p in paths) == ["outcomes.json", "report.json", "report.md",
                                              "report.png"]
