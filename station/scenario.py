@@ -135,6 +135,11 @@ class ContactModelConfig:
     """[s/m] of the compliant geometries."""
     resolution_hint: float = 0.01
     """[m] tessellation of compliant cylinders and spheres."""
+    rigid_hydroelastic_table: bool = True
+    """The table top is rigid hydroelastic, so the compliant object rests on it with a pressure
+    field over the contact patch. Without it the pair falls back to point contact, one point
+    per pair: a box lying on the table rattled between its corners and spun on the spot
+    (measured: 21 deg/s of yaw, still after 6 s)."""
 
 
 class DepthNoiseConfigError(StationError):

@@ -1,19 +1,23 @@
 """Contact properties of the station's collision geometry (the model files carry none).
 
 Hand links and the object get ``ContactModelConfig.mu_grasp`` and compliant hydroelastic properties;
-every other geometry gets ``mu_environment`` (and stays non-hydroelastic, so with
-``hydroelastic_with_fallback`` its contacts use point contact).
+every other geometry gets ``mu_environment``. The table top is rigid hydroelastic
+(``rigid_hydroelastic_table``), so the object rests on it on a pressure field; every other
+geometry stays non-hydroelastic, so with ``hydroelastic_with_fallback`` its contacts use point
+contact.
 """
 
 from __future__ import annotations
 
 from pydrake.geometry import (
     AddCompliantHydroelasticProperties,
+    AddRigidHydroelasticProperties,
     ProximityProperties,
     RoleAssign,
 )
 from pydrake.multibody.plant import CoulombFriction
 
+from cell import TABLE_MODEL
 from station.scenario import ContactModelConfig
 
 __all__ = ["apply_contact_properties"]
@@ -61,5 +65,8 @@ def apply_contact_properties(plant, scene_graph, config: ContactModelConfig, han
                 props = _compliant(props, modulus, config)
             else:
                 props = _with_friction(props, config.mu_environment)
+                if (config.rigid_hydroelastic_table and plant.HasModelInstanceNamed(TABLE_MODEL)
+                        and body.model_instance() == plant.GetModelInstanceByName(TABLE_MODEL)):
+                    AddRigidHydroelasticProperties(config.resolution_hint, props)
             scene_graph.AssignRole(source, geometry, props, RoleAssign.kReplace)
 
