@@ -12,11 +12,16 @@ embree), so the mesh must be watertight. ``distance`` and ``gradient``
 interpolate the grid trilinearly (fast, vectorised, for close-hand sweeps and volumes);
 ``exact`` answers a query exactly (for reported contacts). Interpolation runs through torch's
 ``grid_sample`` (about ten times faster than numpy here) and accepts numpy or torch points.
+
+The build's point-wise queries run in chunks (``SdfGridConfig.near_chunk``, ``inside_chunk``),
+a ``should_stop`` callable read between them: the completed 20 cm cracker box's grid (3 s here)
+read it at least every 0.25 s. The values do not depend on the chunks (tested bit for bit).
 """
 
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,7 +30,7 @@ import trimesh
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
-from planner.errors import PlannerError
+from planner.errors import PlannerError, check_stop
 from planner.triangles import closest_points_on_triangles
 
 _log = logging.getLogger(__name__)
@@ -45,7 +50,8 @@ class SdfGridConfig:
     """cell: grid cell edge [m], grown if an axis would need more than max_cells_per_axis;
     padding: margin around the mesh bounds [m]; sample_spacing: surface sample spacing s on
     each triangle [m]; band: distance [m] within which queries are exact; near_candidates /
-    far_candidates: nearest samples whose triangles are tested, inside / outside the band [-].
+    far_candidates: nearest samples whose triangles are tested, inside / outside the band [-];
+    near_chunk / inside_chunk: grid points per chunk of the build [-].
     """
 
     cell: float = 0.0025
@@ -55,6 +61,11 @@ class SdfGridConfig:
     band: float = 0.006
     near_candidates: int = 16
     far_candidates: int = 4
+    near_chunk: int = 8192
+    """Grid points per chunk of the build's exact queries (about 0.1-0.25 s each), between
+    reads of ``from_mesh``'s ``should_stop``; the values do not depend on it."""
+    inside_chunk: int = 131072
+    """Grid points per chunk of the build's inside test (about 0.1-0.2 s each)."""
 
 
 @dataclass(frozen=True)
@@ -85,8 +96,11 @@ class ObjectSdf:
         self._triangles = np.asarray(mesh.triangles)
 
     @classmethod
-    def from_mesh(cls, mesh: trimesh.Trimesh, config: SdfGridConfig = SdfGridConfig()
-                  ) -> ObjectSdf:
+    def from_mesh(cls, mesh: trimesh.Trimesh, config: SdfGridConfig = SdfGridConfig(),
+                  should_stop: Callable[[], bool] | None = None) -> ObjectSdf:
+        """The grid of ``mesh`` (watertight, metres). ``should_stop`` (None: never) is read
+        between the build's steps and chunks (``config.near_chunk``, ``inside_chunk``): when
+        it returns True the build ends with :class:`planner.errors.PlannerStopped`."""
         if len(mesh.faces) == 0:
             raise MeshError("The object mesh has no faces.")
         if not mesh.is_watertight:
@@ -104,10 +118,11 @@ class ObjectSdf:
         spacing = max(config.cell, float(np.max(hi - lo)) / config.max_cells_per_axis)
         shape = np.ceil((hi - lo) / spacing).astype(int) + 1
         samples, faces = _surface_samples(mesh, config.sample_spacing)
+        check_stop(should_stop, "SDF grid")
         sdf = cls(mesh, np.zeros(shape), lo, spacing, samples, faces, config)
         axes = [lo[i] + spacing * np.arange(shape[i]) for i in range(3)]
         grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-        sdf._set_values(sdf._grid_values(grid, samples).reshape(shape))
+        sdf._set_values(sdf._grid_values(grid, samples, should_stop).reshape(shape))
         _log.info("SDF grid %s, cell %.2f mm, %d surface samples",
                   "x".join(str(int(n)) for n in shape), spacing * 1e3, len(samples))
         return sdf
@@ -132,33 +147,39 @@ class ObjectSdf:
         normal = np.where(length > 1e-9, direction / np.maximum(length, 1e-300), face_normal)
         return ExactQuery(sign * dist, closest, normal, face)
 
-    def _grid_values(self, grid: np.ndarray, samples: np.ndarray) -> np.ndarray:
+    def _grid_values(self, grid: np.ndarray, samples: np.ndarray,
+                     should_stop: Callable[[], bool] | None = None) -> np.ndarray:
         """Exact at grid points within ``band`` of a surface sample. Farther away, |value| of the
         nearest exact grid point plus the distance to it (Euclidean distance transform): an
         upper bound within about one band width of the truth, which is all interpolation far
-        from the surface needs (and far cheaper than nearest-triangle queries there)."""
-        shape = tuple(self.shape)
+        from the surface needs (and far cheaper than nearest-triangle queries there). Both
+        point-wise queries run in chunks, ``should_stop`` read before each."""
+        shape, cfg = tuple(self.shape), self.config
         cells = np.floor((samples - self.origin) / self.spacing).astype(int)
         occupied = np.zeros(shape, dtype=bool)
         for corner in np.ndindex(2, 2, 2):  # the 8 grid points around each sample's cell
             idx = np.clip(cells + np.array(corner), 0, np.array(shape) - 1)
             occupied[idx[:, 0], idx[:, 1], idx[:, 2]] = True
-        reach = int(np.ceil(self.config.band / self.spacing))
+        reach = int(np.ceil(cfg.band / self.spacing))
         near = ndimage.binary_dilation(occupied, iterations=max(reach - 1, 0)) if reach > 1 \
             else occupied
         values = np.zeros(shape)
-        values[near] = self._nearest_on(grid.reshape(*shape, 3)[near],
-                                        self.config.near_candidates)[1]
+        values[near] = _chunked(lambda p: self._nearest_on(p, cfg.near_candidates, -1)[1],
+                                grid.reshape(*shape, 3)[near], cfg.near_chunk, should_stop)
+        check_stop(should_stop, "SDF grid")
         gap, nearest = ndimage.distance_transform_edt(~near, sampling=self.spacing,
                                                       return_indices=True)
         far = ~near
         values[far] = gap[far] + values[tuple(n[far] for n in nearest)]
-        inside = self.mesh.contains(grid).reshape(shape)
+        inside = _chunked(self.mesh.contains, grid, cfg.inside_chunk, should_stop).reshape(shape)
         return np.where(inside, -values, values)
 
-    def _nearest_on(self, points: np.ndarray, k: int):
+    def _nearest_on(self, points: np.ndarray, k: int, workers: int | None = None):
+        """Closest points, distances and faces among the triangles of the ``k`` nearest
+        samples; ``workers``: the KD-tree's threads (default by the batch's size)."""
         k = min(k, self._tree.n)
-        _, idx = self._tree.query(points, k=k, workers=_workers(len(points)))
+        _, idx = self._tree.query(points, k=k,
+                                  workers=_workers(len(points)) if workers is None else workers)
         cand = self._sample_faces[np.asarray(idx).reshape(len(points), k)]
         tri = self._triangles[cand.ravel()]
         rep = np.repeat(points, k, axis=0)
@@ -229,6 +250,17 @@ class ObjectSdf:
         if as_torch:
             return torch.from_numpy(out).to(dtype=points.dtype, device=points.device)
         return out
+
+
+def _chunked(function, points: np.ndarray, size: int,
+             should_stop: Callable[[], bool] | None) -> np.ndarray:
+    """``function`` (point-wise) of ``points`` in chunks of ``size``, ``should_stop`` read
+    before each (``PlannerStopped``); the chunks' results concatenated."""
+    parts, size = [], max(1, int(size))
+    for start in range(0, len(points), size):
+        check_stop(should_stop, "SDF grid")
+        parts.append(np.asarray(function(points[start:start + size])))
+    return np.concatenate(parts) if parts else np.asarray(function(points))
 
 
 def _workers(n: int) -> int:

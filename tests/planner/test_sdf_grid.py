@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import trimesh
+from stop_counter import StopAfter  # tests/stop_counter.py
 
+from planner.errors import PlannerStopped
 from planner.sdf_grid import MeshError, ObjectSdf, SdfGridConfig
 from planner.triangles import closest_points_on_triangles
 
@@ -71,3 +73,28 @@ def test_open_mesh_is_rejected_with_the_repair():
     mesh.update_faces(np.arange(len(mesh.faces)) != 0)
     with pytest.raises(MeshError, match="not watertight.*repair"):
         ObjectSdf.from_mesh(mesh)
+
+
+SMALL_CHUNKS = SdfGridConfig(cell=0.004, near_chunk=500, inside_chunk=4000)
+
+
+def test_a_grid_built_in_chunks_is_the_same_grid():
+    """The build's point-wise queries in chunks (a stop read between them) give the grid
+    bit for bit."""
+    mesh = trimesh.creation.annulus(0.02, 0.045, 0.06, sections=40)  # not convex
+    whole = ObjectSdf.from_mesh(mesh, SdfGridConfig(cell=0.004, near_chunk=10**9,
+                                                    inside_chunk=10**9))
+    never = StopAfter()
+    chunked = ObjectSdf.from_mesh(mesh, SMALL_CHUNKS, should_stop=never)
+    assert never.reads > 10
+    np.testing.assert_array_equal(chunked.values, whole.values)
+    np.testing.assert_array_equal(ObjectSdf.from_mesh(mesh, SdfGridConfig(cell=0.004)).values,
+                                  whole.values)
+
+
+@pytest.mark.parametrize("k", [1, 4, 12])
+def test_a_stop_during_the_grid_build_ends_it_at_that_read(k):
+    stop = StopAfter(k)
+    with pytest.raises(PlannerStopped, match="SDF grid stopped"):
+        ObjectSdf.from_mesh(trimesh.creation.box((0.06, 0.08, 0.12)), SMALL_CHUNKS, stop)
+    assert stop.reads == k  # read k times: it ended right at the read that said stop
