@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
-from cell.errors import ProjectError
+from cell.errors import ComputationStopped, ProjectError
 
 
 class ModelsError(ProjectError):
     """Base class of all errors raised by the `models` package."""
+
+
+class ModelsStopped(ModelsError, ComputationStopped):
+    """A sampling ended early: its ``should_stop`` returned True."""
 
 
 class HandModelError(ModelsError):

@@ -56,10 +56,13 @@ class SamplingConfig:
     spreading over a cap of 60 deg gives (1 - cos 45) / (1 - cos 60) = 59 %, over the whole
     half-sphere of 90 deg only 29 %, most of it nearly level with the table, where the hand of
     a small object reaches into it). 90: level with the object's centre at most, never from
-    below."""
+    below. ``refine_chunk``: grasps the finger refinement sweeps at a time, between reads of
+    ``MultiFinGan.sample``'s ``should_stop`` (about 0.3 s for 128 here; the grasps do not
+    depend on it)."""
 
     pregrasp_gap: float = 0.1
     approach_cone_deg: float = 60.0
+    refine_chunk: int = 128
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.pregrasp_gap <= PROXIMAL_MAX:
@@ -68,6 +71,9 @@ class SamplingConfig:
         if not 0.0 < self.approach_cone_deg <= 180.0:
             raise MultiFinGanConfigError(f"approach_cone_deg must be in (0, 180], got "
                                          f"{self.approach_cone_deg}")
+        if self.refine_chunk < 1:
+            raise MultiFinGanConfigError(f"refine_chunk must be >= 1 grasp, got "
+                                         f"{self.refine_chunk}")
 
 
 @dataclass(frozen=True)

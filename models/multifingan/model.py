@@ -8,6 +8,7 @@ import logging
 import math
 import pickle
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +16,7 @@ import torch
 
 from cell.barrett import opened_posture
 from cell.paths import REPO_ROOT
-from models.errors import ModelsError, first_line
+from models.errors import ModelsError, ModelsStopped, first_line
 from models.kinematics import BarrettKinematics, HandKinematicsConfig
 from models.multifingan.config import MultiFinGanConfig, SamplingConfig
 from models.multifingan.network import NUM_CLASSES, MultiFinGanNet
@@ -139,7 +140,8 @@ class MultiFinGan:
                X_OV: np.ndarray, volumes: SdfVolumes, per_view: int,
                rng: np.random.Generator, up_V: np.ndarray | None = None,
                sampling: SamplingConfig = SamplingConfig(),
-               table_O: np.ndarray | None = None) -> SampledGrasps:
+               table_O: np.ndarray | None = None,
+               should_stop: Callable[[], bool] | None = None) -> SampledGrasps:
         """``per_view`` grasps for each of n views of one object: images n x 5 x S x S
         (``prepare_image``), centre_C n x 3, extent n x 3, X_OV n x 4 x 4 (view frame -> the
         volume's object frame O), volumes: the object's SDF volume in O (one object). Each
@@ -149,7 +151,11 @@ class MultiFinGan:
         the table's up direction in each view's frame V) over the cap of
         ``sampling.approach_cone_deg`` about it. ``table_O`` (4: normal, offset in O, or None):
         the refinement stops the fingers on the table as on the object. Pre-grasp postures: the
-        refined ones opened by ``sampling.pregrasp_gap`` (``SamplingConfig``)."""
+        refined ones opened by ``sampling.pregrasp_gap`` (``SamplingConfig``). ``should_stop``
+        (None: never) is read before the networks run and between the refinement's chunks of
+        ``sampling.refine_chunk`` grasps: when it returns True, :class:`ModelsStopped`."""
+        if should_stop is not None and should_stop():
+            raise ModelsStopped("Multi-FinGAN sampling stopped")
         self.net.eval()
         start = time.perf_counter()
         n_views = len(images)
@@ -179,7 +185,8 @@ class MultiFinGan:
         table = None if table_O is None else \
             torch.as_tensor(np.asarray(table_O, float).reshape(1, 4),
                             dtype=torch.float32).repeat(len(view), 1)
-        q = self.refinement(q0, R, T, volumes, None, X_OV_t, table)
+        q = self.refinement(q0, R, T, volumes, None, X_OV_t, table, sampling.refine_chunk,
+                            should_stop)
         t_refine = time.perf_counter() - start - t_encode - t_generate
         X_VH = torch.eye(4).repeat(len(view), 1, 1)
         X_VH[:, :3, :3], X_VH[:, :3, 3] = R, T

@@ -8,15 +8,18 @@ two moving joints (the layer's own joint tables), coarse steps first and then fi
 the bracket where contact begins. The chosen joint angles carry no gradient (a first contact is
 a discrete choice); what the refined hand's surface owes to the hand pose and the spread flows
 back through the kinematics when the caller poses the hand with the refined joints. The same
-layer runs at inference."""
+layer runs at inference, where the sweeps may run on chunks of rows with a ``should_stop``
+callable read between them (each row's joints are its own: the same bit for bit, tested)."""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import torch
 from torch import nn
 
+from models.errors import ModelsStopped
 from models.kinematics import BarrettKinematics
 from models.multifingan.config import RefinementConfig
 from models.multifingan.volumes import SdfVolumes
@@ -140,13 +143,17 @@ class FingerRefinement(nn.Module):
 
     def forward(self, q: torch.Tensor, R: torch.Tensor, T: torch.Tensor, volumes: SdfVolumes,
                 index: torch.Tensor | None = None, X_OF: torch.Tensor | None = None,
-                table_O: torch.Tensor | None = None) -> torch.Tensor:
+                table_O: torch.Tensor | None = None, chunk: int | None = None,
+                should_stop: Callable[[], bool] | None = None) -> torch.Tensor:
         """Refined joints (B x 7): q's spread (with its gradient), proximal and distal joints
         closed onto the object from open. R: B x 3 x 3 and T: B x 3, the hand in frame F;
         X_OF: B x 4 x 4 from F to the volumes' object frames (None: F is O); index: volume per
         row (None: row b uses volume b, or volume 0 when there is one); table_O: B x 4, the
         table plane (n . p + offset >= 0 above it) in the object frame O, or None: a finger
-        stops within ``offset`` of the table as of the object (the real fingers stop on it)."""
+        stops within ``offset`` of the table as of the object (the real fingers stop on it).
+        ``chunk``: the sweeps run on this many rows at a time (None: all; each row's result
+        is its own), ``should_stop`` (None: never) read before each chunk: when it returns
+        True, :class:`models.errors.ModelsStopped`."""
         with torch.no_grad():
             qd = q.detach().float()
             zeros = torch.zeros_like(qd[:, 1:4])
@@ -154,14 +161,29 @@ class FingerRefinement(nn.Module):
                                                T.detach().float(), R.detach().float())
             X = None if X_OF is None else X_OF.float()
             table_F = None if table_O is None else _plane_in(table_O.float(), X)
-            cfg = self.config
-            proximal = self._sweep(poses, zeros, torch.full_like(zeros, cfg.proximal_max),
-                                   zeros, False, self._coarse_p, self._fine_p, volumes, index, X,
-                                   table_F)
-            distal = self._sweep(poses, zeros, torch.full_like(zeros, cfg.distal_max),
-                                 proximal, True, self._coarse_d, self._fine_d, volumes, index, X,
-                                 table_F)
-        return torch.cat([q[:, :1], proximal.to(q.dtype), distal.to(q.dtype)], dim=1)
+            if index is None and len(volumes) > 1:
+                index = torch.arange(len(q))  # what None means, made explicit for the chunks
+            size = len(q) if chunk is None else max(1, int(chunk))
+            parts = []
+            for start in range(0, len(q), size):
+                if should_stop is not None and should_stop():
+                    raise ModelsStopped("finger refinement stopped")
+                rows = slice(start, start + size)
+                parts.append(self._close(poses[rows], zeros[rows], volumes, _rows(index, rows),
+                                         _rows(X, rows), _rows(table_F, rows)))
+            joints = torch.cat(parts) if parts else torch.zeros_like(qd[:, 1:])
+        return torch.cat([q[:, :1], joints.to(q.dtype)], dim=1)
+
+    def _close(self, poses, zeros, volumes, index, X, table_F) -> torch.Tensor:
+        """The proximal, then the distal sweep of some rows: their joints 1-6 (n x 6)."""
+        cfg = self.config
+        proximal = self._sweep(poses, zeros, torch.full_like(zeros, cfg.proximal_max),
+                               zeros, False, self._coarse_p, self._fine_p, volumes, index, X,
+                               table_F)
+        distal = self._sweep(poses, zeros, torch.full_like(zeros, cfg.distal_max),
+                             proximal, True, self._coarse_d, self._fine_d, volumes, index, X,
+                             table_F)
+        return torch.cat([proximal, distal], dim=1)
 
 
 def _plane_in(plane_O: torch.Tensor, X_OF: torch.Tensor | None) -> torch.Tensor:
@@ -171,6 +193,11 @@ def _plane_in(plane_O: torch.Tensor, X_OF: torch.Tensor | None) -> torch.Tensor:
     normal = (X_OF[:, :3, :3].transpose(1, 2) @ plane_O[:, :3, None]).squeeze(-1)
     offset = plane_O[:, 3] + (plane_O[:, None, :3] @ X_OF[:, :3, 3:]).squeeze(-1).squeeze(-1)
     return torch.cat([normal, offset[:, None]], dim=1)
+
+
+def _rows(x: torch.Tensor | None, rows: slice) -> torch.Tensor | None:
+    """Some rows of x (None stays None)."""
+    return None if x is None else x[rows]
 
 
 def _repeat(x: torch.Tensor | None, n: int) -> torch.Tensor | None:

@@ -9,9 +9,11 @@ import numpy as np
 import pytest
 import torch
 import trimesh
+from stop_counter import StopAfter  # tests/stop_counter.py
 
 from cell.barrett import DISTAL_COUPLING, HAND_BASE_LINK, PROXIMAL_MAX
 from cell.taxonomy import CLASS_AVERAGE_RAD
+from models.errors import ModelsStopped
 from models.kinematics import BarrettKinematics, HandKinematicsConfig
 from models.multifingan import (
     MultiFinGan,
@@ -487,3 +489,66 @@ def test_older_checkpoints_keep_the_settings_they_were_trained_with():
     R, T, s = torch.eye(3)[None], torch.tensor([[0.01, 0.0, -0.02]]), torch.tensor([0.5])
     np.testing.assert_allclose(Discriminator.features(R, T, s, 0.05)[0, 4:].numpy(),
                                [0.2, 0.0, -0.4], atol=1e-6)
+
+
+def _poses_around(n: int, seed: int):
+    """n hands at 6-10 cm from the origin, approaching it, spreads 0-0.5 rad (float32)."""
+    rng = np.random.default_rng(seed)
+    R = sphere_rotations(n, rng)
+    T = -R[:, :, 2] * rng.uniform(0.06, 0.10, (n, 1))
+    q0 = np.zeros((n, 7))
+    q0[:, 0] = rng.uniform(0.0, 0.5, n)
+    return (torch.tensor(q0, dtype=torch.float32), torch.tensor(R, dtype=torch.float32),
+            torch.tensor(T, dtype=torch.float32))
+
+
+def test_refinement_in_chunks_is_the_same_bit_for_bit(sphere, box, kinematics):
+    """Two objects (each row its own, in a frame of its own) with the table: the sweeps on
+    chunks of 7 rows, a stop read before each, give every row's joints bit for bit."""
+    volumes = SdfVolumes.from_sdfs([sphere[0], box[0]])
+    refine = FingerRefinement(kinematics, RefinementConfig())
+    q0, R, T = _poses_around(60, 4)
+    rng = np.random.default_rng(5)
+    index = torch.tensor(rng.integers(0, 2, 60))
+    X_OF = torch.tensor(np.stack([np.eye(4)] * 60), dtype=torch.float32)
+    X_OF[:, :3, 3] = torch.tensor(rng.uniform(-0.01, 0.01, (60, 3)), dtype=torch.float32)
+    table = torch.tensor([[0.0, 0.0, 1.0, 0.05]] * 60)
+    whole = refine(q0, R, T, volumes, index, X_OF, table)
+    never = StopAfter()
+    chunked = refine(q0, R, T, volumes, index, X_OF, table, chunk=7, should_stop=never)
+    assert never.reads == 9  # before each of the 9 chunks
+    assert torch.equal(chunked, whole)
+    assert torch.any(whole[:, 1:4] < PROXIMAL_MAX - 1e-3)  # some fingers met something
+    one = SdfVolumes.from_sdfs([sphere[0]])  # and the one-object case (index None)
+    assert torch.equal(refine(q0, R, T, one, chunk=7), refine(q0, R, T, one))
+
+
+@pytest.mark.parametrize("k", [1, 3])
+def test_a_stop_during_the_refinement_ends_it_at_that_read(sphere, kinematics, k):
+    q0, R, T = _poses_around(40, 6)
+    stop = StopAfter(k)
+    with pytest.raises(ModelsStopped, match="refinement stopped"):
+        FingerRefinement(kinematics, RefinementConfig())(q0, R, T, sphere[1], chunk=10,
+                                                         should_stop=stop)
+    assert stop.reads == k
+
+
+def test_sampling_reads_the_stop_before_the_networks_and_between_refinement_chunks(sphere):
+    model = MultiFinGan(MultiFinGanConfig())
+    image, _ = _view_image()
+    X_OV = np.eye(4)
+    X_OV[:3, :3] = DOWN.numpy()
+    args = (image[None], np.array([[0.0, 0.0, 0.8]]), np.array([[0.08] * 3]), X_OV[None],
+            sphere[1], 12)
+    chunks = SamplingConfig(refine_chunk=4)
+    plain = model.sample(*args, np.random.default_rng(0))
+    never = StopAfter()
+    read = model.sample(*args, np.random.default_rng(0), sampling=chunks, should_stop=never)
+    assert never.reads == 1 + 3  # before the networks, before each of the 3 chunks
+    np.testing.assert_array_equal(read.X_OH, plain.X_OH)
+    np.testing.assert_array_equal(read.q, plain.q)
+    for k in (1, 3):
+        stop = StopAfter(k)
+        with pytest.raises(ModelsStopped, match="stopped"):
+            model.sample(*args, np.random.default_rng(0), sampling=chunks, should_stop=stop)
+        assert stop.reads == k
