@@ -167,6 +167,32 @@ def test_multifingan_source_returns_grasps_the_evaluation_accepts(tmp_path):
     assert on_table.close_from_pregrasp and not source.generate(info).close_from_pregrasp
 
 
+def test_the_contexts_stop_reaches_the_multifingan_sampling(tmp_path):
+    """The trial's stop request, given to a source through its context, ends Multi-FinGAN's
+    sampling (``ModelsStopped``, which the trial turns into an abort)."""
+    import trimesh
+    from stop_counter import StopAfter  # tests/stop_counter.py
+
+    from models.errors import ModelsStopped
+    from models.multifingan import MultiFinGan
+    from planner.evaluate import ObjectInfo
+    from planner.sdf_grid import ObjectSdf
+    from trial.grasp_sources import SourceView
+
+    checkpoint = MultiFinGan().save(tmp_path / "m.pt")
+    info = ObjectInfo.from_sdf(ObjectSdf.from_mesh(trimesh.creation.box((0.05, 0.05, 0.1))))
+    mask = np.zeros((256, 256), bool)
+    mask[90:170, 110:150] = True
+    view = SourceView(np.full((256, 256, 4), 0.7, np.float32), mask, np.eye(4), np.eye(4))
+    for k in (1, 2):
+        stop = StopAfter(k)
+        source = make_grasp_source(SourceSpec("multifingan", MultiFinGanOptions(
+            str(checkpoint), 16)), SourceContext(seed=2, should_stop=stop))
+        with pytest.raises(ModelsStopped):
+            source.generate(info, None, view=view)
+        assert stop.reads == k
+
+
 def test_ranking_closes_the_fingers_on_the_table_as_on_the_object():
     """A hand with nothing in reach closes fully; with the table across finger 3's way, the
     trial's evaluation stops that finger on the table (close-hand with the table plane), as

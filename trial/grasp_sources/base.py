@@ -89,8 +89,9 @@ class SourceContext:
     """What every source's factory gets besides its own options: the trial's ``seed``, a
     ``hand`` model to share between trials (None: the source makes one), the hand-object
     friction ``mu`` [-] the candidates are judged with (the scenario's), and ``should_stop``,
-    read between the blocks of a long search (the annealing): it ends the search early when it
-    returns True (a Ctrl-C or SIGTERM of the trial: ``trial.stop``)."""
+    read between the blocks of a long search (the annealing) or of a sampling (Multi-FinGAN's
+    refinement chunks): it ends the source's work early when it returns True (a Ctrl-C or
+    SIGTERM of the trial: ``trial.stop``), with an empty result or a ``ComputationStopped``."""
 
     seed: int = 0
     hand: PlannerHand | None = None

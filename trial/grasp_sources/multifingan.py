@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -113,18 +114,21 @@ class MultiFinGanGraspSource:
 
     def __init__(self, model: MultiFinGan, grasps: int = DEFAULT_GRASPS, seed: int = 0,
                  hand: PlannerHand | None = None,
-                 sampling: SamplingConfig = SamplingConfig()) -> None:
+                 sampling: SamplingConfig = SamplingConfig(),
+                 should_stop: Callable[[], bool] | None = None) -> None:
         if grasps < 1:
             raise GraspSourceError(f"multifingan: grasps must be >= 1, got {grasps}")
         self.model, self.grasps, self.seed = model, int(grasps), seed
         self.hand = hand or PlannerHand()
         self.sampling = sampling
+        self.should_stop = should_stop
+        """Read by the sampling (``MultiFinGan.sample``: ``ModelsStopped``)."""
 
     @classmethod
     def from_options(cls, options: MultiFinGanOptions, context: SourceContext
                      ) -> MultiFinGanGraspSource:
         return cls(_load(options.checkpoint), options.grasps or DEFAULT_GRASPS, context.seed,
-                   context.hand, options.sampling())
+                   context.hand, options.sampling(), context.should_stop)
 
     def generate(self, obj: ObjectInfo, table_plane_O=None,
                  view: SourceView | None = None) -> CandidateSet:
@@ -145,7 +149,7 @@ class MultiFinGanGraspSource:
         sampled = self.model.sample(image[None], centre_C[None], extent[None], X_OV[None],
                                     volume, self.grasps, rng,
                                     None if up_V is None else up_V[None], self.sampling,
-                                    table_plane_O)
+                                    table_plane_O, self.should_stop)
         timings = {"volume": t_volume, **{f"sample_{k}": v for k, v in sampled.timings.items()},
                    "total": time.perf_counter() - start}
         classes = np.bincount(sampled.grasp_class, minlength=7).tolist()
