@@ -4,12 +4,18 @@ may not touch (hand-object pairs excluded at the grasp), a cost to stay near a s
 restarts; every solution is re-checked by the planning model's collision checker.
 
 ``solve_cartesian_line`` follows a straight line of the hand (approach, lift) by IK waypoints.
+
+A ``should_stop`` callable (a Ctrl-C of the trial) is read between restarts and waypoints and
+inside each solve, at every evaluation of the program (a visualization callback: one solve of a
+pose the arm cannot reach with its collision constraint took up to 2.6 s here); when it returns
+True the solve is ended and the result is ``stopped``.
 """
 
 from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,7 +31,7 @@ __all__ = ["CartesianResult", "IkConfig", "IkResult", "hand_pose_reachable", "so
            "solve_hand_ik"]
 
 LOGGER = logging.getLogger(__name__)
-IK_STATUSES = ("ok", "no_solution", "in_collision", "solver_error")
+IK_STATUSES = ("ok", "no_solution", "in_collision", "solver_error", "stopped")
 
 
 @dataclass(frozen=True)
@@ -72,7 +78,8 @@ class IkResult:
 class CartesianResult:
     success: bool
     status: str
-    """``ok`` or ``ik_failed at k/n`` / ``joint_jump at k/n`` / ``edge_in_collision at k/n``."""
+    """``ok`` or ``ik_failed at k/n`` / ``joint_jump at k/n`` / ``edge_in_collision at k/n`` /
+    ``stopped at k/n`` (its ``should_stop``)."""
     waypoints: np.ndarray | None
     """(k, 7) [rad], first = the given start."""
     wall_time: float
@@ -114,14 +121,40 @@ def _program(model: PlanningModel, X_WH: RigidTransform, q_hand8, q_nominal,
     return prog, q
 
 
+class _SolveStopped(Exception):
+    """Raised by the stop's callback to end a solve (the solver reports it as an error)."""
+
+
+class _StopWatch:
+    """``should_stop`` read at every evaluation of ``prog`` (a visualization callback, which
+    ends the solve by raising) and between solves (``stopped``)."""
+
+    def __init__(self, prog, variables, should_stop: Callable[[], bool] | None) -> None:
+        self.should_stop, self.stopped = should_stop, False
+        if should_stop is not None:
+            prog.AddVisualizationCallback(self._callback, variables)
+
+    def _callback(self, _x) -> None:
+        if self.should_stop():
+            self.stopped = True
+            raise _SolveStopped
+
+    def now(self) -> bool:
+        """Read ``should_stop`` between solves."""
+        self.stopped = self.stopped or (self.should_stop is not None and self.should_stop())
+        return self.stopped
+
+
 def solve_hand_ik(model: PlanningModel, X_WH, q_seed, q_hand8, hand_object_allowed=False,
-                  config: IkConfig = IkConfig(), q_nominal=None, checker=None) -> IkResult:
+                  config: IkConfig = IkConfig(), q_nominal=None, checker=None,
+                  should_stop: Callable[[], bool] | None = None) -> IkResult:
     """Arm positions [rad] putting ``bh_palm`` at ``X_WH`` with the hand at ``q_hand8``.
 
     ``hand_object_allowed`` leaves hand-object pairs out of the minimum-distance constraint.
     Tries ``q_seed`` first, then ``config.restarts`` perturbed seeds; a solution counts only if
     ``checker`` (default: the model's checker with the same hand-object rule) finds it free.
-    ``q_nominal`` (default ``q_seed``) is what the cost pulls towards.
+    ``q_nominal`` (default ``q_seed``) is what the cost pulls towards. ``should_stop`` (None:
+    never; module docstring): when it returns True the result is ``stopped``.
     """
     start = time.perf_counter()
     X_WH = _check_pose(X_WH)
@@ -132,15 +165,21 @@ def solve_hand_ik(model: PlanningModel, X_WH, q_seed, q_hand8, hand_object_allow
     q_hand8 = np.asarray(q_hand8, dtype=float)
     checker = checker or ArmCollisionChecker(model, q_hand8, hand_object_allowed)
     prog, q = _program(model, X_WH, q_hand8, q_nominal, hand_object_allowed, config)
+    watch = _StopWatch(prog, prog.decision_variables(), should_stop)
     rng = np.random.default_rng(config.seed)
     status = "no_solution"
     for attempt in range(1 + config.restarts):
         guess = q_seed if attempt == 0 else np.clip(
             q_seed + rng.uniform(-config.restart_spread, config.restart_spread, 7),
             model.q_min, model.q_max)
+        if watch.now():
+            return IkResult(False, "stopped", None, attempt, time.perf_counter() - start)
         try:
             result = Solve(prog, model.full_q(guess, q_hand8))
         except RuntimeError as error:  # FCL's distance query can fail on touching capsules
+            if watch.stopped:  # the stop's callback ended the solve
+                return IkResult(False, "stopped", None, attempt + 1,
+                                time.perf_counter() - start)
             LOGGER.warning("IK attempt %d: the solver stopped on an error (%s); next guess",
                            attempt + 1, str(error).splitlines()[0][:200])
             status = "solver_error" if status == "no_solution" else status
@@ -195,7 +234,8 @@ def hand_pose_reachable(model: PlanningModel, X_WH, q_seed, q_hand8,
 def solve_cartesian_line(model: PlanningModel, q_start, X_WH_end, q_hand8,
                          hand_object_allowed=False, config: IkConfig = IkConfig(),
                          check_hand_object: bool | None = None,
-                         hand_object_touch: bool = False) -> CartesianResult:
+                         hand_object_touch: bool = False,
+                         should_stop: Callable[[], bool] | None = None) -> CartesianResult:
     """Waypoints moving the hand on the straight line from its pose at ``q_start`` to
     ``X_WH_end`` (orientation interpolated), every ``config.line_step``; each consecutive pair
     must be a collision-free joint-space edge and differ by at most ``max_joint_step``.
@@ -204,7 +244,8 @@ def solve_cartesian_line(model: PlanningModel, q_start, X_WH_end, q_hand8,
     ``check_hand_object`` (default: ``not hand_object_allowed``): whether the collision check
     of the waypoints and edges includes them; ``hand_object_touch``: checked with the padding of
     a hand meant to touch the object (a line that ends at the grasp), else with the clearance
-    of a free motion (``PlanningModelConfig``)."""
+    of a free motion (``PlanningModelConfig``). ``should_stop``: read by each waypoint's IK
+    (``solve_hand_ik``); a stop fails the line with ``stopped at k/n``."""
     start = time.perf_counter()
     X_WH_end = _check_pose(X_WH_end)
     q_start = np.asarray(q_start, dtype=float)
@@ -223,7 +264,10 @@ def solve_cartesian_line(model: PlanningModel, q_start, X_WH_end, q_hand8,
         s = k / n
         target = RigidTransform(_slerp(q0, q1, s), (1 - s) * p0 + s * p1)
         ik = solve_hand_ik(model, target, waypoints[-1], q_hand8, hand_object_allowed,
-                           line_config, checker=checker)
+                           line_config, checker=checker, should_stop=should_stop)
+        if ik.status == "stopped":
+            return CartesianResult(False, f"stopped at {k}/{n}", None,
+                                   time.perf_counter() - start)
         if not ik.success:
             return CartesianResult(False, f"ik_failed at {k}/{n} ({ik.status})", None,
                                    time.perf_counter() - start)

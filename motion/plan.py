@@ -140,16 +140,22 @@ class _PhaseFailed(Exception):
 
 
 class _Timer:
-    """The phases' time totals, and the caller's ``should_stop`` that path searches read."""
+    """The phases' time totals, and the caller's ``should_stop`` that IK and path searches
+    read (``should_stop``: None, or the caller's, remembered once it said stop)."""
 
     def __init__(self, should_stop: Callable[[], bool] | None = None):
         self.totals: dict[str, float] = {"screen": 0.0, "ik": 0.0, "paths": 0.0,
                                          "timing": 0.0}
-        self.should_stop = should_stop
+        self._caller, self._said = should_stop, False
+        self.should_stop = None if should_stop is None else self._read
+
+    def _read(self) -> bool:
+        self._said = self._said or bool(self._caller())
+        return self._said
 
     @property
     def stopped(self) -> bool:
-        return self.should_stop is not None and bool(self.should_stop())
+        return self._said or (self.should_stop is not None and self._read())
 
     def add(self, key: str, start: float) -> None:
         self.totals[key] += time.perf_counter() - start
@@ -177,7 +183,8 @@ def _line(name, model, q_from, X_to, hand8, config, timer, check_hand_object,
           touch: bool = False) -> np.ndarray:
     start = time.perf_counter()
     result = solve_cartesian_line(model, q_from, X_to, hand8, True, config.ik,
-                                  check_hand_object, hand_object_touch=touch)
+                                  check_hand_object, hand_object_touch=touch,
+                                  should_stop=timer.should_stop)
     timer.add("ik", start)
     if not result.success:
         raise _PhaseFailed(name, f"cartesian line: {result.status}")
@@ -189,7 +196,7 @@ def _ik(name, model, X_WH, q_seed, hand8, allowed, config, timer, checker=None,
     start = time.perf_counter()
     result = solve_hand_ik(model, X_WH, q_seed, hand8, allowed, config.ik,
                            q_nominal=q_seed if q_nominal is None else q_nominal,
-                           checker=checker)
+                           checker=checker, should_stop=timer.should_stop)
     timer.add("ik", start)
     if not result.success:
         detail = f" ({result.detail})" if result.detail else ""
@@ -293,6 +300,39 @@ def _rotations(checker, q_home, config, timer) -> list[PlannedPhase]:
     return out
 
 
+def _plan_preshapes(model, q_start, X_WO, candidates, index, config, timer,
+                    result: PlanResult, q_seed, q_pre_seed) -> PlanResult:
+    """Candidate ``index`` planned in full with each pre-shape in turn: the plan of the first
+    that plans, else ``result`` with the failed attempts added; status ``stopped`` when the
+    stop was requested before or during one (that attempt is not recorded)."""
+    for opening in config.preshape_openings:
+        if timer.stopped:
+            return PlanResult(False, STOPPED, attempts=result.attempts)
+        phases = dict.fromkeys(PHASES, False)
+        blocked = None if q_pre_seed is None else _hand_blocked(
+            model, candidates[index], opening, q_seed, q_pre_seed, timer)
+        if blocked is not None:
+            result.attempts.append({"index": index, "opening": opening,
+                                    "phase": blocked.phase, "reason": blocked.reason})
+            result.phases = phases
+            continue
+        try:
+            motions, X_WH, X_WP = _plan_candidate(model, q_start, X_WO, candidates[index],
+                                                  opening, config, timer, phases, q_seed)
+        except _PhaseFailed as failure:
+            if timer.stopped:
+                return PlanResult(False, STOPPED, attempts=result.attempts)
+            result.attempts.append({"index": index, "opening": opening,
+                                    "phase": failure.phase, "reason": failure.reason})
+            result.phases = phases
+            LOGGER.info("candidate %d, opening %.2f rad: %s failed (%s)", index, opening,
+                        failure.phase, failure.reason)
+            continue
+        return PlanResult(True, "ok", phases, index, motions, result.attempts, X_WH, X_WP,
+                          q_preshape=preshape(candidates[index].q_pregrasp, opening))
+    return result
+
+
 def _check_start(model: PlanningModel, q_start) -> np.ndarray:
     q = np.asarray(q_start, dtype=float)
     if q.shape != (7,) or not np.all(np.isfinite(q)):
@@ -307,8 +347,9 @@ def plan_grasp_motion(model: PlanningModel, q_start, X_WO: RigidTransform,
     """Plan the trial's arm motion for the first reachable candidate in ``order`` (indices
     into ``candidates``; default: as given). Returns a :class:`PlanResult`; a failure commands
     nothing and says, per candidate tried, which phase failed and why. ``should_stop`` is read
-    between candidates and by every path search (``plan_joint_path``): when it returns True
-    planning ends with status ``"stopped"``."""
+    between candidates and pre-shapes, by every IK solve (``solve_hand_ik``, inside the solver
+    too) and by every path search (``plan_joint_path``): when it returns True planning ends
+    with status ``"stopped"``."""
     start = time.perf_counter()
     q_start = _check_start(model, q_start)
     order = list(range(len(candidates))) if order is None else [int(i) for i in order]
@@ -329,29 +370,9 @@ def plan_grasp_motion(model: PlanningModel, q_start, X_WO: RigidTransform,
             result.phases = dict.fromkeys(PHASES, False)
             continue
         planned += 1
-        for opening in config.preshape_openings:
-            phases = dict.fromkeys(PHASES, False)
-            blocked = None if q_pre_seed is None else _hand_blocked(
-                model, candidates[index], opening, q_seed, q_pre_seed, timer)
-            if blocked is not None:
-                result.attempts.append({"index": index, "opening": opening,
-                                        "phase": blocked.phase, "reason": blocked.reason})
-                result.phases = phases
-                continue
-            try:
-                motions, X_WH, X_WP = _plan_candidate(model, q_start, X_WO, candidates[index],
-                                                      opening, config, timer, phases, q_seed)
-            except _PhaseFailed as failure:
-                result.attempts.append({"index": index, "opening": opening,
-                                        "phase": failure.phase, "reason": failure.reason})
-                result.phases = phases
-                LOGGER.info("candidate %d, opening %.2f rad: %s failed (%s)", index, opening,
-                            failure.phase, failure.reason)
-                continue
-            result = PlanResult(True, "ok", phases, index, motions, result.attempts, X_WH, X_WP,
-                                q_preshape=preshape(candidates[index].q_pregrasp, opening))
-            break
-        if result.success:
+        result = _plan_preshapes(model, q_start, X_WO, candidates, index, config, timer, result,
+                                 q_seed, q_pre_seed)
+        if result.success or result.status == STOPPED:
             break
     if not result.success and result.attempts and result.status != STOPPED:
         counts: dict[str, int] = {}

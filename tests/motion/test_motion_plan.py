@@ -9,11 +9,13 @@ import trimesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydrake.math import RigidTransform, RotationMatrix
+from stop_counter import StopAfter  # tests/stop_counter.py
 
 from cell.panda import PANDA_Q_MAX
 from motion import (
     ArmCollisionChecker,
     GraspCandidate,
+    IkConfig,
     MotionPlanConfig,
     PathPlannerConfig,
     PlanningModel,
@@ -110,6 +112,47 @@ def test_ik_rejects_bad_input(model):
         solve_hand_ik(model, np.full((4, 4), np.nan), model.q_ready, hand_q8(np.zeros(7)))
     with pytest.raises(MotionInputError):
         hand_q8([0.0, 1.0])
+
+
+def test_a_stop_ends_an_ik_solve_from_inside_and_changes_nothing_otherwise(model):
+    """The stop is read at every evaluation of the solver's program: a stop on the k-th read
+    ends the solve there (``stopped``); never requested, the IK gives the same answers bit
+    for bit (a pose it reaches, one it cannot: the grasp pose under the table)."""
+    q_hand = hand_q8(np.zeros(7))
+    reached = RigidTransform(RotationMatrix.MakeXRotation(np.pi), [0.45, -0.1, 0.3])
+    below = RigidTransform(RotationMatrix.MakeXRotation(np.pi), [0.55, 0.05, -0.1])
+    for X_WH in (reached, below):
+        plain = solve_hand_ik(model, X_WH, model.q_ready, q_hand)
+        never = StopAfter()
+        read = solve_hand_ik(model, X_WH, model.q_ready, q_hand, should_stop=never)
+        assert never.reads > 1 + read.attempts  # inside the solves, not only between them
+        assert (read.status, read.attempts) == (plain.status, plain.attempts)
+        assert (read.q is None and plain.q is None) or np.array_equal(read.q, plain.q)
+    assert plain.status == "no_solution" and plain.attempts == 1 + IkConfig().restarts
+    for k in (1, 2, 40):
+        stop = StopAfter(k)
+        result = solve_hand_ik(model, below, model.q_ready, q_hand, should_stop=stop)
+        assert result.status == "stopped" and not result.success and result.q is None
+        assert stop.reads == k
+        assert result.attempts == (0 if k == 1 else 1)  # before the first solve, or in it
+
+
+def test_a_stop_ends_grasp_planning_between_preshapes_and_inside_ik(model):
+    """The grasp pose under the table: IK fails for every pre-shape. A stop before the first
+    candidate, inside its first IK or after the first pre-shape failed ends planning there
+    (``stopped``, at the read that said so); the failed pre-shapes before it are kept."""
+    below = RigidTransform([0.55, 0.05, -0.2])
+    never = StopAfter()
+    plain = plan_grasp_motion(model, model.q_ready, below, [_top_grasp()],
+                              should_stop=never)
+    assert plain.status.startswith("no_reachable_grasp") and len(plain.attempts) == 3
+    for k, failed in ((1, 0), (3, 0), (never.reads // 2, None)):
+        stop = StopAfter(k)
+        result = plan_grasp_motion(model, model.q_ready, below, [_top_grasp()],
+                                   should_stop=stop)
+        assert result.status == "stopped" and not result.success and stop.reads == k
+        assert result.attempts == plain.attempts[:len(result.attempts)]
+        assert failed is None or len(result.attempts) == failed
 
 
 def test_preshape_opens_the_fingers_and_couples_the_distal_joints():
