@@ -6,11 +6,13 @@ estimated mesh, score every candidate (epsilon, interpenetration), rank them wit
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from perception.plane import Plane
+from planner.errors import check_stop
 from planner.evaluate import EvaluationConfig, GraspEvaluation, ObjectInfo, evaluate_grasps
 from planner.grasp_io import Grasp, GraspSet
 from planner.hand import PlannerHand
@@ -70,9 +72,10 @@ def source_table_plane(X_WO: np.ndarray, plane: Plane, clearance: float) -> np.n
     return table_O
 
 
-def object_info(mesh_O) -> ObjectInfo:
-    """Signed-distance grid and mass data of the estimated mesh (frame O)."""
-    return ObjectInfo.from_sdf(ObjectSdf.from_mesh(mesh_O))
+def object_info(mesh_O, should_stop: Callable[[], bool] | None = None) -> ObjectInfo:
+    """Signed-distance grid and mass data of the estimated mesh (frame O); ``should_stop`` is
+    read while the grid is built (``ObjectSdf.from_mesh``: ``PlannerStopped``)."""
+    return ObjectInfo.from_sdf(ObjectSdf.from_mesh(mesh_O, should_stop=should_stop))
 
 
 def hand_heights(hand: PlannerHand, X_OH: np.ndarray, q: np.ndarray, X_WO: np.ndarray,
@@ -91,20 +94,25 @@ def hand_heights(hand: PlannerHand, X_OH: np.ndarray, q: np.ndarray, X_WO: np.nd
 def evaluate_candidates(hand: PlannerHand, obj: ObjectInfo, candidates: CandidateSet,
                         X_WO: np.ndarray, table_plane: Plane, backoff: float = 0.10,
                         ranking: RankingConfig = RankingConfig(),
-                        config: EvaluationConfig = EvaluationConfig(close_hand=True)
-                        ) -> RankedCandidates:
+                        config: EvaluationConfig = EvaluationConfig(close_hand=True),
+                        should_stop: Callable[[], bool] | None = None) -> RankedCandidates:
     """Close the hand on each candidate, score and rank them (``planner.ranking``); candidates
     whose hand, at the source's posture, reaches below the table at the grasp or the pre-grasp
     pose are left out of the order (they cannot be reached). Close-hand stops the fingers on
     the table plane as on the object (the real fingers stop on it), so a grasp whose fingers
-    would need to pass through the table is scored with the contacts it can make."""
+    would need to pass through the table is scored with the contacts it can make.
+    ``should_stop`` is read between the evaluation's chunks (``evaluate_grasps``) and between
+    the two table checks: when it returns True, ``PlannerStopped``."""
     evaluation = evaluate_grasps(hand, obj, candidates.X_OH, candidates.q_pregrasp, config,
                                  table_plane_in_object(np.asarray(X_WO, dtype=float),
-                                                       table_plane))
+                                                       table_plane), should_stop)
     order = rank_grasps(evaluation.interpenetration_cm3, evaluation.epsilon, ranking)
-    low = np.minimum(
-        hand_heights(hand, candidates.X_OH, candidates.q_pregrasp, X_WO, table_plane),
-        hand_heights(hand, candidates.X_OH, candidates.q_pregrasp, X_WO, table_plane, backoff))
+    heights = []
+    for distance in (0.0, backoff):  # at the grasp pose, then at the pre-grasp pose
+        check_stop(should_stop, "evaluation (table check)")
+        heights.append(hand_heights(hand, candidates.X_OH, candidates.q_pregrasp, X_WO,
+                                    table_plane, distance))
+    low = np.minimum(*heights)
     above = low > ranking.min_table_height
     LOGGER.info("%d of %d candidates reach below the table plane", int((~above).sum()),
                 len(above))

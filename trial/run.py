@@ -17,6 +17,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from cell.errors import ComputationStopped
 from models.shape_completion.inference import ShapeCompleter
 from motion.model import PlanningModel
 from motion.plan import GraspCandidate, MotionPlanConfig, PlanResult, plan_grasp_motion
@@ -135,12 +136,22 @@ class _Trial:
         self.extra: dict = {}
         self.current = STAGES[0]
 
+    def should_stop(self) -> bool:
+        """What the stages' long computations read (``should_stop``): the stop request."""
+        return self.stop.requested
+
     def _stage(self, name: str, function):
+        """``function()`` timed as stage ``name``, the stop checked before and after it; a
+        computation in it that a stop ended (``ComputationStopped``, raised by what reads
+        ``should_stop``) aborts the trial there."""
         self.stop.check(f"before {name}")
         self.current = name
         start = time.perf_counter()
         try:
             result = function()
+        except ComputationStopped:
+            self.stop.check(f"during {name}")  # TrialAborted: the stop that ended it
+            raise  # stopped without a request: an error of the computation
         finally:
             self.times[name] = self.times.get(name, 0.0) + time.perf_counter() - start
         self.stop.check(f"after {name}")
@@ -169,7 +180,7 @@ class _Trial:
         mu = self.ctx.scenario.contact.mu_grasp
         source = self.source if self.source is not None else make_grasp_source(
             config.source, SourceContext(config.seed, self.ctx.hand, mu,
-                                         should_stop=lambda: self.stop.requested))
+                                         should_stop=self.should_stop))
         self.ctx.hand = source.hand
 
         plane = None if estimate.segmentation is None else estimate.segmentation.plane
@@ -183,7 +194,7 @@ class _Trial:
             seg.crop_rgbd, seg.crop_mask, self.out.capture.X_WC, X_WO)
 
         def generate():
-            info = object_info(estimate.mesh_O)
+            info = object_info(estimate.mesh_O, self.should_stop)
             return info, source.generate(info, table_O, view=view)
 
         info, candidates = self._stage("grasp_source", generate)
@@ -193,7 +204,7 @@ class _Trial:
         evaluation = EvaluationConfig(close_hand=True, quality=QualityConfig(mu=mu))
         ranked = self._stage("evaluation", lambda: evaluate_candidates(
             source.hand, info, candidates, X_WO, plane, config.plan.pregrasp_distance,
-            config.ranking, evaluation))
+            config.ranking, evaluation, self.should_stop))
         self.out.ranked = ranked
         LOGGER.info("evaluation (mu %.2f): %d candidates, %d with force closure, %d to try", mu,
                     len(ranked.epsilon), int(ranked.evaluation.force_closure.sum()),
@@ -217,7 +228,7 @@ class _Trial:
                                       preshape_openings=tuple(candidates.preshape_openings))
             return model, plan_grasp_motion(model, q_start, estimate.X_WO, cands,
                                             ranked.order, plan_config,
-                                            should_stop=lambda: self.stop.requested)
+                                            should_stop=self.should_stop)
 
         model, plan = self._stage("planning", run)
         self.out.plan = plan
@@ -269,8 +280,10 @@ def run_trial(sim: StationRunner, context: TrialContext, config: TrialConfig = T
               source: GraspSource | None = None) -> TrialResult:
     """Run one trial on ``sim`` (a fresh station runner). ``judge``: created before anything
     moves; default the twin's :class:`SimJudge` (``sim`` must then be a simulation). ``stop``
-    (``trial.stop``) is checked between stages and execution phases: a requested stop ends the
-    trial there with ``failed_stage`` ``aborted`` (not a verdict; the arm holds). ``source``:
+    (``trial.stop``) is checked between stages and execution phases and read inside the long
+    computations (the grid build, the sources, the evaluation, IK and path searches, the
+    motions): a requested stop ends the trial there with ``failed_stage`` ``aborted`` (not a
+    verdict; the arm holds). ``source``:
     a grasp source made elsewhere, used instead of the one ``config.source`` names (the record
     names it by its ``name``, else by ``config.source``'s)."""
     started = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())

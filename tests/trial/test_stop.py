@@ -70,6 +70,67 @@ def test_a_stop_during_a_stage_aborts_the_trial_and_ends_the_series(tmp_path):
     assert success_table(rows, by=("grasp_source",)) == []  # no verdict to count
 
 
+class _StopDuring(StopRequest):
+    """SIGTERM, as the handler would set it, at the ``k``-th read of the request once the
+    stage ``stage`` has begun (its "before" check); ``reads`` counts them."""
+
+    def __init__(self, stage: str, k: int) -> None:
+        super().__init__()
+        self.stage, self.k, self.reads = stage, k, None
+
+    def check(self, where: str) -> None:
+        if where == f"before {self.stage}":
+            self.reads = 0
+        super().check(where)
+
+    @property
+    def requested(self) -> bool:
+        if self.signum is None and self.reads is not None:
+            self.reads += 1
+            if self.reads >= self.k:
+                self.request(signal.SIGTERM)
+        return self.signum is not None
+
+
+class _Below:
+    """``count`` candidates, the palm half a metre under the object (cheap to evaluate)."""
+
+    name = "below"
+
+    def __init__(self, count: int) -> None:
+        from planner.hand import PlannerHand
+
+        self.count, self.hand = count, PlannerHand()
+
+    def generate(self, obj, table_plane_O=None, view=None):
+        from trial.grasp_sources import CandidateSet
+
+        X_OH = np.tile(np.eye(4), (self.count, 1, 1))
+        X_OH[:, 2, 3] = -0.5
+        return CandidateSet(True, "ok", X_OH, np.zeros((self.count, 7)))
+
+
+@pytest.mark.parametrize("stage", ["grasp_source", "evaluation"])
+def test_a_stop_during_the_grid_build_or_the_evaluation_aborts_the_trial_there(tmp_path, stage):
+    """SIGTERM while the object's SDF grid is built (the grasp-source stage) or while 300
+    candidates are evaluated: the computation reads the request between its chunks and ends
+    at the read that saw it, the trial is logged as aborted during that stage (not after it),
+    nothing moved, and the series runs no further trial."""
+    stop = _StopDuring(stage, 3)
+    config = SeriesConfig("no_camera", trials=2, trial=TrialConfig(oracle_perception=True))
+    with TrialLog(tmp_path / "trials.sqlite") as log:
+        outcomes = list(run_series(load_scenario("no_camera"), config, log, stop=stop,
+                                   source=_Below(300)))
+        rows = log.trials()
+    assert len(outcomes) == 1 and len(rows) == 1
+    row = rows[0]
+    assert stop.reads == 3  # read more than once in the stage, and not once after the stop
+    assert not row.success and row.failed_stage == ABORTED_STAGE
+    assert row.extra["aborted"] == {"signal": "SIGTERM", "where": f"during {stage}"}
+    assert row.extra["arm_moved"] is False
+    assert row.num_candidates == (300 if stage == "evaluation" else 0)
+
+
 def test_sigterm_to_the_app_holds_logs_aborted_and_exits_143(tmp_path,
                                                              sigterm_during_annealing):
     log = tmp_path / "trials.sqlite"
