@@ -3,6 +3,7 @@ of the success rates), the series stops, the app prints its summary and exits 12
 
 from __future__ import annotations
 
+import logging
 import signal
 import sys
 
@@ -111,11 +112,13 @@ class _Below:
 
 
 @pytest.mark.parametrize("stage", ["grasp_source", "evaluation"])
-def test_a_stop_during_the_grid_build_or_the_evaluation_aborts_the_trial_there(tmp_path, stage):
+def test_a_stop_during_the_grid_build_or_the_evaluation_aborts_the_trial_there(tmp_path, stage,
+                                                                             caplog):
     """SIGTERM while the object's SDF grid is built (the grasp-source stage) or while 300
     candidates are evaluated: the computation reads the request between its chunks and ends
-    at the read that saw it, the trial is logged as aborted during that stage (not after it),
-    nothing moved, and the series runs no further trial."""
+    at the read that saw it, unfinished, the trial is logged as aborted during that stage (not
+    after it), nothing moved, and the series runs no further trial."""
+    caplog.set_level(logging.INFO, logger="planner")
     stop = _StopDuring(stage, 3)
     config = SeriesConfig("no_camera", trials=2, trial=TrialConfig(oracle_perception=True))
     with TrialLog(tmp_path / "trials.sqlite") as log:
@@ -129,6 +132,8 @@ def test_a_stop_during_the_grid_build_or_the_evaluation_aborts_the_trial_there(t
     assert row.extra["aborted"] == {"signal": "SIGTERM", "where": f"during {stage}"}
     assert row.extra["arm_moved"] is False
     assert row.num_candidates == (300 if stage == "evaluation" else 0)
+    finished = {"grasp_source": "SDF grid ", "evaluation": "evaluated 300 grasps"}[stage]
+    assert finished not in caplog.text  # what the computation logs when it is done
 
 
 def test_sigterm_to_the_app_holds_logs_aborted_and_exits_143(tmp_path,
