@@ -3,6 +3,8 @@ best list, determinism, diversity and force-closure grasps on a box and a cylind
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import trimesh
@@ -151,6 +153,20 @@ def test_a_stop_ends_the_search_after_the_block_it_was_asked_in(hand, box):
     assert steps == [30_100, 30_200]  # two blocks of 100 of the 1000 steps, then no more
     full = plan_grasps_sa(hand, box, cfg, should_stop=lambda: False)
     assert full.status != "stopped"
+
+
+def test_the_kept_grasps_do_not_depend_on_the_blocks(hand, box):
+    """The blocks between reads of ``should_stop`` (the sa source's 200 per schedule) change
+    nothing: the steps and the kernel's draws run on across them."""
+    cfg = AnnealingConfig(steps=30_600, k0=30_000, chains=4, seed=3, evaluate=False)
+    one, *others = [plan_grasps_sa(hand, box, replace(cfg, progress_every=n))
+                    for n in (600, 150, 37)]
+    assert len(one.states) > 1 and one.jumps > 0
+    for other in others:
+        assert np.array_equal(other.states, one.states)
+        assert np.array_equal(other.energies, one.energies)
+        assert np.array_equal(other.found_at_step, one.found_at_step)
+        assert (other.jumps, other.failed, other.hulls) == (one.jumps, one.failed, one.hulls)
 
 
 def test_returned_states_diverse_and_typed(box_run):

@@ -28,9 +28,11 @@ __all__ = ["SaGraspSource", "SaOptions"]
 LOGGER = logging.getLogger(__name__)
 
 
-BLOCKS = 50
+BLOCKS = 200
 """The schedule runs in this many blocks, ``should_stop`` read after each: GraspIt!'s full
-schedule took 25-27 s here, so a stop waits about half a second."""
+schedule took 25-35 s here, so a stop waits about 0.15 s (with 50 blocks one of them took up
+to 1.8 s under load, measured by ``benchmarks/bench_stop_latency.py``). The kept grasps do not
+depend on the blocks (the annealing's steps and draws run on across them)."""
 WARM_UP_ITERATIONS = 50
 """Iterations of the warm-up run that compiles the annealing kernel (``SaOptions.warm_up``)."""
 
