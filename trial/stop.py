@@ -2,18 +2,29 @@
 process in the middle of it.
 
 ``stop_on_signals()`` installs handlers that only set a :class:`StopRequest`; the trial checks
-it between stages and between the phases of the execution (``StopRequest.check``), and a motion
-that is streaming reads it too (:func:`stream_stop`, every 50 ms of station time): it then
-decelerates to rest along its own path, within Franka's limits (``motion.stopping``: the
-shortest blend of 0.2, 0.4 or 0.8 s that passes the 1 kHz check; a motion that ends sooner is
-left to end; with no blend that passes, or a hardware sender that got the stop too late, the
-phase finishes as planned), and the arm then holds there (the twin's Panda driver and the
-cell's sender hold what they were last sent; the stream sends nothing more). A hand motion
-reads it every ``check_period`` (10 ms) and its motors are then told to hold where they are
-(``station.hand_primitives``). The trial ends as ``aborted``, is logged as such (and left out
-of success rates), and the app prints the series summary and exits :func:`exit_code` (130 for
-SIGINT, 143 for SIGTERM, the shell's convention). A second signal while stopping raises
-``KeyboardInterrupt`` at once.
+it between stages and between the phases of the execution (``StopRequest.check``), and the long
+computations of the stages read it as a plain ``should_stop`` callable (the lower layers do not
+import ``trial``): the object's SDF grid between chunks of its queries, SA's annealing after
+each of its 200 blocks, Multi-FinGAN's sampling between chunks of its refinement, the evaluation
+between chunks of 64 candidates, planning inside every IK solve and path search. A computation a
+stop ended raises ``cell.errors.ComputationStopped`` (or returns ``stopped``), and the trial is
+aborted "during" that stage. The longest time between two reads, measured on the completed mug
+and cracker box (``benchmarks/bench_stop_latency.py --set ycb --split val --object 025_mug
+--grasp-source multifingan``): 0.25 s in the grid, 0.2 s in the sampling, 0.6 s in SA, 0.45 s
+in the evaluation, 0.3 s in planning, 0.95 s building the twin and settling the object; SIGTERM
+during the mug's evaluation: the trial aborted 0.03 s later and the app exited 1.1-1.5 s after
+the signal (``apps/run_grasp_trial.py --set ycb --split val --object 025_mug --grasp-source
+multifingan``; about 1.2 s of it is Python's exit). A motion that is streaming reads it too
+(:func:`stream_stop`, every 50 ms of station time): it then decelerates to rest along its own
+path, within Franka's limits (``motion.stopping``: the shortest blend of 0.2, 0.4 or 0.8 s that
+passes the 1 kHz check; a motion that ends sooner is left to end; with no blend that passes, or
+a hardware sender that got the stop too late, the phase finishes as planned), and the arm then
+holds there (the twin's Panda driver and the cell's sender hold what they were last sent; the
+stream sends nothing more). A hand motion reads it every ``check_period`` (10 ms) and its motors
+are then told to hold where they are (``station.hand_primitives``). The trial ends as
+``aborted``, is logged as such (and left out of success rates), and the app prints the series
+summary and exits :func:`exit_code` (130 for SIGINT, 143 for SIGTERM, the shell's convention).
+A second signal while stopping raises ``KeyboardInterrupt`` at once.
 """
 
 from __future__ import annotations
