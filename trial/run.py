@@ -30,6 +30,7 @@ from station.errors import CellFaultError
 from station.protocols import SimulatedStationRunner, StationRunner
 from station.scenario import Scenario
 from station.streaming import CommandStream
+from station.twin.settle import SettleConfig, settle_object
 from trial.evaluation import (
     RankedCandidates,
     evaluate_candidates,
@@ -73,8 +74,10 @@ class TrialConfig:
     seed: int = 0
     oracle_perception: bool = False
     camera: str = "camera0"
-    settle_time: float = 0.5
-    """[s] simulated before the capture (the object settles on the table)."""
+    settle: SettleConfig = field(default_factory=SettleConfig)
+    """Before the capture the twin runs until the object is at rest on the table
+    (``station.twin.settle``: at least ``min_time``, at most ``max_time``); on the cell, where
+    the object was put down and lies still, ``min_time`` passes."""
     source_table_margin: float = 0.005
     """[m] the grasp source keeps the hand this far above the table plane (the planner pads
     hand-table pairs by 3 mm)."""
@@ -159,7 +162,16 @@ class _Trial:
 
     def perceive(self):
         sim, config = self.sim, self.config
-        sim.advance(config.settle_time)
+        if isinstance(sim, SimulatedStationRunner):  # twin set-up, not a stage's compute
+            try:
+                settled = settle_object(sim, config.settle, lambda: self.stop.requested)
+            except ComputationStopped:
+                self.stop.check("while the object settled")
+                raise
+            self.extra["settle"] = {"at_rest": settled.at_rest, "time": settled.time,
+                                    "moved": settled.moved, "turned_deg": settled.turned_deg}
+        else:
+            sim.advance(config.settle.min_time)
         if config.oracle_perception:
             estimate = self._stage("perception", lambda: oracle_estimate(
                 sim, self.ctx.scenario.object))
@@ -279,7 +291,8 @@ def run_trial(sim: StationRunner, context: TrialContext, config: TrialConfig = T
               judge: Judge | None = None, stop: StopRequest | None = None,
               source: GraspSource | None = None) -> TrialResult:
     """Run one trial on ``sim`` (a fresh station runner). ``judge``: created before anything
-    moves; default the twin's :class:`SimJudge` (``sim`` must then be a simulation). ``stop``
+    moves; default the twin's :class:`SimJudge` (``sim`` must then be a simulation), made once
+    the object has come to rest before the capture (``TrialConfig.settle``). ``stop``
     (``trial.stop``) is checked between stages and execution phases and read inside the long
     computations (the grid build, the sources, the evaluation, IK and path searches, the
     motions): a requested stop ends the trial there with ``failed_stage`` ``aborted`` (not a
@@ -289,13 +302,13 @@ def run_trial(sim: StationRunner, context: TrialContext, config: TrialConfig = T
     started = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     trial = _Trial(sim, context, config, stop, source)
     stream = CommandStream(sim, config.execution.period)
-    if judge is None:
-        if not isinstance(sim, SimulatedStationRunner):
-            raise TypeError("run_trial: give a judge for a station that is not simulated")
-        judge = SimJudge(sim, context.scenario.object.name, config.judge)
+    if judge is None and not isinstance(sim, SimulatedStationRunner):
+        raise TypeError("run_trial: give a judge for a station that is not simulated")
     failed = reason = None
     try:
         estimate = trial.perceive()
+        if judge is None:  # it measures from where the object came to rest
+            judge = SimJudge(sim, context.scenario.object.name, config.judge)
         candidates, ranked = trial.grasps(estimate)
         _, plan = trial.plan(estimate, candidates, ranked, stream.position)
         arrival = candidates.q_pregrasp[plan.chosen_index] \

@@ -12,10 +12,12 @@ set-up only, never a path that runs on hardware).
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
+from cell.errors import ComputationStopped
 from station.errors import StationError
 
 __all__ = ["SettleConfig", "SettleResult", "settle_object"]
@@ -72,9 +74,11 @@ def _angle_deg(Ra: np.ndarray, Rb: np.ndarray) -> float:
     return float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
 
 
-def settle_object(sim, config: SettleConfig = SettleConfig()) -> SettleResult:
+def settle_object(sim, config: SettleConfig = SettleConfig(),
+                  should_stop: Callable[[], bool] | None = None) -> SettleResult:
     """Advance the twin ``sim`` (``station.protocols.SimulatedStationRunner``) until its object
-    has been at rest for ``config.window`` (at least ``min_time``, at most ``max_time``)."""
+    has been at rest for ``config.window`` (at least ``min_time``, at most ``max_time``).
+    ``should_stop`` is read every step: True raises :class:`cell.errors.ComputationStopped`."""
     start = sim.time
     p0, R0 = _pose(sim)
     history: list[tuple[float, np.ndarray, np.ndarray]] = []
@@ -83,6 +87,8 @@ def settle_object(sim, config: SettleConfig = SettleConfig()) -> SettleResult:
         elapsed = sim.time - start
         if elapsed >= config.max_time - 1e-9:
             break
+        if should_stop is not None and should_stop():
+            raise ComputationStopped(f"settling the object stopped after {elapsed:.2f} s")
         sim.advance(min(config.step, config.max_time - elapsed))
         p, R = _pose(sim)
         history.append((sim.time, p, R))
