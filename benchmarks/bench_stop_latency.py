@@ -14,6 +14,7 @@ longest a stop could wait there, plus the time to come to rest (a streaming moti
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import sys
@@ -22,7 +23,8 @@ from itertools import pairwise
 from pathlib import Path
 
 from models.shape_completion import DEFAULT_COMPLETION, make_completer
-from station.scenario import load_scenario
+from objects import load_manifest
+from station.scenario import ObjectConfig, load_scenario
 from trial.cli import run_app, summary
 from trial.grasp_sources.arguments import add_source_options, source_spec_from_args
 from trial.run import TrialConfig
@@ -85,10 +87,17 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--scenario", default="default")
     p.add_argument("--grasp-source", default="multifingan")
+    p.add_argument("--objects-root", type=Path, default=Path("data/objects"))
     p.add_argument("--out", type=Path, default=None, help="also write the gaps as JSON here")
     add_source_options(p)
     args = p.parse_args(argv)
     spec = source_spec_from_args(args.grasp_source, args)
+    if not any(r.set_name == args.set and r.name == args.object
+               for r in load_manifest(args.objects_root)):  # no manifest: says `make objects`
+        p.error(f"no object {args.set}/{args.object} under {args.objects_root}")
+    scenario = load_scenario(args.scenario)
+    scenario = dataclasses.replace(scenario, object=dataclasses.replace(
+        scenario.object or ObjectConfig(), root=str(args.objects_root)))
     logging.basicConfig(level=logging.WARNING)
     lines = _Lines()
     logging.getLogger().addHandler(lines)
@@ -98,7 +107,7 @@ def main(argv=None) -> int:
     config = SeriesConfig(args.scenario, args.object, args.set, args.split, None, 1, args.seed,
                           TrialConfig(spec))
     stop = RecordingStop()
-    trial = run_series_trial(load_scenario(args.scenario), config, 0, completer, stop=stop)
+    trial = run_series_trial(scenario, config, 0, completer, stop=stop)
     stop.reads.append((time.perf_counter(), "end"))
     result = trial.result
     print(f"{args.set}/{args.object} seed {args.seed}, {spec.name}: "

@@ -43,7 +43,8 @@ def test_program_imports_and_its_help_starts_on_a_fresh_clone(path, capsys):
 
 
 NEED_OBJECTS = ["bench_completion", "bench_grasp_evaluation", "bench_multifingan",
-                "bench_planning", "bench_sa", "bench_sa_closure", "bench_trial"]
+                "bench_planning", "bench_sa", "bench_sa_closure", "bench_stop_latency",
+                "bench_trial"]
 """Benchmarks of the object sets: with none built they say which command builds them."""
 TINY = {"bench_hand_kinematics": ["--grasps", "8", "--repeats", "2"],
         "bench_motion_timing": ["--paths", "2"],
