@@ -28,6 +28,7 @@ import numpy as np
 
 from cell.barrett import HAND_FRAME, HAND_MODEL
 from station.protocols import SimulatedStationRunner
+from station.twin.settle import rotation_angle
 
 __all__ = ["GRIP_PHASE", "JUDGED_PHASES", "HandJudge", "HandJudgeConfig", "Judge",
            "JudgeConfig", "JudgeResult", "OperatorJudge", "PhaseVerdict", "SimJudge"]
@@ -100,10 +101,6 @@ class Judge(Protocol):
         ...
 
 
-def _rotation_angle(R: np.ndarray) -> float:
-    return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
-
-
 class SimJudge:
     """Reads the object's true pose and contacts in the twin. ``object_body``: the object's
     body name (``scenario.object.name``); ``phases``: the phases that must be held (default
@@ -131,7 +128,7 @@ class SimJudge:
         slip_t = slip_r = None
         if self.grip is not None:
             slip_t = float(np.linalg.norm(X_HO[:3, 3] - self.grip[:3, 3]))
-            slip_r = _rotation_angle(self.grip[:3, :3].T @ X_HO[:3, :3])
+            slip_r = rotation_angle(self.grip[:3, :3].T @ X_HO[:3, :3])
         # The grip is where the object starts to be lifted from: no rise is asked of it.
         rise_asked = rise if phase != GRIP_PHASE else np.inf
         verdict = PhaseVerdict(phase, *self._status(links, distance, rise_asked, slip_t, slip_r),

@@ -20,7 +20,7 @@ import numpy as np
 from cell.errors import ComputationStopped
 from station.errors import StationError
 
-__all__ = ["SettleConfig", "SettleResult", "settle_object"]
+__all__ = ["SettleConfig", "SettleResult", "rotation_angle", "settle_object"]
 
 _log = logging.getLogger(__name__)
 
@@ -69,9 +69,13 @@ def _pose(sim) -> tuple[np.ndarray, np.ndarray]:
     return np.array(X.translation(), dtype=float), np.array(X.rotation().matrix(), dtype=float)
 
 
+def rotation_angle(R: np.ndarray) -> float:
+    """[rad] the angle of the rotation matrix ``R`` (3 x 3) about its axis."""
+    return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
+
+
 def _angle_deg(Ra: np.ndarray, Rb: np.ndarray) -> float:
-    cos = (np.trace(Ra.T @ Rb) - 1.0) / 2.0
-    return float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
+    return float(np.degrees(rotation_angle(Ra.T @ Rb)))
 
 
 def settle_object(sim, config: SettleConfig = SettleConfig(),

@@ -70,6 +70,8 @@ def test_a_seeded_end_to_end_trial_on_a_primitive_succeeds_and_is_logged(tmp_pat
     assert row.success and row.object_name == "cylinder_r3_h15" and row.grasp_source == "sa"
     assert row.failed_stage is None and not row.oracle_perception
     assert row.extra["sa_iterations"] == 2000
+    settle = row.extra["settle"]  # captured once the twin's object was at rest
+    assert settle["at_rest"] and settle["time"] >= 0.5 - 1e-9 and settle["turned_deg"] < 1.0
     assert "cylinder_r3_h15" in row.extra["scenario_yaml"]  # stored for replay
     assert row.num_candidates > 0 and row.chosen_grasp is not None
     over = row.extra["plan"]["passed_over"]  # why better-ranked candidates were not executed
